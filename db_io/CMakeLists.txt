@@ -1,0 +1,29 @@
+# db_io: COLMAP databases, hloc files, pair lists and quantization. SQLite and HDF5 only:
+# no libtorch, no COLMAP library.
+add_library(cgmatch_db_io STATIC
+  blob.cc
+  camera_models.cc
+  colmap_database.cc
+  hloc_files.cc
+  match_import_job.cc
+  pairs.cc
+  quantizer.cc
+  raw_matches_text.cc
+  sqlite_handle.cc
+)
+target_include_directories(cgmatch_db_io PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(cgmatch_db_io PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(cgmatch_db_io PUBLIC SQLite::SQLite3 PRIVATE ${HDF5_C_LIBRARIES})
+
+add_executable(db_io_tests
+  blob_test.cc
+  camera_models_test.cc
+  colmap_database_test.cc
+  hloc_files_test.cc
+  match_import_job_test.cc
+  pairs_test.cc
+  quantizer_test.cc
+  raw_matches_text_test.cc
+)
+target_link_libraries(db_io_tests PRIVATE cgmatch_db_io GTest::gtest_main)
+gtest_discover_tests(db_io_tests PROPERTIES LABELS "unit")

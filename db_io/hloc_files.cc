@@ -1,0 +1,236 @@
+#include "db_io/hloc_files.h"
+
+#include <hdf5.h>
+
+#include <filesystem>
+#include <stdexcept>
+
+namespace cgmatch {
+
+// Owns an HDF5 file handle and reports errors with the file and object names instead of
+// HDF5's own stack dumps.
+class Hdf5File {
+ public:
+  Hdf5File(const std::string& path, bool write) : path_(path) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    if (write && !std::filesystem::exists(path)) {
+      id_ = H5Fcreate(path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
+    } else {
+      if (!std::filesystem::exists(path)) throw std::runtime_error(path + ": no such HDF5 file");
+      id_ = H5Fopen(path.c_str(), write ? H5F_ACC_RDWR : H5F_ACC_RDONLY, H5P_DEFAULT);
+    }
+    if (id_ < 0) throw std::runtime_error(path + ": cannot open as an HDF5 file");
+  }
+  ~Hdf5File() {
+    if (id_ >= 0) H5Fclose(id_);
+  }
+
+  // True when every component of the '/'-separated object path exists.
+  bool Exists(const std::string& object) const {
+    size_t pos = 0;
+    while (true) {
+      pos = object.find('/', pos + 1);
+      const std::string prefix = object.substr(0, pos);
+      if (H5Lexists(id_, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
+      if (pos == std::string::npos) return true;
+    }
+  }
+
+  template <typename T>
+  void WriteDataset(const std::string& object, const std::vector<T>& values, hsize_t cols,
+                    hid_t mem_type, hid_t file_type) {
+    if (Exists(object)) H5Ldelete(id_, object.c_str(), H5P_DEFAULT);
+    const hsize_t rows = cols ? values.size() / cols : values.size();
+    const hsize_t dims[2] = {rows, cols};
+    const hid_t space = H5Screate_simple(cols ? 2 : 1, dims, nullptr);
+    const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    const hid_t dset = H5Dcreate2(id_, object.c_str(), file_type, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+    herr_t status = -1;
+    if (dset >= 0) status = H5Dwrite(dset, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+    if (dset >= 0) H5Dclose(dset);
+    H5Pclose(lcpl);
+    H5Sclose(space);
+    if (status < 0) throw std::runtime_error(path_ + ": cannot write dataset " + object);
+  }
+
+  // Reads a dataset of `cols` columns (0: one-dimensional); nullopt when absent.
+  template <typename T>
+  std::optional<std::vector<T>> ReadDataset(const std::string& object, hsize_t cols, hid_t mem_type) const {
+    if (!Exists(object)) return std::nullopt;
+    const hid_t dset = H5Dopen2(id_, object.c_str(), H5P_DEFAULT);
+    if (dset < 0) throw std::runtime_error(path_ + ": " + object + " is not a dataset");
+    const hid_t space = H5Dget_space(dset);
+    const int rank = H5Sget_simple_extent_ndims(space);
+    hsize_t dims[2] = {0, 0};
+    const bool shape_ok = rank == (cols ? 2 : 1) && H5Sget_simple_extent_dims(space, dims, nullptr) == rank &&
+                          (!cols || dims[1] == cols);
+    H5Sclose(space);
+    if (!shape_ok) {
+      H5Dclose(dset);
+      throw std::runtime_error(path_ + ": dataset " + object + " has an unexpected shape (expected " +
+                               (cols ? "N x " + std::to_string(cols) : std::string("N")) + ")");
+    }
+    std::vector<T> values(static_cast<size_t>(dims[0] * (cols ? cols : 1)));
+    const herr_t status =
+        values.empty() ? 0 : H5Dread(dset, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+    H5Dclose(dset);
+    if (status < 0) throw std::runtime_error(path_ + ": cannot read dataset " + object);
+    return values;
+  }
+
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  hid_t id_ = -1;
+};
+
+namespace {
+
+// IEEE half precision as h5py defines it (numpy float16).
+hid_t Float16Type() {
+  static const hid_t type = [] {
+    const hid_t t = H5Tcopy(H5T_IEEE_F32LE);
+    H5Tset_fields(t, 15, 10, 5, 0, 10);
+    H5Tset_size(t, 2);
+    H5Tset_ebias(t, 15);
+    return t;
+  }();
+  return type;
+}
+
+std::string Dashed(std::string name) {
+  for (auto& c : name) {
+    if (c == '/') c = '-';
+  }
+  return name;
+}
+
+}  // namespace
+
+std::string HlocPairKey(const std::string& name0, const std::string& name1) {
+  return Dashed(name0) + "/" + Dashed(name1);
+}
+
+Keypoint HlocToColmap(const Keypoint& hloc) { return {hloc.x + 0.5f, hloc.y + 0.5f}; }
+Keypoint ColmapToHloc(const Keypoint& colmap) { return {colmap.x - 0.5f, colmap.y - 0.5f}; }
+
+HlocFeaturesFile::HlocFeaturesFile(const std::string& path, Mode mode)
+    : file_(std::make_unique<Hdf5File>(path, mode == Mode::kWrite)) {}
+HlocFeaturesFile::~HlocFeaturesFile() = default;
+
+void HlocFeaturesFile::Write(const std::string& image_name, const HlocFeatures& features) {
+  std::vector<float> xy;
+  xy.reserve(features.keypoints.size() * 2);
+  for (const auto& k : features.keypoints) {
+    xy.push_back(k.x);
+    xy.push_back(k.y);
+  }
+  file_->WriteDataset(image_name + "/keypoints", xy, 2, H5T_NATIVE_FLOAT, H5T_IEEE_F32LE);
+  if (!features.scores.empty()) {
+    if (features.scores.size() != features.keypoints.size()) {
+      throw std::invalid_argument(image_name + ": scores and keypoints differ in length");
+    }
+    file_->WriteDataset(image_name + "/scores", features.scores, 0, H5T_NATIVE_FLOAT, H5T_IEEE_F32LE);
+  }
+}
+
+bool HlocFeaturesFile::Contains(const std::string& image_name) const {
+  return file_->Exists(image_name + "/keypoints");
+}
+
+HlocFeatures HlocFeaturesFile::Read(const std::string& image_name) const {
+  const auto xy = file_->ReadDataset<float>(image_name + "/keypoints", 2, H5T_NATIVE_FLOAT);
+  if (!xy) throw PairSourceError(file_->path() + ": no keypoints for image '" + image_name + "'");
+  HlocFeatures features;
+  for (size_t i = 0; i + 1 < xy->size(); i += 2) features.keypoints.push_back({(*xy)[i], (*xy)[i + 1]});
+  if (auto scores = file_->ReadDataset<float>(image_name + "/scores", 0, H5T_NATIVE_FLOAT)) {
+    if (scores->size() != features.keypoints.size()) {
+      throw std::runtime_error(file_->path() + ": " + image_name + "/scores has the wrong length");
+    }
+    features.scores = std::move(*scores);
+  }
+  return features;
+}
+
+HlocMatchesFile::HlocMatchesFile(const std::string& path, Mode mode)
+    : file_(std::make_unique<Hdf5File>(path, mode == Mode::kWrite)) {}
+HlocMatchesFile::~HlocMatchesFile() = default;
+
+void HlocMatchesFile::Write(const std::string& name0, const std::string& name1, const HlocMatches& matches) {
+  const std::string key = HlocPairKey(name0, name1);
+  file_->WriteDataset(key + "/matches0", matches.matches0, 0, H5T_NATIVE_INT32, H5T_STD_I32LE);
+  if (!matches.scores0.empty()) {
+    file_->WriteDataset(key + "/matching_scores0", matches.scores0, 0, H5T_NATIVE_FLOAT, Float16Type());
+  }
+}
+
+std::optional<HlocMatches> HlocMatchesFile::ReadKey(const std::string& key) const {
+  auto m0 = file_->ReadDataset<int32_t>(key + "/matches0", 0, H5T_NATIVE_INT32);
+  if (!m0) return std::nullopt;
+  HlocMatches matches;
+  matches.matches0 = std::move(*m0);
+  if (auto s = file_->ReadDataset<float>(key + "/matching_scores0", 0, H5T_NATIVE_FLOAT)) {
+    if (s->size() != matches.matches0.size()) {
+      throw std::runtime_error(file_->path() + ": " + key + "/matching_scores0 has the wrong length");
+    }
+    matches.scores0 = std::move(*s);
+  }
+  return matches;
+}
+
+std::optional<std::vector<std::pair<uint32_t, uint32_t>>> HlocMatchesFile::ReadPairs(
+    const std::string& name0, const std::string& name1, std::vector<float>* scores) const {
+  const std::string old_forward = Dashed(name0) + "_" + Dashed(name1);
+  const std::string old_reverse = Dashed(name1) + "_" + Dashed(name0);
+  struct Candidate {
+    std::string key;
+    bool reversed;
+  };
+  for (const auto& c : {Candidate{HlocPairKey(name0, name1), false}, Candidate{HlocPairKey(name1, name0), true},
+                        Candidate{old_forward, false}, Candidate{old_reverse, true}}) {
+    const auto m = ReadKey(c.key);
+    if (!m) continue;
+    std::vector<std::pair<uint32_t, uint32_t>> pairs;
+    if (scores) scores->clear();
+    for (size_t i = 0; i < m->matches0.size(); ++i) {
+      if (m->matches0[i] < 0) continue;
+      const auto a = static_cast<uint32_t>(i), b = static_cast<uint32_t>(m->matches0[i]);
+      pairs.push_back(c.reversed ? std::make_pair(b, a) : std::make_pair(a, b));
+      if (scores) scores->push_back(m->scores0.empty() ? 1.0f : m->scores0[i]);
+    }
+    return pairs;
+  }
+  return std::nullopt;
+}
+
+HlocMatchSource::HlocMatchSource(const std::string& features_path, const std::string& matches_path)
+    : features_(features_path, HlocFeaturesFile::Mode::kRead),
+      matches_(matches_path, HlocMatchesFile::Mode::kRead) {}
+
+std::vector<RawMatch> HlocMatchSource::Load(const ImagePair& pair) {
+  std::vector<float> scores;
+  const auto index_pairs = matches_.ReadPairs(pair.name0, pair.name1, &scores);
+  if (!index_pairs) {
+    throw PairSourceError("hloc matches: no entry for pair '" + pair.name0 + " " + pair.name1 + "'");
+  }
+  const HlocFeatures f0 = features_.Read(pair.name0);
+  const HlocFeatures f1 = features_.Read(pair.name1);
+  std::vector<RawMatch> raw;
+  raw.reserve(index_pairs->size());
+  for (size_t i = 0; i < index_pairs->size(); ++i) {
+    const auto [a, b] = (*index_pairs)[i];
+    if (a >= f0.keypoints.size() || b >= f1.keypoints.size()) {
+      throw PairSourceError("hloc matches of pair '" + pair.name0 + " " + pair.name1 +
+                            "' refer to keypoint " + std::to_string(a) + "/" + std::to_string(b) +
+                            " beyond the keypoints in features file");
+    }
+    const Keypoint k0 = HlocToColmap(f0.keypoints[a]);
+    const Keypoint k1 = HlocToColmap(f1.keypoints[b]);
+    raw.push_back({k0.x, k0.y, k1.x, k1.y, scores[i]});
+  }
+  return raw;
+}
+
+}  // namespace cgmatch

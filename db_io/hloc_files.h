@@ -1,0 +1,80 @@
+// hloc's HDF5 files: features.h5 (per image `keypoints` N x 2 float32 and `scores` N
+// float32) and matches.h5 (per pair `matches0` int32 with -1 for unmatched and
+// `matching_scores0` float16), with hloc's names: an image is the group of its name
+// ('/' nests groups), a pair is names_to_pair(name0, name1) = "name0-/name1-" with '/'
+// in each name replaced by '-'.
+//
+// Coordinates: hloc puts the centre of the first pixel at (0, 0), COLMAP at (0.5, 0.5).
+// These classes store hloc's convention; the conversions below are the only place the
+// half-pixel shift happens.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "db_io/blob.h"
+#include "db_io/match_source.h"
+
+namespace cgmatch {
+
+std::string HlocPairKey(const std::string& name0, const std::string& name1);
+
+Keypoint HlocToColmap(const Keypoint& hloc);
+Keypoint ColmapToHloc(const Keypoint& colmap);
+
+struct HlocFeatures {
+  std::vector<Keypoint> keypoints;  // hloc convention.
+  std::vector<float> scores;        // Empty when the file has none.
+};
+
+struct HlocMatches {
+  std::vector<int32_t> matches0;  // For every keypoint of image0: index in image1 or -1.
+  std::vector<float> scores0;     // Same length; empty when the file has none.
+};
+
+class Hdf5File;
+
+class HlocFeaturesFile {
+ public:
+  enum class Mode { kRead, kWrite };  // kWrite creates or appends.
+  HlocFeaturesFile(const std::string& path, Mode mode);
+  ~HlocFeaturesFile();
+  void Write(const std::string& image_name, const HlocFeatures& features);
+  HlocFeatures Read(const std::string& image_name) const;
+  bool Contains(const std::string& image_name) const;
+
+ private:
+  std::unique_ptr<Hdf5File> file_;
+};
+
+class HlocMatchesFile {
+ public:
+  using Mode = HlocFeaturesFile::Mode;
+  HlocMatchesFile(const std::string& path, Mode mode);
+  ~HlocMatchesFile();
+  void Write(const std::string& name0, const std::string& name1, const HlocMatches& matches);
+  // Finds the pair as hloc does: "name0/name1", then reversed, then the old flat
+  // "name0_name1" keys. A reversed pair is returned as index pairs already swapped.
+  std::optional<std::vector<std::pair<uint32_t, uint32_t>>> ReadPairs(
+      const std::string& name0, const std::string& name1, std::vector<float>* scores) const;
+
+ private:
+  std::optional<HlocMatches> ReadKey(const std::string& key) const;
+  std::unique_ptr<Hdf5File> file_;
+};
+
+// hloc features + matches as raw matches for the import job (COLMAP coordinates).
+class HlocMatchSource : public MatchSource {
+ public:
+  HlocMatchSource(const std::string& features_path, const std::string& matches_path);
+  std::vector<RawMatch> Load(const ImagePair& pair) override;
+
+ private:
+  HlocFeaturesFile features_;
+  HlocMatchesFile matches_;
+};
+
+}  // namespace cgmatch

@@ -1,0 +1,82 @@
+#include "db_io/hloc_files.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "db_io/testing.h"
+
+namespace cgmatch {
+namespace {
+
+using testing::TempDir;
+
+TEST(HlocFiles, PairKeyReplacesSlashesLikeHloc) {
+  EXPECT_EQ(HlocPairKey("db/1.jpg", "query/night/2.jpg"), "db-1.jpg/query-night-2.jpg");
+}
+
+TEST(HlocFiles, HalfPixelConventionShift) {
+  EXPECT_EQ(HlocToColmap({0, 0}).x, 0.5f);
+  EXPECT_EQ(ColmapToHloc({0.5f, 1.5f}).y, 1.0f);
+}
+
+TEST(HlocFiles, FeaturesAndMatchesRoundTrip) {
+  TempDir dir;
+  {
+    HlocFeaturesFile features(dir.File("features.h5"), HlocFeaturesFile::Mode::kWrite);
+    features.Write("db/a.jpg", {{{1, 2}, {3, 4}, {5, 6}}, {0.1f, 0.2f, 0.3f}});
+    features.Write("b.jpg", {{{7, 8}}, {}});
+    HlocMatchesFile matches(dir.File("matches.h5"), HlocMatchesFile::Mode::kWrite);
+    matches.Write("db/a.jpg", "b.jpg", {{-1, 0, -1}, {0, 0.333f, 0}});
+  }
+  HlocFeaturesFile features(dir.File("features.h5"), HlocFeaturesFile::Mode::kRead);
+  EXPECT_TRUE(features.Contains("db/a.jpg"));
+  EXPECT_FALSE(features.Contains("db/zzz.jpg"));
+  const auto a = features.Read("db/a.jpg");
+  ASSERT_EQ(a.keypoints.size(), 3u);
+  EXPECT_EQ(a.keypoints[2].x, 5);
+  EXPECT_EQ(a.scores[1], 0.2f);
+  EXPECT_TRUE(features.Read("b.jpg").scores.empty());
+
+  HlocMatchesFile matches(dir.File("matches.h5"), HlocMatchesFile::Mode::kRead);
+  std::vector<float> scores;
+  const auto forward = matches.ReadPairs("db/a.jpg", "b.jpg", &scores);
+  ASSERT_TRUE(forward);
+  ASSERT_EQ(forward->size(), 1u);
+  EXPECT_EQ((*forward)[0], std::make_pair(1u, 0u));
+  EXPECT_NEAR(scores[0], 0.333f, 1e-3);  // float16 on disk.
+  EXPECT_NE(scores[0], 0.333f);
+  const auto reversed = matches.ReadPairs("b.jpg", "db/a.jpg", nullptr);
+  ASSERT_TRUE(reversed);
+  EXPECT_EQ((*reversed)[0], std::make_pair(0u, 1u));
+  EXPECT_FALSE(matches.ReadPairs("b.jpg", "c.jpg", nullptr));
+
+  HlocMatchSource source(dir.File("features.h5"), dir.File("matches.h5"));
+  const auto raw = source.Load({"db/a.jpg", "b.jpg"});
+  ASSERT_EQ(raw.size(), 1u);
+  EXPECT_EQ(raw[0].x0, 3.5f);  // hloc (3, 4) -> COLMAP (3.5, 4.5).
+  EXPECT_EQ(raw[0].y1, 8.5f);
+  EXPECT_THROW(source.Load({"b.jpg", "c.jpg"}), PairSourceError);
+}
+
+TEST(HlocFiles, RewritingAnImageReplacesItsDatasets) {
+  TempDir dir;
+  HlocFeaturesFile features(dir.File("f.h5"), HlocFeaturesFile::Mode::kWrite);
+  features.Write("a", {{{1, 2}}, {1}});
+  features.Write("a", {{{3, 4}, {5, 6}}, {1, 2}});
+  EXPECT_EQ(features.Read("a").keypoints.size(), 2u);
+}
+
+TEST(HlocFiles, BadFilesAreClearErrors) {
+  TempDir dir;
+  EXPECT_THROW(HlocFeaturesFile(dir.File("missing.h5"), HlocFeaturesFile::Mode::kRead), std::runtime_error);
+  std::ofstream(dir.File("junk.h5")) << "not hdf5";
+  EXPECT_THROW(HlocFeaturesFile(dir.File("junk.h5"), HlocFeaturesFile::Mode::kRead), std::runtime_error);
+  {
+    HlocFeaturesFile f(dir.File("bad_scores.h5"), HlocFeaturesFile::Mode::kWrite);
+    EXPECT_THROW(f.Write("a", {{{1, 2}}, {1, 2}}), std::invalid_argument);
+  }
+}
+
+}  // namespace
+}  // namespace cgmatch

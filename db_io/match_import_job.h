@@ -1,0 +1,90 @@
+// The streaming, resumable job that turns per-pair raw matches into quantized keypoints
+// and matches in a COLMAP database.
+//
+// Every pair's raw matches are first staged in the database (one transaction per pair).
+// When the last pair of an image has been staged, that image's keypoints are computed
+// from all its staged matches and written (one transaction); when both images of a pair
+// are final, the pair's matches are assigned to the keypoints, written, and its staged
+// rows deleted (one transaction). The database is therefore valid after a kill at any
+// point, memory stays bounded by the images still open, and `resume` continues from the
+// staged state to the same final database as an uninterrupted run.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "db_io/colmap_database.h"
+#include "db_io/match_source.h"
+#include "db_io/pairs.h"
+#include "db_io/quantizer.h"
+
+namespace cgmatch {
+
+struct MatchImportOptions {
+  QuantizerOptions quantizer;
+  bool resume = false;             // Continue an interrupted job (same pairs and options).
+  bool overwrite = false;          // Recompute images that already have keypoints.
+  bool skip_failed_pairs = false;  // Report a pair whose matches cannot be loaded and go on.
+  // Images whose existing keypoints are kept; their matches snap to them within
+  // max_error (the database side of localization).
+  std::set<std::string> fixed_images;
+  // Images whose keypoints are the exact match positions (localization queries).
+  std::set<std::string> raw_images;
+  void Check() const;
+};
+
+struct MatchImportStats {
+  size_t num_pairs = 0;
+  size_t num_pairs_resumed = 0;  // Already done by an earlier, interrupted run.
+  size_t num_pairs_failed = 0;
+  size_t num_images_written = 0;
+  size_t num_matches_written = 0;
+};
+
+class MatchImportJob {
+ public:
+  using ProgressFn = std::function<void(size_t done, size_t total)>;
+  using WarningFn = std::function<void(const std::string&)>;
+
+  // All images named in `pairs` must already be in the database.
+  MatchImportJob(ColmapDatabase* database, std::vector<ImagePair> pairs, MatchImportOptions options);
+  MatchImportStats Run(MatchSource& source, const ProgressFn& progress = {}, const WarningFn& warn = {});
+
+ private:
+  enum PairState { kPending = 0, kStaged = 1, kWritten = 2, kFailed = 3 };
+  enum class ImageMode { kQuantized, kFixed, kRaw };
+
+  void CreateJobTables();
+  std::string Fingerprint() const;
+  void StartOrResume();
+  void LoadState();
+  void StagePair(size_t index, const std::vector<RawMatch>& matches);
+  void MarkFailed(size_t index);
+  void ImageProcessed(image_t image_id);
+  void FinalizeImage(image_t image_id);
+  void FinalizeReadyPairs(image_t image_id);
+  void FinalizePair(size_t index);
+  void ValidateMatches(size_t index, const std::vector<RawMatch>& matches) const;
+  bool IsFinal(image_t image_id) const;
+
+  ColmapDatabase* db_;
+  std::vector<ImagePair> pairs_;
+  MatchImportOptions options_;
+  std::vector<std::pair<image_t, image_t>> pair_ids_;
+  std::vector<PairState> state_;
+  std::map<image_t, size_t> remaining_;  // Pairs of an image not yet staged or failed.
+  std::map<image_t, ImageMode> mode_;
+  std::map<image_t, std::pair<uint64_t, uint64_t>> image_size_;
+  std::set<image_t> final_;
+  MatchImportStats stats_;
+};
+
+// Scores cgmatch recorded next to the COLMAP tables (for hloc export); empty when the
+// keypoints or matches came from elsewhere.
+std::vector<float> ReadKeypointScores(const ColmapDatabase& database, image_t image_id);
+std::vector<float> ReadMatchScores(const ColmapDatabase& database, image_t image_id1, image_t image_id2);
+
+}  // namespace cgmatch

@@ -1,0 +1,225 @@
+#include "db_io/match_import_job.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <random>
+
+#include "db_io/testing.h"
+
+namespace cgmatch {
+namespace {
+
+using testing::CanonicalDump;
+using testing::TempDir;
+
+// Tracks: point k is seen at a fixed position in every image, so every pair's matches
+// come from the same tracks and must chain through shared keypoints.
+class TrackSource : public MatchSource {
+ public:
+  TrackSource(const std::vector<std::string>& names, int num_tracks, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(1, 199);
+    for (int k = 0; k < num_tracks; ++k) {
+      for (const auto& n : names) positions_[n].push_back({u(rng), u(rng)});
+    }
+  }
+  std::vector<RawMatch> Load(const ImagePair& pair) override {
+    ++loads;
+    if (fail_on == loads) throw std::runtime_error("simulated crash");
+    if (broken.count(pair.name0 + pair.name1)) throw PairSourceError("broken pair " + pair.name0);
+    std::vector<RawMatch> m;
+    const auto& p0 = positions_.at(pair.name0);
+    const auto& p1 = positions_.at(pair.name1);
+    for (size_t k = 0; k < p0.size(); ++k) m.push_back({p0[k].x, p0[k].y, p1[k].x, p1[k].y, 0.5f});
+    return m;
+  }
+  std::map<std::string, std::vector<Keypoint>> positions_;
+  int loads = 0;
+  int fail_on = -1;
+  std::set<std::string> broken;
+};
+
+const std::vector<std::string> kNames = {"a.png", "b.png", "c.png", "d.png"};
+
+void AddImages(ColmapDatabase& db) {
+  const camera_t cam = db.AddCamera(CameraFromImageSize("SIMPLE_RADIAL", 200, 200, std::nullopt));
+  for (const auto& n : kNames) db.AddImage(n, cam);
+}
+
+std::string RunJob(const std::string& path, const std::vector<ImagePair>& pairs, MatchImportOptions options = {},
+                   unsigned seed = 7) {
+  ColmapDatabase db(path, ColmapDatabase::Mode::kCreateIfMissing);
+  if (db.ReadImages().empty()) AddImages(db);
+  TrackSource source(kNames, 40, seed);
+  MatchImportJob(&db, pairs, options).Run(source);
+  return CanonicalDump(db);
+}
+
+TEST(MatchImportJob, TracksMergeAcrossPairs) {
+  TempDir dir;
+  ColmapDatabase db(dir.File("db.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  AddImages(db);
+  TrackSource source(kNames, 40, 7);
+  const auto stats = MatchImportJob(&db, {{"a.png", "b.png"}, {"b.png", "c.png"}}, {}).Run(source);
+  EXPECT_EQ(stats.num_pairs, 2u);
+  EXPECT_EQ(stats.num_images_written, 3u);
+  const image_t a = db.FindImage("a.png")->image_id, b = db.FindImage("b.png")->image_id,
+                c = db.FindImage("c.png")->image_id;
+  const auto ab = db.ReadMatches(a, b), bc = db.ReadMatches(b, c);
+  EXPECT_GT(ab.size(), 30u);  // A few tracks collide in a cell and lose to the one-to-one rule.
+  // Follow every track a -> b -> c: the b keypoint of a-b must be the one c is matched to.
+  std::map<uint32_t, uint32_t> b_to_c;
+  for (const auto& m : bc) b_to_c[m.idx1] = m.idx2;
+  size_t chained = 0;
+  for (const auto& m : ab) chained += b_to_c.count(m.idx2);
+  EXPECT_GE(chained, ab.size() - 3);
+  // Keypoints are within max_error of the true positions of their tracks.
+  const auto kb = db.ReadKeypoints(b);
+  for (const auto& m : ab) {
+    double best = 1e9;
+    for (const auto& p : source.positions_["b.png"]) best = std::min<double>(best, std::hypot(p.x - kb[m.idx2].x, p.y - kb[m.idx2].y));
+    EXPECT_LE(best, 4.0);
+  }
+  EXPECT_FALSE(db.ExistsMatches(a, c));
+  EXPECT_FALSE(db.ExistsKeypoints(db.FindImage("d.png")->image_id));
+  EXPECT_EQ(ReadKeypointScores(db, b).size(), kb.size());
+  EXPECT_EQ(ReadMatchScores(db, a, b).size(), ab.size());
+  EXPECT_EQ(db.CountRows("cgmatch_staged_matches"), 0u);
+}
+
+TEST(MatchImportJob, ResultDoesNotDependOnPairOrder) {
+  TempDir dir;
+  const std::vector<ImagePair> forward = {{"a.png", "b.png"}, {"b.png", "c.png"}, {"a.png", "c.png"}, {"c.png", "d.png"}};
+  const std::vector<ImagePair> shuffled = {{"d.png", "c.png"}, {"c.png", "a.png"}, {"b.png", "a.png"}, {"c.png", "b.png"}};
+  EXPECT_EQ(RunJob(dir.File("1.db"), forward), RunJob(dir.File("2.db"), shuffled));
+}
+
+TEST(MatchImportJob, ResumeAfterACrashGivesTheUninterruptedResult) {
+  TempDir dir;
+  const auto pairs = ExhaustivePairs(kNames);
+  const std::string expected = RunJob(dir.File("full.db"), pairs);
+  for (int crash_at : {1, 3, 6}) {
+    const std::string path = dir.File("crash" + std::to_string(crash_at) + ".db");
+    {
+      ColmapDatabase db(path, ColmapDatabase::Mode::kCreateIfMissing);
+      AddImages(db);
+      TrackSource source(kNames, 40, 7);
+      source.fail_on = crash_at;
+      EXPECT_THROW(MatchImportJob(&db, pairs, {}).Run(source), std::runtime_error);
+      EXPECT_EQ(db.connection().IntegrityCheck(), "ok");
+    }
+    {
+      // Without --resume the unfinished job is refused.
+      ColmapDatabase db(path, ColmapDatabase::Mode::kOpenExisting);
+      TrackSource source(kNames, 40, 7);
+      EXPECT_THROW(MatchImportJob(&db, pairs, {}).Run(source), std::runtime_error);
+    }
+    MatchImportOptions resume;
+    resume.resume = true;
+    ColmapDatabase db(path, ColmapDatabase::Mode::kOpenExisting);
+    TrackSource source(kNames, 40, 7);
+    const auto stats = MatchImportJob(&db, pairs, resume).Run(source);
+    EXPECT_EQ(stats.num_pairs_resumed, static_cast<size_t>(crash_at - 1));
+    EXPECT_EQ(source.loads, static_cast<int>(pairs.size()) - (crash_at - 1));
+    EXPECT_EQ(CanonicalDump(db), expected) << "crash at pair " << crash_at;
+  }
+}
+
+TEST(MatchImportJob, ResumeRefusesOtherPairsOrOptions) {
+  TempDir dir;
+  const auto pairs = ExhaustivePairs(kNames);
+  RunJob(dir.File("db.db"), pairs);
+  MatchImportOptions resume;
+  resume.resume = true;
+  resume.quantizer.cell_size = 16;
+  ColmapDatabase db(dir.File("db.db"), ColmapDatabase::Mode::kOpenExisting);
+  TrackSource source(kNames, 40, 7);
+  EXPECT_THROW(MatchImportJob(&db, pairs, resume).Run(source), std::runtime_error);
+}
+
+TEST(MatchImportJob, RefusesImagesWithKeypointsUnlessOverwrite) {
+  TempDir dir;
+  ColmapDatabase db(dir.File("db.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  AddImages(db);
+  const image_t a = db.FindImage("a.png")->image_id;
+  db.WriteKeypoints(a, {{1, 1}, {2, 2}});  // From "another extractor".
+  TrackSource source(kNames, 40, 7);
+  try {
+    MatchImportJob(&db, {{"a.png", "b.png"}}, {}).Run(source);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("image 'a.png' already has keypoints"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(db.NumKeypoints(a), 2u);  // Nothing was touched.
+  MatchImportOptions overwrite;
+  overwrite.overwrite = true;
+  MatchImportJob(&db, {{"a.png", "b.png"}}, overwrite).Run(source);
+  EXPECT_GT(db.NumKeypoints(a), 30u);
+}
+
+TEST(MatchImportJob, FailedPairsStopOrAreSkippedByOption) {
+  TempDir dir;
+  ColmapDatabase db(dir.File("db.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  AddImages(db);
+  TrackSource source(kNames, 40, 7);
+  source.broken.insert("b.pngc.png");
+  const std::vector<ImagePair> pairs = {{"a.png", "b.png"}, {"b.png", "c.png"}, {"c.png", "d.png"}};
+  EXPECT_THROW(MatchImportJob(&db, pairs, {}).Run(source), PairSourceError);
+  MatchImportOptions skip;
+  skip.skip_failed_pairs = true;
+  skip.overwrite = true;
+  std::vector<std::string> warnings;
+  const auto stats = MatchImportJob(&db, pairs, skip).Run(source, {}, [&](const std::string& w) { warnings.push_back(w); });
+  EXPECT_EQ(stats.num_pairs_failed, 1u);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("broken pair b.png"), std::string::npos);
+  EXPECT_EQ(db.ReadMatchedPairs().size(), 2u);
+}
+
+class OutsideSource : public MatchSource {
+ public:
+  std::vector<RawMatch> Load(const ImagePair&) override { return {{10, 10, 250, 10, 1}}; }
+};
+
+TEST(MatchImportJob, RejectsMatchesOutsideTheImage) {
+  TempDir dir;
+  ColmapDatabase db(dir.File("db.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  AddImages(db);
+  OutsideSource source;
+  try {
+    MatchImportJob(&db, {{"a.png", "b.png"}}, {}).Run(source);
+    FAIL();
+  } catch (const PairSourceError& e) {
+    EXPECT_NE(std::string(e.what()).find("pair 'a.png b.png', match 0"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MatchImportJob, LocalizationModeKeepsQueriesExactAndSnapsToFixedKeypoints) {
+  TempDir dir;
+  ColmapDatabase db(dir.File("db.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  AddImages(db);
+  TrackSource source(kNames, 40, 7);
+  MatchImportJob(&db, {{"a.png", "b.png"}}, {}).Run(source);
+  const image_t a = db.FindImage("a.png")->image_id, c = db.FindImage("c.png")->image_id;
+  const auto map_keypoints = db.ReadKeypoints(a);
+  MatchImportOptions loc;
+  loc.fixed_images = {"a.png"};
+  loc.raw_images = {"c.png"};
+  MatchImportJob(&db, {{"c.png", "a.png"}}, loc).Run(source);
+  const auto after = db.ReadKeypoints(a);
+  ASSERT_EQ(after.size(), map_keypoints.size());  // The map is untouched.
+  for (size_t i = 0; i < after.size(); ++i) EXPECT_EQ(after[i].x, map_keypoints[i].x);
+  const auto query = db.ReadKeypoints(c);
+  EXPECT_EQ(query.size(), 40u);  // One exact keypoint per match.
+  const auto matches = db.ReadMatches(c, a);
+  EXPECT_GT(matches.size(), 30u);
+  for (const auto& m : matches) {
+    bool exact = false;
+    for (const auto& p : source.positions_["c.png"]) exact |= (p.x == query[m.idx1].x && p.y == query[m.idx1].y);
+    EXPECT_TRUE(exact);
+  }
+}
+
+}  // namespace
+}  // namespace cgmatch

@@ -1,0 +1,130 @@
+#include "db_io/pairs.h"
+
+#include <algorithm>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <unordered_map>
+#include <unordered_set>
+
+namespace cgmatch {
+namespace {
+
+std::string UnorderedKey(const std::string& a, const std::string& b) {
+  return a < b ? a + '\n' + b : b + '\n' + a;
+}
+
+}  // namespace
+
+std::vector<ImagePair> DeduplicatePairs(const std::vector<ImagePair>& pairs) {
+  std::unordered_set<std::string> seen;
+  std::vector<ImagePair> unique;
+  for (const auto& p : pairs) {
+    if (seen.insert(UnorderedKey(p.name0, p.name1)).second) unique.push_back(p);
+  }
+  return unique;
+}
+
+std::vector<ImagePair> ParsePairsText(const std::string& text, const std::string& source_name,
+                                      const std::set<std::string>& known_names) {
+  std::vector<ImagePair> pairs;
+  std::istringstream in(text);
+  std::string line;
+  int line_number = 0;
+  auto fail = [&](const std::string& why) {
+    throw PairsParseError(source_name + ":" + std::to_string(line_number) + ": " + why);
+  };
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.find('\0') != std::string::npos) fail("binary data, not a pairs list");
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream fields(line);
+    std::vector<std::string> tokens;
+    for (std::string t; fields >> t;) tokens.push_back(t);
+    if (tokens.empty()) continue;
+    if (tokens.size() != 2) {
+      fail("expected two image names, found " + std::to_string(tokens.size()) + " fields");
+    }
+    if (tokens[0] == tokens[1]) fail("self-pair '" + tokens[0] + "'");
+    if (!known_names.empty()) {
+      for (const auto& name : tokens) {
+        if (!known_names.count(name)) fail("unknown image '" + name + "'");
+      }
+    }
+    pairs.push_back({tokens[0], tokens[1]});
+  }
+  if (in.bad()) throw PairsParseError(source_name + ": read error");
+  return DeduplicatePairs(pairs);
+}
+
+std::vector<ImagePair> ReadPairsFile(const std::string& path, const std::set<std::string>& known_names) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw PairsParseError(path + ": cannot open pairs file");
+  std::ostringstream text;
+  text << file.rdbuf();
+  return ParsePairsText(text.str(), path, known_names);
+}
+
+void WritePairsFile(const std::string& path, const std::vector<ImagePair>& pairs) {
+  std::ofstream file(path);
+  if (!file) throw std::runtime_error(path + ": cannot write pairs file");
+  for (const auto& p : pairs) file << p.name0 << ' ' << p.name1 << '\n';
+  if (!file.flush()) throw std::runtime_error(path + ": write error");
+}
+
+std::vector<ImagePair> ExhaustivePairs(const std::vector<std::string>& names) {
+  std::vector<ImagePair> pairs;
+  for (size_t i = 0; i < names.size(); ++i) {
+    for (size_t j = i + 1; j < names.size(); ++j) pairs.push_back({names[i], names[j]});
+  }
+  return DeduplicatePairs(pairs);
+}
+
+std::vector<ImagePair> SequentialPairs(const std::vector<std::string>& names, int window) {
+  if (window < 1) throw std::invalid_argument("sequential window must be >= 1");
+  std::vector<std::string> sorted = names;
+  std::sort(sorted.begin(), sorted.end());
+  std::vector<ImagePair> pairs;
+  for (size_t i = 0; i < sorted.size(); ++i) {
+    for (size_t j = i + 1; j < sorted.size() && j <= i + static_cast<size_t>(window); ++j) {
+      pairs.push_back({sorted[i], sorted[j]});
+    }
+  }
+  return DeduplicatePairs(pairs);
+}
+
+std::vector<ImagePair> CovisibilityPairs(const std::vector<ImageObservations>& images, int num_matched) {
+  if (num_matched < 1) throw std::invalid_argument("covisibility num_matched must be >= 1");
+  std::unordered_map<uint64_t, std::vector<size_t>> observers;
+  for (size_t i = 0; i < images.size(); ++i) {
+    std::vector<uint64_t> ids = images[i].point3D_ids;
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    for (uint64_t id : ids) observers[id].push_back(i);
+  }
+  std::vector<ImagePair> pairs;
+  for (size_t i = 0; i < images.size(); ++i) {
+    std::map<size_t, int> shared;
+    std::vector<uint64_t> ids = images[i].point3D_ids;
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    for (uint64_t id : ids) {
+      for (size_t j : observers[id]) {
+        if (j != i) ++shared[j];
+      }
+    }
+    std::vector<std::pair<int, size_t>> ranked;
+    for (const auto& [j, count] : shared) ranked.push_back({count, j});
+    std::sort(ranked.begin(), ranked.end(), [&](const auto& a, const auto& b) {
+      if (a.first != b.first) return a.first > b.first;
+      return images[a.second].name < images[b.second].name;
+    });
+    for (size_t k = 0; k < ranked.size() && k < static_cast<size_t>(num_matched); ++k) {
+      pairs.push_back({images[i].name, images[ranked[k].second].name});
+    }
+  }
+  return DeduplicatePairs(pairs);
+}
+
+}  // namespace cgmatch

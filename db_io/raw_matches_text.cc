@@ -1,0 +1,98 @@
+#include "db_io/raw_matches_text.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace cgmatch {
+
+std::vector<PairMatches> ReadRawMatchesText(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw std::runtime_error(path + ": cannot open raw matches file");
+  std::vector<PairMatches> blocks;
+  std::set<std::pair<std::string, std::string>> seen;
+  std::string line;
+  int line_number = 0;
+  auto fail = [&](const std::string& why) {
+    throw std::runtime_error(path + ":" + std::to_string(line_number) + ": " + why);
+  };
+  while (std::getline(file, line)) {
+    ++line_number;
+    if (line.find('\0') != std::string::npos) fail("binary data, not a raw matches file");
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream fields(line);
+    std::vector<std::string> tokens;
+    for (std::string t; fields >> t;) tokens.push_back(t);
+    if (tokens.empty()) continue;
+    if (tokens.size() == 2) {
+      if (tokens[0] == tokens[1]) fail("self-pair '" + tokens[0] + "'");
+      const auto key = tokens[0] < tokens[1] ? std::make_pair(tokens[0], tokens[1])
+                                             : std::make_pair(tokens[1], tokens[0]);
+      if (!seen.insert(key).second) fail("pair '" + tokens[0] + " " + tokens[1] + "' appears twice");
+      blocks.push_back({{tokens[0], tokens[1]}, {}});
+      continue;
+    }
+    if (tokens.size() != 5) {
+      fail("expected 'name0 name1' or 'x0 y0 x1 y1 score', found " + std::to_string(tokens.size()) +
+           " fields");
+    }
+    if (blocks.empty()) fail("match line before the first 'name0 name1' line");
+    float v[5];
+    for (int i = 0; i < 5; ++i) {
+      char* end = nullptr;
+      v[i] = std::strtof(tokens[i].c_str(), &end);
+      if (end == tokens[i].c_str() || *end != '\0' || !std::isfinite(v[i])) {
+        fail("'" + tokens[i] + "' is not a finite number");
+      }
+    }
+    if (v[4] < 0) fail("negative score " + tokens[4]);
+    blocks.back().matches.push_back({v[0], v[1], v[2], v[3], v[4]});
+  }
+  if (file.bad()) throw std::runtime_error(path + ": read error");
+  return blocks;
+}
+
+void WriteRawMatchesText(const std::string& path, const std::vector<PairMatches>& pairs) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error(path + ": cannot write raw matches file");
+  std::fprintf(f, "# cgmatch raw matches: x0 y0 x1 y1 score, COLMAP pixels (first pixel centre 0.5,0.5)\n");
+  for (const auto& block : pairs) {
+    std::fprintf(f, "%s %s\n", block.pair.name0.c_str(), block.pair.name1.c_str());
+    for (const auto& m : block.matches) {
+      std::fprintf(f, "%.9g %.9g %.9g %.9g %.9g\n", m.x0, m.y0, m.x1, m.y1, m.score);
+    }
+  }
+  const bool ok = std::fflush(f) == 0;
+  if (std::fclose(f) != 0 || !ok) throw std::runtime_error(path + ": write error");
+}
+
+TextMatchSource::TextMatchSource(const std::string& path) : path_(path), blocks_(ReadRawMatchesText(path)) {
+  for (size_t i = 0; i < blocks_.size(); ++i) {
+    index_[{blocks_[i].pair.name0, blocks_[i].pair.name1}] = i;
+  }
+}
+
+std::vector<RawMatch> TextMatchSource::Load(const ImagePair& pair) {
+  auto it = index_.find({pair.name0, pair.name1});
+  if (it != index_.end()) return blocks_[it->second].matches;
+  it = index_.find({pair.name1, pair.name0});
+  if (it == index_.end()) {
+    throw PairSourceError(path_ + ": no block for pair '" + pair.name0 + " " + pair.name1 + "'");
+  }
+  std::vector<RawMatch> swapped = blocks_[it->second].matches;
+  for (auto& m : swapped) {
+    std::swap(m.x0, m.x1);
+    std::swap(m.y0, m.y1);
+  }
+  return swapped;
+}
+
+std::vector<ImagePair> TextMatchSource::Pairs() const {
+  std::vector<ImagePair> pairs;
+  for (const auto& b : blocks_) pairs.push_back(b.pair);
+  return pairs;
+}
+
+}  // namespace cgmatch

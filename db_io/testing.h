@@ -1,0 +1,62 @@
+// Helpers shared by the db_io tests (header-only, test targets only).
+#pragma once
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include "db_io/colmap_database.h"
+
+namespace cgmatch::testing {
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string tmpl = (std::filesystem::temp_directory_path() / "cgmatch_test_XXXXXX").string();
+    path_ = mkdtemp(tmpl.data());
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::string File(const std::string& name) const { return (path_ / name).string(); }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Everything a COLMAP reader sees, keyed by image names so that two databases built in
+// different orders compare equal when their contents are the same.
+inline std::string CanonicalDump(const ColmapDatabase& db) {
+  std::ostringstream s;
+  s.precision(9);
+  std::map<image_t, std::string> names;
+  for (const auto& image : db.ReadImages()) names[image.image_id] = image.name;
+  std::map<std::string, image_t> ids;
+  for (const auto& [id, name] : names) ids[name] = id;
+  for (const auto& [name, id] : ids) {
+    s << "image " << name << "\n";
+    for (const auto& k : db.ReadKeypoints(id)) s << "  kp " << k.x << " " << k.y << "\n";
+  }
+  std::map<std::pair<std::string, std::string>, std::pair<image_t, image_t>> pairs;
+  for (const auto& [a, b] : db.ReadMatchedPairs()) {
+    if (names[a] < names[b]) {
+      pairs[{names[a], names[b]}] = {a, b};
+    } else {
+      pairs[{names[b], names[a]}] = {b, a};
+    }
+  }
+  for (const auto& [key, ids2] : pairs) {
+    s << "pair " << key.first << " " << key.second << "\n";
+    const auto kp0 = db.ReadKeypoints(ids2.first);
+    const auto kp1 = db.ReadKeypoints(ids2.second);
+    for (const auto& m : db.ReadMatches(ids2.first, ids2.second)) {
+      s << "  " << kp0.at(m.idx1).x << "," << kp0.at(m.idx1).y << " " << kp1.at(m.idx2).x << ","
+        << kp1.at(m.idx2).y << "\n";
+    }
+  }
+  return s.str();
+}
+
+}  // namespace cgmatch::testing

@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# Installs everything cgmatch needs on Debian bookworm, as root. Idempotent:
+#  1. Debian packages (libraries, the `colmap` binary, COLMAP's build dependencies);
+#  2. the COLMAP 3.8 *library*, built from Debian's own source package with GUI/CUDA/OpenGL
+#     off, installed to $CGMATCH_COLMAP_PREFIX and skipped when that prefix is complete;
+#  3. OpenBLAS as the system BLAS (the `colmap` package pulls in ATLAS, which is far slower).
+set -euo pipefail
+
+PREFIX=${CGMATCH_COLMAP_PREFIX:-/opt/cgmatch/colmap-3.8}
+WORK=${CGMATCH_DEPS_WORK:-/var/tmp/cgmatch-deps}
+export DEBIAN_FRONTEND=noninteractive
+
+phase() { echo "[install_deps $(date +%T)] $*"; }
+
+APT_PACKAGES=(
+  build-essential cmake pkg-config ccache git python3 python3-numpy python3-torch
+  libopencv-dev libtorch-dev libceres-dev libeigen3-dev libsqlite3-dev sqlite3
+  libgtest-dev libgmock-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libhdf5-dev
+  libopenblas0-pthread libopenblas-pthread-dev
+  colmap
+  # COLMAP 3.8 build dependencies (shared/docs/colmap_notes.md §2)
+  libgoogle-glog-dev libflann-dev liblz4-dev libfreeimage-dev libglew-dev libmetis-dev
+  libboost-program-options-dev libboost-filesystem-dev libboost-graph-dev
+  libboost-system-dev libboost-test-dev dpkg-dev
+)
+
+missing=()
+for p in "${APT_PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  phase "apt-get install ${#missing[@]} packages: ${missing[*]}"
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+else
+  phase "all Debian packages present"
+fi
+
+# Make OpenBLAS the BLAS/LAPACK that libtorch, OpenCV and COLMAP resolve at run time.
+arch=$(dpkg-architecture -qDEB_HOST_MULTIARCH 2>/dev/null || echo x86_64-linux-gnu)
+for alt in libblas.so.3 liblapack.so.3; do
+  target=/usr/lib/$arch/openblas-pthread/$alt
+  if [ -e "$target" ]; then
+    update-alternatives --set "$alt-$arch" "$target" >/dev/null
+  fi
+done
+phase "BLAS: $(readlink -f /usr/lib/$arch/libblas.so.3)"
+
+if [ -f "$PREFIX/share/colmap/COLMAPConfig.cmake" ] && [ -f "$PREFIX/lib/colmap/libcolmap.a" ]; then
+  phase "COLMAP library already installed in $PREFIX (skipping build)"
+  exit 0
+fi
+
+phase "fetching Debian's colmap source package"
+mkdir -p "$WORK/apt/lists/partial" "$WORK/src"
+# A private apt configuration with a deb-src entry derived from the system's own sources;
+# the system's apt state is left untouched.
+sed 's/^Types: deb$/Types: deb-src/' /etc/apt/sources.list.d/debian.sources > "$WORK/apt/src.sources"
+APT_OPTS=(-o "Dir::Etc::SourceList=/dev/null" -o "Dir::Etc::SourceParts=$WORK/apt-parts"
+          -o "Dir::State::Lists=$WORK/apt/lists" -o "Dir::Cache=$WORK/apt/cache")
+mkdir -p "$WORK/apt-parts" "$WORK/apt/cache"
+cp "$WORK/apt/src.sources" "$WORK/apt-parts/src.sources"
+apt-get "${APT_OPTS[@]}" update -qq
+src_dir=$(ls -d "$WORK"/src/colmap-3.8* 2>/dev/null | head -n1 || true)
+if [ -z "$src_dir" ]; then
+  (cd "$WORK/src" && apt-get "${APT_OPTS[@]}" source -qq colmap)
+  src_dir=$(ls -d "$WORK"/src/colmap-3.8* | head -n1)
+fi
+phase "source in $src_dir"
+
+# Library-only install: make the exe's install rule optional and allow excluding the exe.
+helper="$src_dir/cmake/CMakeHelper.cmake"
+grep -q 'DESTINATION bin/ OPTIONAL' "$helper" || \
+  sed -i 's|install(TARGETS ${TARGET_NAME} DESTINATION bin/)|install(TARGETS ${TARGET_NAME} DESTINATION bin/ OPTIONAL)|' "$helper"
+exe_cmake="$src_dir/src/exe/CMakeLists.txt"
+grep -q 'EXE_ENABLED' "$exe_cmake" || cat >> "$exe_cmake" <<'CM'
+option(EXE_ENABLED "Build the colmap executable" ON)
+if(NOT EXE_ENABLED)
+  set_target_properties(colmap_exe PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()
+CM
+
+phase "configuring COLMAP (GUI/CUDA/OpenGL/CGAL off)"
+cmake -S "$src_dir" -B "$WORK/build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$PREFIX" \
+  -DGUI_ENABLED=OFF -DCUDA_ENABLED=OFF -DOPENGL_ENABLED=OFF -DCGAL_ENABLED=OFF \
+  -DTESTS_ENABLED=OFF -DEXE_ENABLED=OFF >/dev/null
+phase "building COLMAP library (about 10-20 min on 2 cores)"
+cmake --build "$WORK/build" -j"$(nproc)" -- -s >/dev/null
+cmake --install "$WORK/build" >/dev/null
+phase "COLMAP library installed in $PREFIX"
