@@ -92,7 +92,7 @@ TEST(MatchImportJob, ResultDoesNotDependOnPairOrder) {
   TempDir dir;
   const std::vector<ImagePair> forward = {{"a.png", "b.png"}, {"b.png", "c.png"}, {"a.png", "c.png"}, {"c.png", "d.png"}};
   const std::vector<ImagePair> shuffled = {{"d.png", "c.png"}, {"c.png", "a.png"}, {"b.png", "a.png"}, {"c.png", "b.png"}};
-  EXPECT_EQ(RunJob(dir.File("1.db"), forward), RunJob(dir.File("2.db"), shuffled));
+  EXPECT_SAME_DUMP(RunJob(dir.File("1.db"), forward), RunJob(dir.File("2.db"), shuffled));
 }
 
 TEST(MatchImportJob, ResumeAfterACrashGivesTheUninterruptedResult) {
@@ -122,7 +122,7 @@ TEST(MatchImportJob, ResumeAfterACrashGivesTheUninterruptedResult) {
     const auto stats = MatchImportJob(&db, pairs, resume).Run(source);
     EXPECT_EQ(stats.num_pairs_resumed, static_cast<size_t>(crash_at - 1));
     EXPECT_EQ(source.loads, static_cast<int>(pairs.size()) - (crash_at - 1));
-    EXPECT_EQ(CanonicalDump(db), expected) << "crash at pair " << crash_at;
+    EXPECT_SAME_DUMP(CanonicalDump(db), expected);
   }
 }
 

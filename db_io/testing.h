@@ -28,7 +28,7 @@ class TempDir {
 
 // Everything a COLMAP reader sees, keyed by image names so that two databases built in
 // different orders compare equal when their contents are the same.
-inline std::string CanonicalDump(const ColmapDatabase& db) {
+inline std::string CanonicalDump(const ColmapDatabase& db, bool with_keypoints = true) {
   std::ostringstream s;
   s.precision(9);
   std::map<image_t, std::string> names;
@@ -36,6 +36,7 @@ inline std::string CanonicalDump(const ColmapDatabase& db) {
   std::map<std::string, image_t> ids;
   for (const auto& [id, name] : names) ids[name] = id;
   for (const auto& [name, id] : ids) {
+    if (!with_keypoints) continue;
     s << "image " << name << "\n";
     for (const auto& k : db.ReadKeypoints(id)) s << "  kp " << k.x << " " << k.y << "\n";
   }
@@ -58,5 +59,24 @@ inline std::string CanonicalDump(const ColmapDatabase& db) {
   }
   return s.str();
 }
+
+// gtest's diff of two large strings is quadratic: report the first differing line instead.
+inline std::string FirstDifference(const std::string& a, const std::string& b) {
+  std::istringstream sa(a), sb(b);
+  std::string la, lb;
+  for (int line = 1;; ++line) {
+    const bool ga = static_cast<bool>(std::getline(sa, la)), gb = static_cast<bool>(std::getline(sb, lb));
+    if (!ga && !gb) return "";
+    if (!ga || !gb || la != lb) {
+      return "line " + std::to_string(line) + ": '" + (ga ? la : "<end>") + "' vs '" + (gb ? lb : "<end>") + "'";
+    }
+  }
+}
+
+#define EXPECT_SAME_DUMP(a, b)                                  \
+  do {                                                          \
+    const std::string diff_ = ::cgmatch::testing::FirstDifference((a), (b)); \
+    EXPECT_TRUE(diff_.empty()) << diff_;                        \
+  } while (0)
 
 }  // namespace cgmatch::testing

@@ -1,0 +1,26 @@
+# localization: everything that calls the COLMAP library (image reading through COLMAP's
+# Bitmap, reference models, and later verification, triangulation, mapping, localization).
+find_package(COLMAP 3.8 REQUIRED PATHS ${CGMATCH_COLMAP_PREFIX}/share/colmap NO_DEFAULT_PATH)
+find_package(OpenMP REQUIRED)
+
+# COLMAP's config exports variables only; wrap them in a target so that only the code
+# that links COLMAP sees its include paths.
+add_library(cgmatch_colmap INTERFACE)
+target_include_directories(cgmatch_colmap SYSTEM INTERFACE ${COLMAP_INCLUDE_DIRS})
+target_link_directories(cgmatch_colmap INTERFACE ${COLMAP_LINK_DIRS})
+target_link_libraries(cgmatch_colmap INTERFACE ${COLMAP_LIBRARIES} OpenMP::OpenMP_CXX)
+target_compile_definitions(cgmatch_colmap INTERFACE OPENMP_ENABLED)
+
+add_library(cgmatch_localization STATIC
+  image_files.cc
+  reference_model.cc
+  synthetic_scene.cc
+)
+target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap)
+
+add_executable(localization_tests
+  image_files_test.cc
+  reference_model_test.cc
+)
+target_link_libraries(localization_tests PRIVATE cgmatch_localization GTest::gtest_main)
+gtest_discover_tests(localization_tests PROPERTIES LABELS "unit")

@@ -1,0 +1,51 @@
+// Image files on disk -> images and cameras in a database, read through COLMAP's own
+// Bitmap so that sizes and EXIF focal lengths are exactly what COLMAP's feature
+// extractor would record.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "db_io/camera_models.h"
+#include "db_io/colmap_database.h"
+
+namespace cgmatch {
+
+struct ImageFileInfo {
+  std::string name;  // Relative to the image root, '/'-separated.
+  uint64_t width = 0;
+  uint64_t height = 0;
+  std::optional<double> exif_focal_px;
+};
+
+// Image names under `image_path` (recursive, COLMAP's usual extensions), sorted.
+std::vector<std::string> ListImages(const std::string& image_path);
+
+// Reads the header/pixels of one image; throws std::runtime_error naming the file when it
+// is missing or cannot be decoded.
+ImageFileInfo ReadImageFileInfo(const std::string& image_path, const std::string& name);
+
+enum class CameraMode { kPerImage, kPerFolder, kSingle };
+CameraMode CameraModeFromString(const std::string& mode);
+
+struct ImageImportOptions {
+  std::string camera_model = "SIMPLE_RADIAL";  // COLMAP's default model.
+  CameraMode camera_mode = CameraMode::kPerImage;
+  std::vector<double> camera_params;  // Given intrinsics (all images); empty: from size/EXIF.
+  bool skip_bad_images = false;       // Report unreadable images and go on instead of stopping.
+  void Check() const;
+};
+
+struct ImageImportResult {
+  size_t num_added = 0;
+  size_t num_existing = 0;
+  std::vector<std::string> skipped;  // "name: why" for each unreadable image.
+};
+
+// Adds the images (names relative to image_path) that the database does not have yet,
+// with cameras as COLMAP would create them; all in one transaction.
+ImageImportResult AddImagesToDatabase(ColmapDatabase* database, const std::string& image_path,
+                                      const std::vector<std::string>& names, const ImageImportOptions& options);
+
+}  // namespace cgmatch

@@ -1,0 +1,86 @@
+#include "localization/image_files.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "db_io/testing.h"
+#include "localization/synthetic_scene.h"
+
+namespace cgmatch {
+namespace {
+
+using testing::TempDir;
+
+struct Scene {
+  TempDir dir;
+  std::string images;
+  Scene() {
+    SyntheticSceneOptions options;
+    options.num_images = 3;
+    options.width = 64;
+    options.height = 48;
+    WriteSyntheticScene(dir.path().string(), options);
+    images = dir.File("images");
+    std::filesystem::create_directories(images + "/sub");
+    std::filesystem::copy_file(images + "/view_00.png", images + "/sub/copy.png");
+    std::ofstream(images + "/notes.txt") << "not an image";
+  }
+};
+
+TEST(ImageFiles, ListsImagesRecursivelyWithRelativeNames) {
+  Scene s;
+  EXPECT_EQ(ListImages(s.images), (std::vector<std::string>{"sub/copy.png", "view_00.png", "view_01.png", "view_02.png"}));
+  EXPECT_THROW(ListImages(s.dir.File("nope")), std::runtime_error);
+}
+
+TEST(ImageFiles, ReadsSizeAndReportsBadFiles) {
+  Scene s;
+  const auto info = ReadImageFileInfo(s.images, "view_01.png");
+  EXPECT_EQ(info.width, 64u);
+  EXPECT_EQ(info.height, 48u);
+  EXPECT_FALSE(info.exif_focal_px);
+  std::ofstream(s.images + "/corrupt.png") << "\x89PNG garbage";
+  EXPECT_THROW(ReadImageFileInfo(s.images, "corrupt.png"), std::runtime_error);
+  EXPECT_THROW(ReadImageFileInfo(s.images, "missing.png"), std::runtime_error);
+}
+
+TEST(ImageFiles, AddsImagesWithCamerasByMode) {
+  Scene s;
+  ColmapDatabase db(s.dir.File("db.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  ImageImportOptions options;
+  options.camera_mode = CameraMode::kPerFolder;
+  const auto result = AddImagesToDatabase(&db, s.images, ListImages(s.images), options);
+  EXPECT_EQ(result.num_added, 4u);
+  EXPECT_EQ(db.ReadCameras().size(), 2u);  // "" and "sub".
+  const auto camera = db.ReadCameras()[0];
+  EXPECT_EQ(camera.model_id, 2);
+  EXPECT_DOUBLE_EQ(camera.params[0], 1.2 * 64);
+  // Running again adds nothing.
+  EXPECT_EQ(AddImagesToDatabase(&db, s.images, ListImages(s.images), options).num_existing, 4u);
+}
+
+TEST(ImageFiles, CorruptImagesStopOrAreSkipped) {
+  Scene s;
+  std::ofstream(s.images + "/corrupt.png") << "garbage";
+  ColmapDatabase db(s.dir.File("db.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  ImageImportOptions options;
+  EXPECT_THROW(AddImagesToDatabase(&db, s.images, {"view_00.png", "corrupt.png"}, options), std::runtime_error);
+  EXPECT_EQ(db.ReadImages().size(), 0u);  // Nothing half-written.
+  options.skip_bad_images = true;
+  const auto result = AddImagesToDatabase(&db, s.images, {"view_00.png", "corrupt.png"}, options);
+  EXPECT_EQ(result.num_added, 1u);
+  ASSERT_EQ(result.skipped.size(), 1u);
+  EXPECT_NE(result.skipped[0].find("corrupt.png"), std::string::npos);
+}
+
+TEST(ImageFiles, GivenIntrinsicsAreChecked) {
+  ImageImportOptions options;
+  options.camera_model = "PINHOLE";
+  options.camera_params = {1, 2, 3};
+  EXPECT_THROW(options.Check(), std::invalid_argument);
+  EXPECT_THROW(CameraModeFromString("per_rig"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace cgmatch

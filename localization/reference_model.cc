@@ -1,0 +1,72 @@
+#include "localization/reference_model.h"
+
+#include <base/reconstruction.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <stdexcept>
+
+namespace cgmatch {
+namespace fs = std::filesystem;
+
+void CheckModelFolder(const std::string& model_path) {
+  if (!fs::is_directory(model_path)) throw std::runtime_error(model_path + ": model folder does not exist");
+  for (const char* part : {"cameras", "images", "points3D"}) {
+    const bool bin = fs::exists(fs::path(model_path) / (std::string(part) + ".bin"));
+    const bool txt = fs::exists(fs::path(model_path) / (std::string(part) + ".txt"));
+    if (!bin && !txt) throw std::runtime_error(model_path + ": no " + part + ".bin or " + part + ".txt");
+  }
+}
+
+ReferenceModel ReadReferenceModel(const std::string& model_path) {
+  CheckModelFolder(model_path);
+  colmap::Reconstruction reconstruction;
+  reconstruction.Read(model_path);
+  ReferenceModel model;
+  for (const auto& [camera_id, c] : reconstruction.Cameras()) {
+    Camera camera;
+    camera.camera_id = camera_id;
+    camera.model_id = c.ModelId();
+    camera.width = c.Width();
+    camera.height = c.Height();
+    camera.params = c.Params();
+    camera.has_prior_focal_length = true;  // Known intrinsics, as hloc marks them.
+    model.cameras.push_back(camera);
+  }
+  for (const auto& [image_id, image] : reconstruction.Images()) {
+    ReferenceImage ref;
+    ref.record = {image_id, image.Name(), image.CameraId()};
+    for (const auto& p : image.Points2D()) {
+      if (p.HasPoint3D()) ref.point3D_ids.push_back(p.Point3DId());
+    }
+    model.images.push_back(std::move(ref));
+  }
+  std::sort(model.cameras.begin(), model.cameras.end(),
+            [](const Camera& a, const Camera& b) { return a.camera_id < b.camera_id; });
+  std::sort(model.images.begin(), model.images.end(),
+            [](const ReferenceImage& a, const ReferenceImage& b) { return a.record.image_id < b.record.image_id; });
+  return model;
+}
+
+void AddModelToDatabase(ColmapDatabase* database, const ReferenceModel& model) {
+  SqliteTransaction txn(database->connection());
+  for (const auto& camera : model.cameras) {
+    if (database->ReadCamera(camera.camera_id)) {
+      throw std::runtime_error(database->path() + ": camera id " + std::to_string(camera.camera_id) +
+                               " of the reference model is already taken");
+    }
+    database->AddCamera(camera);
+  }
+  for (const auto& image : model.images) {
+    database->AddImage(image.record.name, image.record.camera_id, image.record.image_id);
+  }
+  txn.Commit();
+}
+
+std::vector<ImageObservations> ModelObservations(const ReferenceModel& model) {
+  std::vector<ImageObservations> observations;
+  for (const auto& image : model.images) observations.push_back({image.record.name, image.point3D_ids});
+  return observations;
+}
+
+}  // namespace cgmatch

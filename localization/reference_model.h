@@ -1,0 +1,36 @@
+// A COLMAP reference model (cameras, posed images, 3D points) read through the COLMAP
+// library, and the database that hloc builds from it (same camera and image ids, so
+// that `colmap point_triangulator` can use the model's poses).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "db_io/camera_models.h"
+#include "db_io/colmap_database.h"
+#include "db_io/pairs.h"
+
+namespace cgmatch {
+
+struct ReferenceImage {
+  ImageRecord record;
+  std::vector<uint64_t> point3D_ids;  // Observed 3D points (for covisibility pairs).
+};
+
+struct ReferenceModel {
+  std::vector<Camera> cameras;
+  std::vector<ReferenceImage> images;
+};
+
+// Checks the folder before handing it to COLMAP, whose reader aborts the process on a
+// missing file; throws std::runtime_error naming what is missing.
+void CheckModelFolder(const std::string& model_path);
+ReferenceModel ReadReferenceModel(const std::string& model_path);
+
+// Adds the model's cameras and images with their ids (hloc's create_db_from_model). The
+// database must not yet hold any of those ids or names.
+void AddModelToDatabase(ColmapDatabase* database, const ReferenceModel& model);
+
+std::vector<ImageObservations> ModelObservations(const ReferenceModel& model);
+
+}  // namespace cgmatch

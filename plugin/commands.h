@@ -1,0 +1,16 @@
+// Each group of `cgmatch` subcommands registers itself on the application. Commands
+// only map flags onto Options structs and call the rooms; they hold no algorithms.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace cgmatch {
+
+void RegisterVersionCommand(CLI::App& app);
+void RegisterDatabaseCommands(CLI::App& app);
+void RegisterPairsCommand(CLI::App& app);
+void RegisterImportMatchesCommand(CLI::App& app);
+void RegisterExportHlocCommand(CLI::App& app);
+void RegisterExampleCommand(CLI::App& app);
+
+}  // namespace cgmatch

@@ -1,0 +1,26 @@
+// The `cgmatch` command line: parses flags, runs one subcommand, and turns any error
+// into one line on stderr and a non-zero exit code.
+#include <cstdio>
+#include <exception>
+
+#include "plugin/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"cgmatch: semi-dense matching into COLMAP databases and hloc files"};
+  app.require_subcommand(1);
+  cgmatch::RegisterVersionCommand(app);
+  cgmatch::RegisterDatabaseCommands(app);
+  cgmatch::RegisterPairsCommand(app);
+  cgmatch::RegisterImportMatchesCommand(app);
+  cgmatch::RegisterExportHlocCommand(app);
+  cgmatch::RegisterExampleCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cgmatch: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

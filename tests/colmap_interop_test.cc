@@ -1,0 +1,175 @@
+// The database cgmatch writes, read by Debian's colmap 3.8 binary and by the linked COLMAP
+// library: synthetic correspondences from the ground-truth cameras of real data sets are
+// imported, verified, triangulated with known poses and reconstructed from scratch.
+#include <base/database.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+
+#include "db_io/colmap_database.h"
+#include "db_io/raw_matches_text.h"
+#include "db_io/testing.h"
+#include "localization/synthetic_scene.h"
+#include "tests/integration_util.h"
+
+namespace cgmatch {
+namespace {
+
+using testing::CanonicalDump;
+using testing::Cgmatch;
+using testing::RunCommand;
+using testing::TempDir;
+
+double ModelStat(const std::string& analyzer_output, const std::string& key) {
+  std::smatch m;
+  const std::regex re(key + R"(:\s*([0-9.eE+-]+))");
+  if (!std::regex_search(analyzer_output, m, re)) return -1;
+  return std::stod(m[1]);
+}
+
+// GT model -> database with the model's ids -> synthetic raw matches -> cgmatch import
+// -> colmap geometric verification.
+struct TempleDatabase {
+  TempDir dir;
+  std::string images, model, db, pairs, matches;
+  explicit TempleDatabase(const std::string& shared_dir) {
+    images = shared_dir;
+    model = shared_dir + "/colmap_gt_model";
+    db = dir.File("database.db");
+    pairs = dir.File("pairs.txt");
+    matches = dir.File("matches.txt");
+    auto r = RunCommand(Cgmatch("database create --database_path " + db + " --reference_path " + model));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    r = RunCommand(Cgmatch("pairs sequential --database_path " + db + " --window 3 --output_path " + pairs));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    SyntheticMatchOptions options;
+    options.num_points = 4000;
+    options.noise_px = 0.5;
+    options.outlier_ratio = 0.2;
+    options.seed = 1;
+    WriteRawMatchesText(matches, SynthesizeMatches(model, ReadPairsFile(pairs, {}), options));
+    r = RunCommand(Cgmatch("import-matches --database_path " + db + " --matches_path " + matches));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    r = RunCommand("colmap matches_importer --database_path " + db + " --match_list_path " + pairs +
+            " --match_type pairs --SiftMatching.use_gpu 0");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+  }
+};
+
+TEST(ColmapInterop, PointTriangulatorWithGroundTruthPoses) {
+  CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
+  CGMATCH_REQUIRE_COLMAP();
+  TempleDatabase t(shared_dir);
+  {
+    ColmapDatabase db(t.db, ColmapDatabase::Mode::kOpenExisting);
+    EXPECT_GE(db.NumVerifiedPairs(), 40u);  // 16 images x 3 sequential partners = 42 pairs.
+  }
+  const std::string out = t.dir.File("triangulated");
+  std::filesystem::create_directories(out);
+  auto r = RunCommand("colmap point_triangulator --database_path " + t.db + " --image_path " + t.images + " --input_path " +
+               t.model + " --output_path " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = RunCommand("colmap model_analyzer --path " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const double points = ModelStat(r.output, "Points");
+  const double error = ModelStat(r.output, "Mean reprojection error");
+  std::printf("point_triangulator: %.0f points, %.3f px mean reprojection error\n", points, error);
+  EXPECT_GT(points, 2000);
+  EXPECT_GT(error, 0);
+  EXPECT_LT(error, 1.0);
+}
+
+TEST(ColmapInterop, MapperReconstructsFromScratch) {
+  CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
+  CGMATCH_REQUIRE_COLMAP();
+  TempleDatabase t(shared_dir);
+  const std::string out = t.dir.File("sparse");
+  std::filesystem::create_directories(out);
+  auto r = RunCommand("colmap mapper --database_path " + t.db + " --image_path " + t.images + " --output_path " + out +
+               " --Mapper.num_threads 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = RunCommand("colmap model_analyzer --path " + out + "/0");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const double registered = ModelStat(r.output, "Registered images");
+  std::printf("mapper: %.0f registered images, %.3f px\n", registered, ModelStat(r.output, "Mean reprojection error"));
+  EXPECT_GE(registered, 14);
+  EXPECT_LT(ModelStat(r.output, "Mean reprojection error"), 1.0);
+}
+
+TEST(ColmapInterop, LinkedLibraryAndBinaryReadIdenticalData) {
+  CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
+  CGMATCH_REQUIRE_COLMAP();
+  TempleDatabase t(shared_dir);
+  ColmapDatabase ours(t.db, ColmapDatabase::Mode::kOpenExisting);
+  {
+    colmap::Database theirs(t.db);
+    EXPECT_EQ(theirs.NumImages(), ours.ReadImages().size());
+    for (const auto& image : ours.ReadImages()) {
+      const auto a = ours.ReadKeypoints(image.image_id);
+      const auto b = theirs.ReadKeypoints(image.image_id);
+      ASSERT_EQ(a.size(), b.size()) << image.name;
+      for (size_t i = 0; i < a.size(); ++i) {
+        ASSERT_EQ(a[i].x, b[i].x);
+        ASSERT_EQ(a[i].y, b[i].y);
+      }
+    }
+    for (const auto& [id1, id2] : ours.ReadMatchedPairs()) {
+      for (const auto& [x, y] : {std::make_pair(id1, id2), std::make_pair(id2, id1)}) {
+        const auto a = ours.ReadMatches(x, y);
+        const auto b = theirs.ReadMatches(x, y);
+        ASSERT_EQ(a.size(), static_cast<size_t>(b.size()));
+        for (size_t i = 0; i < a.size(); ++i) {
+          ASSERT_EQ(a[i].idx1, b[i].point2D_idx1);
+          ASSERT_EQ(a[i].idx2, b[i].point2D_idx2);
+        }
+      }
+    }
+  }
+  // The binary reads every table and writes it anew: merging with an empty database
+  // must give back exactly what we wrote.
+  const std::string empty = t.dir.File("empty.db"), merged = t.dir.File("merged.db");
+  ASSERT_EQ(RunCommand("colmap database_creator --database_path " + empty).exit_code, 0);
+  const auto r = RunCommand("colmap database_merger --database_path1 " + t.db + " --database_path2 " + empty +
+                     " --merged_database_path " + merged);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_SAME_DUMP(CanonicalDump(ColmapDatabase(merged, ColmapDatabase::Mode::kOpenExisting)), CanonicalDump(ours));
+}
+
+TEST(ColmapInterop, HlocExportImportRoundTrip) {
+  CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
+  TempleDatabase t(shared_dir);
+  const std::string hloc = t.dir.File("hloc");
+  auto r = RunCommand(Cgmatch("export-hloc --database_path " + t.db + " --output_path " + hloc));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string copy = t.dir.File("from_hloc.db");
+  r = RunCommand(Cgmatch("database create --database_path " + copy + " --reference_path " + t.model));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = RunCommand(Cgmatch("import-matches --database_path " + copy + " --hloc_features " + hloc + "/features.h5" +
+                  " --hloc_matches " + hloc + "/matches.h5 --pairs " + t.pairs));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Matched keypoints re-quantize to themselves (one per cell), so every match comes back
+  // at the same coordinates, up to the float rounding of hloc's half-pixel shift;
+  // keypoints that no match uses are not in hloc's matches.
+  ColmapDatabase a(t.db, ColmapDatabase::Mode::kOpenExisting), b(copy, ColmapDatabase::Mode::kOpenExisting);
+  const auto pairs = a.ReadMatchedPairs();
+  ASSERT_EQ(pairs, b.ReadMatchedPairs());  // Same ids: both databases come from the model.
+  size_t compared = 0;
+  for (const auto& [id1, id2] : pairs) {
+    const auto ma = a.ReadMatches(id1, id2), mb = b.ReadMatches(id1, id2);
+    ASSERT_EQ(ma.size(), mb.size());
+    const auto ka1 = a.ReadKeypoints(id1), ka2 = a.ReadKeypoints(id2);
+    const auto kb1 = b.ReadKeypoints(id1), kb2 = b.ReadKeypoints(id2);
+    for (size_t i = 0; i < ma.size(); ++i) {
+      EXPECT_NEAR(ka1[ma[i].idx1].x, kb1[mb[i].idx1].x, 1e-4);
+      EXPECT_NEAR(ka1[ma[i].idx1].y, kb1[mb[i].idx1].y, 1e-4);
+      EXPECT_NEAR(ka2[ma[i].idx2].x, kb2[mb[i].idx2].x, 1e-4);
+      EXPECT_NEAR(ka2[ma[i].idx2].y, kb2[mb[i].idx2].y, 1e-4);
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 10000u);
+}
+
+}  // namespace
+}  // namespace cgmatch

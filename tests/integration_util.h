@@ -1,0 +1,51 @@
+// Running the real binaries and finding ../shared/data for the integration tests.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+namespace cgmatch::testing {
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together.
+};
+
+inline CommandResult RunCommand(const std::string& command) {
+  CommandResult result;
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return result;
+  std::array<char, 4096> buffer;
+  size_t n;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return result;
+}
+
+inline std::string Cgmatch(const std::string& args) { return std::string(CGMATCH_BIN) + " " + args; }
+
+// CGMATCH_SHARED_DATA overrides ../shared/data; empty when neither exists.
+inline std::string SharedData() {
+  const char* env = std::getenv("CGMATCH_SHARED_DATA");
+  const std::string path = env ? env : CGMATCH_DEFAULT_SHARED_DATA;
+  return std::filesystem::is_directory(path) ? path : std::string();
+}
+
+#define CGMATCH_REQUIRE_SHARED(subdir)                                                                  \
+  const std::string shared_dir = ::cgmatch::testing::SharedData() + "/" + (subdir);                    \
+  if (::cgmatch::testing::SharedData().empty() || !std::filesystem::exists(shared_dir)) {              \
+    GTEST_SKIP() << "shared data not found (" << subdir << "): set CGMATCH_SHARED_DATA or provide ../shared/data"; \
+  }
+
+#define CGMATCH_REQUIRE_COLMAP()                                                 \
+  if (::cgmatch::testing::RunCommand("colmap help").exit_code != 0) {                   \
+    GTEST_SKIP() << "the colmap binary is not on PATH (apt-get install colmap)"; \
+  }
+
+}  // namespace cgmatch::testing
