@@ -17,6 +17,9 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 if(CGMATCH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen switches to its own aligned malloc under ASan, which breaks the ABI with the
+  # uninstrumented COLMAP library (memory allocated there, freed here). Keep glibc's.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 find_package(SQLite3 REQUIRED)

@@ -88,7 +88,9 @@ std::vector<ScoredKeypoint> DistinctPoints(const std::vector<std::pair<Keypoint,
 }
 
 namespace {
-int64_t GridKey(int64_t row, int64_t col) { return (row << 32) ^ (col & 0xffffffff); }
+int64_t GridKey(int64_t row, int64_t col) {
+  return static_cast<int64_t>((static_cast<uint64_t>(row) << 32) ^ static_cast<uint32_t>(col));
+}
 }  // namespace
 
 KeypointIndex::KeypointIndex(const std::vector<Keypoint>& keypoints, double radius)

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The test command of README (and of .ci/run): installs what is missing, builds, runs the
+# whole suite (unit + integration through the real colmap binary), then the unit tests
+# again under AddressSanitizer + UndefinedBehaviorSanitizer. Prints the time of each phase.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+start=$(date +%s)
+phase() { echo "== [$(( $(date +%s) - start )) s] $*"; }
+
+phase "dependencies (scripts/install_deps.sh)"
+bash scripts/install_deps.sh
+
+phase "build (Release)"
+bash scripts/build.sh 2>&1 | grep -E "warning|error|Error" || true
+test -x build/plugin/cgmatch
+
+phase "tests (ctest: unit + integration)"
+(cd build && ctest -j"$(nproc)" --output-on-failure --timeout 600)
+
+phase "sanitizer build (ASan + UBSan, unit test targets)"
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCGMATCH_SANITIZE=ON >/dev/null
+cmake --build build-asan -j"$(nproc)" --target db_io_tests localization_tests 2>&1 | grep -E "warning|error|Error" || true
+
+phase "tests under ASan + UBSan (ctest -L unit)"
+# LeakSanitizer is left on; COLMAP's and glog's static singletons are not leaks we own,
+# so leaks are reported for our own test binaries only through the suppressions file.
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+export LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+(cd build-asan && ctest -j"$(nproc)" -L unit --output-on-failure --timeout 600)
+
+phase "done"
