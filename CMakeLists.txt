@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(CGMATCH_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(CGMATCH_WITH_TORCH "Build matcher/ (the network) against libtorch" ON)
 option(CGMATCH_WITH_COLMAP "Build localization/ and the cgmatch CLI against the COLMAP library" ON)
 set(CGMATCH_COLMAP_PREFIX "/opt/cgmatch/colmap-3.8" CACHE PATH "Install prefix of the COLMAP 3.8 library")
 
@@ -32,6 +33,9 @@ include(GoogleTest)
 get_filename_component(CGMATCH_DEFAULT_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" ABSOLUTE)
 
 add_subdirectory(db_io)
+if(CGMATCH_WITH_TORCH)
+  add_subdirectory(matcher)
+endif()
 if(CGMATCH_WITH_COLMAP)
   add_subdirectory(localization)
   add_subdirectory(plugin)

@@ -1,0 +1,36 @@
+# matcher: the network, depending on libtorch alone (set Torch_DIR to build against
+# another libtorch, e.g. a CUDA one). Torch headers stay inside this folder.
+find_package(Torch REQUIRED)
+
+# The safetensors format itself needs no torch: a small library the sanitizer job covers.
+add_library(cgmatch_safetensors STATIC safetensors.cc)
+target_include_directories(cgmatch_safetensors PUBLIC ${PROJECT_SOURCE_DIR})
+
+add_library(cgmatch_matcher STATIC
+  backbone.cc
+  coarse_matching.cc
+  coarse_transformer.cc
+  confidence.cc
+  config.cc
+  fine_matching.cc
+  fine_preprocess.cc
+  model.cc
+  weights.cc
+)
+target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors ${TORCH_LIBRARIES})
+target_include_directories(cgmatch_matcher PUBLIC ${PROJECT_SOURCE_DIR})
+target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
+
+add_executable(safetensors_tests safetensors_test.cc)
+target_link_libraries(safetensors_tests PRIVATE cgmatch_safetensors GTest::gtest_main)
+gtest_discover_tests(safetensors_tests PROPERTIES LABELS "unit")
+
+add_executable(matcher_tests
+  model_test.cc
+  parity_test.cc
+)
+target_link_libraries(matcher_tests PRIVATE cgmatch_matcher GTest::gtest_main)
+target_precompile_headers(matcher_tests REUSE_FROM cgmatch_matcher)
+target_compile_definitions(matcher_tests PRIVATE
+  CGMATCH_DEFAULT_SHARED_PARITY="${CMAKE_SOURCE_DIR}/../shared/parity")
+gtest_discover_tests(matcher_tests PROPERTIES LABELS "unit;torch" DISCOVERY_TIMEOUT 120)

@@ -1,0 +1,26 @@
+// Matching-confidence estimation (method.md §2), no learnable parameters except in the
+// kLearned ablation variant: Ŵ = sigmoid(max-correlation − mean) per coarse pixel.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "matcher/config.h"
+
+namespace cgmatch {
+
+class ConfidenceEstimatorImpl : public torch::nn::Module {
+ public:
+  ConfidenceEstimatorImpl(int d_model, const ConfidenceConfig& config);
+  // f0: [N, C, H0, W0], f1: [N, C, H1, W1] backbone coarse features. Returns the maps
+  // [N, 1, H0, W0] and [N, 1, H1, W1] in (0, 1).
+  std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& f0, const torch::Tensor& f1);
+
+ private:
+  torch::Tensor Squash(const torch::Tensor& max_corr, const torch::Tensor& mean_corr) const;
+  ConfidenceConfig config_;
+  double temperature_;
+  torch::Tensor learned_scale, learned_bias;
+};
+TORCH_MODULE(ConfidenceEstimator);
+
+}  // namespace cgmatch

@@ -1,0 +1,58 @@
+#include "matcher/fine_matching.h"
+
+#include <cmath>
+
+namespace cgmatch {
+
+FineMatches MatchFine(const torch::Tensor& feat_f0, const torch::Tensor& feat_f1, const torch::Tensor& mkpts0_c,
+                      const torch::Tensor& mkpts1_c, const FineConfig& config) {
+  const int64_t m = feat_f0.size(0), c = feat_f0.size(2), w = config.window, slice = config.local_regress_slicedim;
+  const int64_t wp = w + 2;  // Padded window of image1.
+  FineMatches out;
+  const auto opts = mkpts0_c.options();
+  if (m == 0) {
+    out.mkpts0_f = mkpts0_c;
+    out.mkpts1_stage1 = out.mkpts1_f = mkpts1_c;
+    out.conf_f = torch::zeros({0, w * w, wp * wp}, opts);
+    out.expectation = torch::zeros({0, 2}, opts);
+    out.idx_l = out.idx_r = torch::zeros({0}, opts.dtype(torch::kLong));
+    return out;
+  }
+  // The divisor is sqrt(C) over the first C - slice channels (not sqrt(C - slice)), as the reference.
+  const double inv = 1.0 / std::sqrt(static_cast<double>(c));
+  const torch::Tensor a0 = feat_f0.slice(2, 0, c - slice) * inv, a1 = feat_f1.slice(2, 0, c - slice) * inv;
+  const torch::Tensor sim = torch::bmm(a0, a1.transpose(1, 2));  // [M, 64, 100]
+  out.conf_f = torch::softmax(sim, 1) * torch::softmax(sim, 2);
+  const torch::Tensor inner = out.conf_f.view({m, w * w, wp, wp}).slice(2, 1, wp - 1).slice(3, 1, wp - 1).reshape({m, -1});
+  const torch::Tensor idx = inner.argmax(1);  // First maximum over 64 x 64.
+  out.idx_l = idx.div(w * w, "floor");
+  out.idx_r = idx.remainder(w * w);
+  const double half = (w - 1) / 2.0;
+  auto offset = [&](const torch::Tensor& k) {
+    return torch::stack({k.remainder(w), k.div(w, "floor")}, 1).to(opts.dtype()) - half;
+  };
+  out.mkpts0_f = mkpts0_c + offset(out.idx_l);
+  out.mkpts1_stage1 = mkpts1_c + offset(out.idx_r);
+
+  // Stage 2: 3x3 patch of the stage-2 similarity, at padded indices built from the inner
+  // index without the +1 shift; -1 wraps to the far border as the reference's indexing.
+  const torch::Tensor b0 = feat_f0.slice(2, c - slice, c);
+  const torch::Tensor b1 = feat_f1.slice(2, c - slice, c) / std::sqrt(static_cast<double>(slice));
+  const torch::Tensor rows = torch::arange(m, opts.dtype(torch::kLong));
+  const torch::Tensor q = b0.index({rows, out.idx_l});                            // [M, slice]
+  const torch::Tensor sim2 = torch::bmm(b1, q.unsqueeze(2)).squeeze(2).view({m, wp, wp});  // [M, 10, 10]
+  const torch::Tensor xr = out.idx_r.remainder(w), yr = out.idx_r.div(w, "floor");
+  const torch::Tensor d = torch::arange(-1, 2, opts.dtype(torch::kLong));
+  const torch::Tensor py = (yr.view({-1, 1, 1}) + d.view({1, 3, 1})).add(wp).remainder(wp);
+  const torch::Tensor px = (xr.view({-1, 1, 1}) + d.view({1, 1, 3})).add(wp).remainder(wp);
+  const torch::Tensor patch = sim2.index({rows.view({-1, 1, 1}), py.expand({m, 3, 3}), px.expand({m, 3, 3})});
+  const torch::Tensor p = torch::softmax(patch.reshape({m, 9}) / config.local_regress_temperature, 1).view({m, 3, 3});
+  const torch::Tensor grid = d.to(opts.dtype());
+  const torch::Tensor ex = (p.sum(1) * grid.view({1, 3})).sum(1);
+  const torch::Tensor ey = (p.sum(2) * grid.view({1, 3})).sum(1);
+  out.expectation = torch::stack({ex, ey}, 1);
+  out.mkpts1_f = out.mkpts1_stage1 + out.expectation;
+  return out;
+}
+
+}  // namespace cgmatch

@@ -1,0 +1,105 @@
+#include "matcher/model.h"
+
+#include <chrono>
+#include <cmath>
+
+namespace cgmatch {
+
+namespace {
+
+class StageTimer {
+ public:
+  explicit StageTimer(StageTimes* times) : times_(times), last_(std::chrono::steady_clock::now()) {}
+  void Lap(const std::string& stage) {
+    if (!times_) return;
+    const auto now = std::chrono::steady_clock::now();
+    times_->ms[stage] += std::chrono::duration<double, std::milli>(now - last_).count();
+    last_ = now;
+  }
+
+ private:
+  StageTimes* times_;
+  std::chrono::steady_clock::time_point last_;
+};
+
+torch::Tensor CellCoordinates(const torch::Tensor& cells, int64_t w, double scale) {
+  return torch::stack({cells.remainder(w), cells.div(w, "floor")}, 1).to(torch::kFloat32) * scale;
+}
+
+}  // namespace
+
+CgMatchModelImpl::CgMatchModelImpl(const MatcherConfig& config) : config_(config) {
+  config_.Check();
+  backbone = register_module("backbone", RepVGGBackbone(config_.backbone));
+  confidence = register_module("confidence", ConfidenceEstimator(config_.d_model(), config_.confidence));
+  loftr_coarse = register_module("loftr_coarse", CoarseTransformer(config_.d_model(), config_.coarse, config_.confidence));
+  fine_preprocess = register_module("fine_preprocess", FinePreprocess(config_.backbone));
+}
+
+void CgMatchModelImpl::Fuse() {
+  backbone->Fuse();
+  fine_preprocess->Fuse();
+}
+
+ModelOutput CgMatchModelImpl::forward(const torch::Tensor& image0, const torch::Tensor& image1,
+                                      const ForwardOptions& options) {
+  for (const auto* image : {&image0, &image1}) {
+    if (image->dim() != 4 || image->size(1) != 1 || image->size(2) % 32 != 0 || image->size(3) % 32 != 0) {
+      throw std::invalid_argument("matcher input must be [N, 1, H, W] with H and W multiples of 32");
+    }
+  }
+  StageTimer timer(options.times);
+  ModelOutput out;
+  if (image0.sizes() == image1.sizes()) {
+    // One batched backbone pass for same-size pairs, as the reference.
+    const BackboneFeatures both = backbone->forward(torch::cat({image0, image1}, 0));
+    const int64_t n = image0.size(0);
+    out.features0 = {both.x1.slice(0, 0, n), both.x2.slice(0, 0, n), both.coarse.slice(0, 0, n)};
+    out.features1 = {both.x1.slice(0, n), both.x2.slice(0, n), both.coarse.slice(0, n)};
+  } else {
+    out.features0 = backbone->forward(image0);
+    out.features1 = backbone->forward(image1);
+  }
+  timer.Lap("backbone");
+
+  const torch::Tensor& c0 = out.features0.coarse;
+  const torch::Tensor& c1 = out.features1.coarse;
+  if (config_.confidence.mode != AttentionMode::kEloftr || options.confidence_maps) {
+    std::tie(out.w0, out.w1) = confidence->forward(c0, c1);
+  }
+  timer.Lap("confidence");
+  const bool guided = config_.confidence.mode != AttentionMode::kEloftr;
+  auto [t0, t1] = loftr_coarse->forward(c0, c1, guided ? out.w0 : torch::Tensor(), guided ? out.w1 : torch::Tensor());
+  const int64_t C = c0.size(1), h0 = c0.size(2), w0 = c0.size(3), h1 = c1.size(2), w1 = c1.size(3);
+  out.feat_c0 = t0.flatten(2).transpose(1, 2);
+  out.feat_c1 = t1.flatten(2).transpose(1, 2);
+  timer.Lap("transformer");
+
+  const torch::Tensor conf = ConfidenceMatrix(out.feat_c0, out.feat_c1, config_.coarse_matching);
+  out.coarse = MutualNearestMatches(conf, h0, w0, h1, w1, config_.coarse_matching);
+  if (options.keep_conf_matrix) out.conf_matrix = conf;
+  const double scale = static_cast<double>(image0.size(2)) / static_cast<double>(h0);
+  out.mkpts0_c = CellCoordinates(out.coarse.i_ids, w0, scale);
+  out.mkpts1_c = CellCoordinates(out.coarse.j_ids, w1, scale);
+  timer.Lap("coarse_matching");
+
+  const int64_t m = out.coarse.i_ids.size(0);
+  torch::Tensor feat_f0, feat_f1;
+  if (m > 0) {
+    const double inv = 1.0 / std::sqrt(static_cast<double>(C));
+    const torch::Tensor fine0 = fine_preprocess->forward(t0 * inv, out.features0.x2, out.features0.x1);
+    const torch::Tensor fine1 = fine_preprocess->forward(t1 * inv, out.features1.x2, out.features1.x1);
+    const int64_t w = config_.fine.window;
+    feat_f0 = CropWindows(fine0, out.coarse.b_ids, out.coarse.i_ids, w0, w, 0);
+    feat_f1 = CropWindows(fine1, out.coarse.b_ids, out.coarse.j_ids, w1, w + 2, 1);
+  } else {
+    feat_f0 = torch::zeros({0, 64, config_.fine_dim()});
+    feat_f1 = torch::zeros({0, 100, config_.fine_dim()});
+  }
+  timer.Lap("fpn");
+  out.fine = MatchFine(feat_f0, feat_f1, out.mkpts0_c, out.mkpts1_c, config_.fine);
+  timer.Lap("fine");
+  return out;
+}
+
+}  // namespace cgmatch

@@ -1,0 +1,219 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "matcher/model.h"
+#include "matcher/weights.h"
+
+namespace cgmatch {
+namespace {
+
+TEST(Rope, MatchesTheDirectFormula) {
+  torch::manual_seed(0);
+  const int64_t h = 3, w = 5, c = 16;
+  const torch::Tensor t = torch::randn({1, h, w, c});
+  const std::array<double, 4> npe{832, 832, 640, 640};
+  const torch::Tensor out = ApplyRope(t, npe);
+  for (int64_t y = 0; y < h; ++y) {
+    for (int64_t x = 0; x < w; ++x) {
+      for (int64_t p = 0; p < c / 2; ++p) {
+        const double pos = (p % 2 == 0) ? (y + 1) * 832.0 / 640.0 : (x + 1) * 832.0 / 640.0;
+        const double theta = pos * std::exp(-static_cast<double>(p / 2) * std::log(10000.0) / (c / 4));
+        const double a = t[0][y][x][2 * p].item<double>(), b = t[0][y][x][2 * p + 1].item<double>();
+        // fp16 tables: about 5e-4 relative.
+        EXPECT_NEAR(out[0][y][x][2 * p].item<double>(), a * std::cos(theta) - b * std::sin(theta), 2e-3);
+        EXPECT_NEAR(out[0][y][x][2 * p + 1].item<double>(), b * std::cos(theta) + a * std::sin(theta), 2e-3);
+      }
+    }
+  }
+}
+
+// Random BN statistics so that fusing has something to fold.
+void RandomizeBatchNorms(torch::nn::Module& module) {
+  torch::NoGradGuard no_grad;
+  for (auto& item : module.named_buffers()) {
+    if (item.key().find("running_mean") != std::string::npos) item.value().normal_(0, 0.1);
+    if (item.key().find("running_var") != std::string::npos) item.value().uniform_(0.5, 2.0);
+  }
+  for (auto& item : module.named_parameters()) {
+    if (item.key().find("bn.weight") != std::string::npos || item.key().find("identity.weight") != std::string::npos) {
+      item.value().uniform_(0.5, 1.5);
+    }
+  }
+}
+
+TEST(Backbone, FuseGivesTheSameOutput) {
+  torch::manual_seed(1);
+  torch::NoGradGuard no_grad;
+  BackboneConfig config;
+  config.block_dims = {16, 32, 64};
+  config.num_blocks = {2, 2, 2};
+  RepVGGBackbone backbone(config);
+  RandomizeBatchNorms(*backbone);
+  backbone->eval();
+  const torch::Tensor image = torch::rand({1, 1, 64, 96});
+  const BackboneFeatures a = backbone->forward(image);
+  EXPECT_EQ(a.x1.sizes(), (std::vector<int64_t>{1, 16, 32, 48}));
+  EXPECT_EQ(a.x2.sizes(), (std::vector<int64_t>{1, 32, 16, 24}));
+  EXPECT_EQ(a.coarse.sizes(), (std::vector<int64_t>{1, 64, 8, 12}));
+  backbone->Fuse();
+  const BackboneFeatures b = backbone->forward(image);
+  const double scale = a.coarse.abs().max().item<double>();
+  EXPECT_LE((a.coarse - b.coarse).abs().max().item<double>(), 1e-5 * scale);
+  EXPECT_LE((a.x1 - b.x1).abs().max().item<double>(), 1e-5 * a.x1.abs().max().item<double>());
+  for (const auto& item : backbone->named_parameters()) {
+    EXPECT_EQ(item.key().find("rbr_dense"), std::string::npos) << item.key();
+  }
+}
+
+TEST(CoarseMatching, DualSoftmaxMutualNearestOnAHandCase) {
+  // 3x3 grids (9 cells); only the centre cell (4) survives border removal of 1.
+  CoarseMatchingConfig config;
+  config.border_rm = 1;
+  config.threshold = 0.01;
+  torch::Tensor conf = torch::full({1, 9, 9}, 0.001);
+  conf[0][4][4] = 0.9;   // Mutual best, interior: kept.
+  conf[0][0][0] = 0.95;  // Mutual best but on the border: removed.
+  conf[0][4][0] = 0.5;   // Not the best of its row.
+  const auto m = MutualNearestMatches(conf, 3, 3, 3, 3, config);
+  ASSERT_EQ(m.i_ids.size(0), 1);
+  EXPECT_EQ(m.i_ids[0].item<int64_t>(), 4);
+  EXPECT_EQ(m.j_ids[0].item<int64_t>(), 4);
+  EXPECT_FLOAT_EQ(m.mconf[0].item<float>(), 0.9f);
+  // A confidence below the threshold is dropped.
+  config.threshold = 0.95;
+  EXPECT_EQ(MutualNearestMatches(conf, 3, 3, 3, 3, config).i_ids.size(0), 0);
+  // Dual softmax: rows and columns each sum to at most 1 and the product is symmetric in use.
+  const torch::Tensor f0 = torch::randn({1, 5, 8}), f1 = torch::randn({1, 6, 8});
+  const torch::Tensor p = ConfidenceMatrix(f0, f1, CoarseMatchingConfig{});
+  EXPECT_LE(p.sum(2).max().item<double>(), 1 + 1e-5);
+  EXPECT_LE(p.sum(1).max().item<double>(), 1 + 1e-5);
+}
+
+TEST(FineMatching, SyntheticShiftHasTheKnownAnswer) {
+  FineConfig config;
+  const int64_t c = 64;
+  torch::Tensor f0 = torch::zeros({1, 64, c}), f1 = torch::zeros({1, 100, c});
+  // Stage 1: window0 pixel (x 3, y 2) matches padded window1 pixel (x 6, y 5) = inner (5, 4).
+  f0[0][2 * 8 + 3][0] = 10;
+  f1[0][5 * 10 + 6][0] = 10;
+  // Stage 2: the patch is centred on padded (y 4, x 5); put similarity 10 one column right.
+  f0[0][2 * 8 + 3][c - 8] = 1;
+  f1[0][4 * 10 + 6][c - 8] = 10 * std::sqrt(8.0);
+  const torch::Tensor kp0 = torch::tensor({{80.0f, 40.0f}}), kp1 = torch::tensor({{160.0f, 24.0f}});
+  const FineMatches m = MatchFine(f0, f1, kp0, kp1, config);
+  EXPECT_EQ(m.idx_l[0].item<int64_t>(), 2 * 8 + 3);
+  EXPECT_EQ(m.idx_r[0].item<int64_t>(), 4 * 8 + 5);
+  EXPECT_FLOAT_EQ(m.mkpts0_f[0][0].item<float>(), 80 + 3 - 3.5f);
+  EXPECT_FLOAT_EQ(m.mkpts0_f[0][1].item<float>(), 40 + 2 - 3.5f);
+  EXPECT_FLOAT_EQ(m.mkpts1_stage1[0][0].item<float>(), 160 + 5 - 3.5f);
+  // softmax over 9 values, one at 10/10 = 1 and eight at 0: e/(e+8) there, 1/(e+8) elsewhere.
+  // E_x = sum p dx = e/(e+8) - 1/(e+8) (the columns dx = -1 and +1 otherwise cancel).
+  const double shift = (std::exp(1.0) - 1) / (std::exp(1.0) + 8);
+  EXPECT_NEAR(m.expectation[0][0].item<double>(), shift, 1e-6);
+  EXPECT_NEAR(m.expectation[0][1].item<double>(), 0, 1e-6);
+  EXPECT_NEAR(m.mkpts1_f[0][0].item<double>(), 160 + 5 - 3.5 + shift, 1e-5);
+}
+
+TEST(FineMatching, WindowIndexWrapsLikeTheReference) {
+  FineConfig config;
+  torch::Tensor f0 = torch::zeros({1, 64, 64}), f1 = torch::zeros({1, 100, 64});
+  // Stage-1 match at inner (0, 0) = padded (1, 1); the patch then starts at padded row/col -1 -> 9.
+  f0[0][0][0] = 10;
+  f1[0][1 * 10 + 1][0] = 10;
+  f0[0][0][56] = 1;
+  f1[0][9 * 10 + 9][56] = 10 * std::sqrt(8.0);  // Only reachable through the wrap.
+  const FineMatches m = MatchFine(f0, f1, torch::zeros({1, 2}), torch::zeros({1, 2}), config);
+  const double shift = (std::exp(1.0) - 1) / (std::exp(1.0) + 8);
+  EXPECT_NEAR(m.expectation[0][0].item<double>(), -shift, 1e-6);
+  EXPECT_NEAR(m.expectation[0][1].item<double>(), -shift, 1e-6);
+}
+
+TEST(GuidedAttention, AlphaZeroAndUnitValuesIsPlainAttention) {
+  torch::manual_seed(2);
+  const torch::Tensor q = torch::randn({1, 6, 2, 4}), k = torch::randn({1, 5, 2, 4}), v = torch::randn({1, 5, 2, 4});
+  const torch::Tensor plain = GuidedAttention(q, k, v, {}, {});
+  const torch::Tensor guided = GuidedAttention(q, k, v, torch::ones({1, 6}), torch::ones({1, 5}));
+  EXPECT_LE((plain - guided).abs().max().item<double>(), 1e-6);
+}
+
+TEST(GuidedAttention, QueryBiasIsAPerQueryTemperature) {
+  torch::manual_seed(3);
+  const torch::Tensor q = torch::randn({1, 6, 1, 4}), k = torch::randn({1, 5, 1, 4}), v = torch::randn({1, 5, 1, 4});
+  const torch::Tensor w1 = torch::rand({1, 6}), w2 = torch::rand({1, 5});
+  const double alpha = 2.5;
+  const torch::Tensor tau = 1 + alpha * w1;
+  const torch::Tensor out = GuidedAttention(q, k, v, tau, w2);
+  // Direct, one query at a time: softmax_j(τ_i q_i·k_j / sqrt d) · (w2_j v_j).
+  for (int64_t i = 0; i < 6; ++i) {
+    const torch::Tensor logits = torch::mv(k[0].select(1, 0), q[0][i][0]) / 2.0 * tau[0][i];  // d = 4
+    const torch::Tensor attn = torch::softmax(logits, 0);
+    const torch::Tensor expected = torch::mv(v[0].select(1, 0).t(), attn * w2[0]);
+    EXPECT_LE((out[0][i][0] - expected).abs().max().item<double>(), 1e-5);
+  }
+}
+
+TEST(AttentionLayer, CgaWithAlphaZeroAndUnitMapsEqualsEloftr) {
+  torch::manual_seed(4);
+  torch::NoGradGuard no_grad;
+  CoarseConfig coarse;
+  coarse.nhead = 2;
+  ConfidenceConfig plain_cfg, cga_cfg;
+  cga_cfg.mode = AttentionMode::kCga;
+  cga_cfg.eta_init = -1000;  // exp(-1000) == 0 in float: α = 0.
+  AttentionLayer plain(16, coarse, plain_cfg, true), cga(16, coarse, cga_cfg, true);
+  for (auto& item : plain->named_parameters()) cga->named_parameters()[item.key()].copy_(item.value());
+  const torch::Tensor x = torch::randn({1, 16, 8, 12}), ones = torch::ones({1, 1, 8, 12});
+  const torch::Tensor a = plain->forward(x, x, {}, {});
+  const torch::Tensor b = cga->forward(x, x, ones, ones);
+  EXPECT_LE((a - b).abs().max().item<double>(), 1e-6);
+  EXPECT_EQ(a.sizes(), x.sizes());
+}
+
+TEST(Model, RandomWeightsRunEndToEndAndShapesHold) {
+  torch::manual_seed(5);
+  torch::NoGradGuard no_grad;
+  CgMatchModel model(MatcherConfigByName("cgmatch_tiny"));
+  model->eval();
+  ForwardOptions options;
+  options.keep_conf_matrix = true;
+  const ModelOutput out = model->forward(torch::rand({1, 1, 96, 128}), torch::rand({1, 1, 64, 160}), options);
+  EXPECT_EQ(out.w0.sizes(), (std::vector<int64_t>{1, 1, 12, 16}));
+  EXPECT_EQ(out.w1.sizes(), (std::vector<int64_t>{1, 1, 8, 20}));
+  EXPECT_GT(out.w0.min().item<double>(), 0);
+  EXPECT_LT(out.w0.max().item<double>(), 1);
+  EXPECT_EQ(out.conf_matrix.sizes(), (std::vector<int64_t>{1, 192, 160}));
+  EXPECT_EQ(out.fine.mkpts1_f.size(0), out.coarse.i_ids.size(0));
+  EXPECT_THROW(model->forward(torch::rand({1, 1, 90, 128}), torch::rand({1, 1, 96, 128})), std::invalid_argument);
+}
+
+TEST(Weights, SaveLoadRoundTripAndClearErrors) {
+  const std::string path = (std::filesystem::temp_directory_path() / "cgmatch_weights_test.safetensors").string();
+  CgMatchModel a(MatcherConfigByName("cgmatch_tiny")), b(MatcherConfigByName("cgmatch_tiny"));
+  SaveWeights(*a, path);
+  LoadWeights(*b, path);
+  for (const auto& item : a->named_parameters()) {
+    EXPECT_TRUE(torch::equal(item.value(), b->named_parameters()[item.key()])) << item.key();
+  }
+  SafetensorsFile file = ReadSafetensors(path);
+  file.tensors["backbone.layer0.rbr_dense.conv.weight"].shape = {1};
+  file.tensors["backbone.layer0.rbr_dense.conv.weight"].data.resize(4);
+  try {
+    LoadWeights(*b, file, "w");
+    FAIL();
+  } catch (const SafetensorsError& e) {
+    EXPECT_NE(std::string(e.what()).find("tensor 'backbone.layer0.rbr_dense.conv.weight' has shape [1]"), std::string::npos)
+        << e.what();
+  }
+  // An ELoFTR checkpoint has no η: a CGA model keeps its initial η, plain tensors are required.
+  file = ReadSafetensors(path);
+  file.tensors.erase("loftr_coarse.layers.0.cga_eta");
+  EXPECT_EQ(LoadWeights(*b, file, "w").kept_initial, (std::vector<std::string>{"loftr_coarse.layers.0.cga_eta"}));
+  file.tensors.erase("fine_preprocess.layer3_outconv.weight");
+  EXPECT_THROW(LoadWeights(*b, file, "w"), SafetensorsError);
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace cgmatch
