@@ -1,6 +1,7 @@
 # matcher: the network, depending on libtorch alone (set Torch_DIR to build against
 # another libtorch, e.g. a CUDA one). Torch headers stay inside this folder.
-find_package(Torch REQUIRED)
+# GLOBAL: the static library's link-only dependency on torch is resolved in plugin/.
+find_package(Torch REQUIRED GLOBAL)
 
 # The safetensors format itself needs no torch: a small library the sanitizer job covers.
 add_library(cgmatch_safetensors STATIC safetensors.cc)
@@ -14,10 +15,12 @@ add_library(cgmatch_matcher STATIC
   config.cc
   fine_matching.cc
   fine_preprocess.cc
+  matcher.cc
   model.cc
   weights.cc
 )
-target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors ${TORCH_LIBRARIES})
+# PRIVATE: dependents get the torch libraries at link time but never its headers.
+target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors PRIVATE ${TORCH_LIBRARIES})
 target_include_directories(cgmatch_matcher PUBLIC ${PROJECT_SOURCE_DIR})
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
@@ -26,10 +29,11 @@ target_link_libraries(safetensors_tests PRIVATE cgmatch_safetensors GTest::gtest
 gtest_discover_tests(safetensors_tests PROPERTIES LABELS "unit")
 
 add_executable(matcher_tests
+  matcher_test.cc
   model_test.cc
   parity_test.cc
 )
-target_link_libraries(matcher_tests PRIVATE cgmatch_matcher GTest::gtest_main)
+target_link_libraries(matcher_tests PRIVATE cgmatch_matcher ${TORCH_LIBRARIES} GTest::gtest_main)
 target_precompile_headers(matcher_tests REUSE_FROM cgmatch_matcher)
 target_compile_definitions(matcher_tests PRIVATE
   CGMATCH_DEFAULT_SHARED_PARITY="${CMAKE_SOURCE_DIR}/../shared/parity")

@@ -49,19 +49,35 @@ ModelOutput CgMatchModelImpl::forward(const torch::Tensor& image0, const torch::
     }
   }
   StageTimer timer(options.times);
-  ModelOutput out;
+  BackboneFeatures f0, f1;
   if (image0.sizes() == image1.sizes()) {
     // One batched backbone pass for same-size pairs, as the reference.
     const BackboneFeatures both = backbone->forward(torch::cat({image0, image1}, 0));
     const int64_t n = image0.size(0);
-    out.features0 = {both.x1.slice(0, 0, n), both.x2.slice(0, 0, n), both.coarse.slice(0, 0, n)};
-    out.features1 = {both.x1.slice(0, n), both.x2.slice(0, n), both.coarse.slice(0, n)};
+    f0 = {both.x1.slice(0, 0, n), both.x2.slice(0, 0, n), both.coarse.slice(0, 0, n)};
+    f1 = {both.x1.slice(0, n), both.x2.slice(0, n), both.coarse.slice(0, n)};
   } else {
-    out.features0 = backbone->forward(image0);
-    out.features1 = backbone->forward(image1);
+    f0 = backbone->forward(image0);
+    f1 = backbone->forward(image1);
   }
   timer.Lap("backbone");
+  ModelOutput out = MatchFeatures(f0, f1, image0.size(2), options);
+  return out;
+}
 
+BackboneFeatures CgMatchModelImpl::ExtractFeatures(const torch::Tensor& image) {
+  if (image.dim() != 4 || image.size(1) != 1 || image.size(2) % 32 != 0 || image.size(3) % 32 != 0) {
+    throw std::invalid_argument("matcher input must be [N, 1, H, W] with H and W multiples of 32");
+  }
+  return backbone->forward(image);
+}
+
+ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const BackboneFeatures& f1,
+                                            int64_t image0_height, const ForwardOptions& options) {
+  StageTimer timer(options.times);
+  ModelOutput out;
+  out.features0 = f0;
+  out.features1 = f1;
   const torch::Tensor& c0 = out.features0.coarse;
   const torch::Tensor& c1 = out.features1.coarse;
   if (config_.confidence.mode != AttentionMode::kEloftr || options.confidence_maps) {
@@ -78,7 +94,7 @@ ModelOutput CgMatchModelImpl::forward(const torch::Tensor& image0, const torch::
   const torch::Tensor conf = ConfidenceMatrix(out.feat_c0, out.feat_c1, config_.coarse_matching);
   out.coarse = MutualNearestMatches(conf, h0, w0, h1, w1, config_.coarse_matching);
   if (options.keep_conf_matrix) out.conf_matrix = conf;
-  const double scale = static_cast<double>(image0.size(2)) / static_cast<double>(h0);
+  const double scale = static_cast<double>(image0_height) / static_cast<double>(h0);
   out.mkpts0_c = CellCoordinates(out.coarse.i_ids, w0, scale);
   out.mkpts1_c = CellCoordinates(out.coarse.j_ids, w1, scale);
   timer.Lap("coarse_matching");

@@ -44,6 +44,10 @@ class CgMatchModelImpl : public torch::nn::Module {
   explicit CgMatchModelImpl(const MatcherConfig& config);
   // image0/image1: [N, 1, H, W] gray in [0, 1], H and W multiples of 32.
   ModelOutput forward(const torch::Tensor& image0, const torch::Tensor& image1, const ForwardOptions& options = {});
+  // The per-image part (cacheable across the pairs of a job) and the per-pair rest.
+  BackboneFeatures ExtractFeatures(const torch::Tensor& image);
+  ModelOutput MatchFeatures(const BackboneFeatures& f0, const BackboneFeatures& f1, int64_t image0_height,
+                            const ForwardOptions& options = {});
   // Inference form: fused RepVGG and folded BNs (exact up to rounding).
   void Fuse();
   const MatcherConfig& config() const { return config_; }

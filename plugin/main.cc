@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   cgmatch::RegisterImportMatchesCommand(app);
   cgmatch::RegisterExportHlocCommand(app);
   cgmatch::RegisterExampleCommand(app);
+  cgmatch::RegisterMatchCommands(app);
+  cgmatch::RegisterBenchCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

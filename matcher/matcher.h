@@ -1,0 +1,80 @@
+// The C++ API for programs that link cgmatch: images in, matches out, in COLMAP pixel
+// coordinates of the original images (the centre of the first pixel is (0.5, 0.5)).
+// The header does not include libtorch.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace cgmatch {
+
+struct GrayImage {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> pixels;  // Row-major, width * height.
+};
+
+struct Point2f {
+  float x = 0;
+  float y = 0;
+};
+
+struct MatcherOptions {
+  std::string config = "cgmatch_tiny";  // See MatcherConfigNames().
+  std::string weights;                  // safetensors file; empty: random initialisation.
+  int resize_max = 1024;                // Longest side fed to the network (hloc's default); 0: no limit.
+  int num_threads = 0;                  // Torch intra-op threads; 0: torch's default.
+  double threshold = -1;                // Coarse threshold; < 0: the config's.
+  int max_matches = -1;                 // Cap on coarse matches; < 0: the config's.
+  bool confidence_maps = true;          // Also return the per-cell confidence maps W1, W2.
+  void Check() const;
+};
+
+struct ConfidenceMap {
+  int width = 0;  // Coarse grid (network input / 8).
+  int height = 0;
+  std::vector<float> values;
+};
+
+struct MatchResult {
+  std::vector<Point2f> keypoints0, keypoints1;
+  std::vector<float> scores;  // Coarse confidence of each match.
+  ConfidenceMap confidence0, confidence1;
+};
+
+// Per-image network work (backbone features), computed once per image and reused across
+// pairs; opaque so that callers need no torch headers.
+class ImageFeatures {
+ public:
+  virtual ~ImageFeatures() = default;
+  virtual size_t NumBytes() const = 0;
+};
+
+// The network input size (width, height): the longest side at most resize_max (0: no
+// limit), both sides floored to multiples of 32 (at least 32).
+std::pair<int64_t, int64_t> NetworkInputSize(int width, int height, int resize_max);
+
+class Matcher {
+ public:
+  explicit Matcher(const MatcherOptions& options);
+  ~Matcher();
+  Matcher(const Matcher&) = delete;
+  Matcher& operator=(const Matcher&) = delete;
+
+  std::shared_ptr<const ImageFeatures> Extract(const GrayImage& image) const;
+  MatchResult Match(const ImageFeatures& image0, const ImageFeatures& image1) const;
+  MatchResult Match(const GrayImage& image0, const GrayImage& image1) const;
+  // Milliseconds per stage of the calls so far (backbone, confidence, transformer,
+  // coarse_matching, fpn, fine).
+  std::map<std::string, double> StageMilliseconds() const;
+  std::string Describe() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cgmatch

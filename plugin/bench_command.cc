@@ -1,0 +1,94 @@
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <random>
+#include <sstream>
+
+#include "plugin/commands.h"
+#include "plugin/image_loading.h"
+#include "plugin/matcher_flags.h"
+
+namespace cgmatch {
+namespace {
+
+struct BenchFlags {
+  std::string sizes = "640x480,832x832";
+  std::string image0, image1;
+  int repeats = 3;
+  MatcherOptions matcher;
+};
+
+GrayImage Noise(int w, int h, unsigned seed) {
+  std::mt19937 rng(seed);
+  GrayImage image{w, h, std::vector<uint8_t>(static_cast<size_t>(w) * h)};
+  for (auto& p : image.pixels) p = static_cast<uint8_t>(rng() % 256);
+  return image;
+}
+
+double PeakRssMb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;
+}
+
+void RunBench(const BenchFlags& flags) {
+  MatcherOptions options = ResolveMatcherOptions(flags.matcher);
+  options.resize_max = 0;  // Time exactly the requested sizes.
+  const Matcher matcher(options);
+  std::printf("bench: %s, %d threads, median of %d runs after one warm-up\n", matcher.Describe().c_str(),
+              options.num_threads, flags.repeats);
+  std::printf("%-9s %9s %9s %9s %9s %9s %9s %9s %8s %10s\n", "size", "backbone", "confid.", "transf.", "coarse", "fpn",
+              "fine", "total", "matches", "peakRSS");
+  std::istringstream list(flags.sizes);
+  for (std::string size; std::getline(list, size, ',');) {
+    int w = 0, h = 0;
+    if (std::sscanf(size.c_str(), "%dx%d", &w, &h) != 2 || w < 32 || h < 32) {
+      throw std::invalid_argument("--sizes: '" + size + "' is not WIDTHxHEIGHT");
+    }
+    GrayImage a = flags.image0.empty() ? Noise(w, h, 1) : LoadGrayImage(flags.image0);
+    GrayImage b = flags.image1.empty() ? Noise(w, h, 2) : LoadGrayImage(flags.image1);
+    if (a.width != w || a.height != h || b.width != w || b.height != h) {
+      throw std::invalid_argument("bench images must be " + size + " (give --sizes to match them)");
+    }
+    std::map<std::string, std::vector<double>> stages;
+    size_t matches = 0;
+    for (int r = 0; r <= flags.repeats; ++r) {
+      const auto before = matcher.StageMilliseconds();
+      matches = matcher.Match(a, b).scores.size();
+      if (r == 0) continue;  // Warm-up.
+      double total = 0;
+      for (const auto& [stage, ms] : matcher.StageMilliseconds()) {
+        const double d = ms - (before.count(stage) ? before.at(stage) : 0.0);
+        stages[stage].push_back(d);
+        total += d;
+      }
+      stages["total"].push_back(total);
+    }
+    auto median = [&](const std::string& stage) {
+      auto v = stages[stage];
+      if (v.empty()) return 0.0;
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    std::printf("%-9s %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %8zu %8.0fMB\n", size.c_str(), median("backbone"),
+                median("confidence"), median("transformer"), median("coarse_matching"), median("fpn"), median("fine"),
+                median("total"), matches, PeakRssMb());
+  }
+}
+
+}  // namespace
+
+void RegisterBenchCommand(CLI::App& app) {
+  auto flags = std::make_shared<BenchFlags>();
+  auto* cmd = app.add_subcommand("bench", "Per-stage milliseconds and peak RSS of the matcher");
+  cmd->add_option("--sizes", flags->sizes, "Comma-separated WIDTHxHEIGHT list")->capture_default_str();
+  cmd->add_option("--image0", flags->image0, "Real image instead of noise (must have the --sizes size)");
+  cmd->add_option("--image1", flags->image1, "Second real image");
+  cmd->add_option("--repeats", flags->repeats, "Timed runs per size")->capture_default_str();
+  AddMatcherFlags(cmd, &flags->matcher);
+  cmd->callback([=] { RunBench(*flags); });
+}
+
+}  // namespace cgmatch

@@ -1,0 +1,95 @@
+#include <cstdio>
+#include <filesystem>
+#include <set>
+
+#include "db_io/pairs.h"
+#include "db_io/raw_matches_text.h"
+#include "localization/image_files.h"
+#include "plugin/commands.h"
+#include "plugin/image_loading.h"
+#include "plugin/image_options.h"
+#include "plugin/match_job_flags.h"
+#include "plugin/matcher_flags.h"
+#include "plugin/network_match_source.h"
+#include "plugin/visualization.h"
+
+namespace cgmatch {
+namespace {
+
+struct MatchPairFlags {
+  std::string image0, image1, output, visualize;
+  MatcherOptions matcher;
+};
+
+void RunMatchPair(const MatchPairFlags& flags) {
+  const Matcher matcher(ResolveMatcherOptions(flags.matcher));
+  const GrayImage a = LoadGrayImage(flags.image0), b = LoadGrayImage(flags.image1);
+  const MatchResult result = matcher.Match(a, b);
+  PairMatches block{{flags.image0, flags.image1}, {}};
+  for (size_t i = 0; i < result.scores.size(); ++i) {
+    block.matches.push_back({result.keypoints0[i].x, result.keypoints0[i].y, result.keypoints1[i].x,
+                             result.keypoints1[i].y, result.scores[i]});
+  }
+  WriteRawMatchesText(flags.output, {block});
+  if (!flags.visualize.empty()) WriteMatchVisualization(flags.visualize, a, b, result);
+  std::printf("%s: %zu matches (%s)\n", flags.output.c_str(), result.scores.size(), matcher.Describe().c_str());
+}
+
+struct MatchFlags {
+  std::string database_path, image_path, pairs_path;
+  double cache_mb = 2048;
+  ImageOptionFlags image;
+  MatchImportOptions job;
+  MatcherOptions matcher;
+};
+
+void RunMatch(const MatchFlags& flags) {
+  flags.job.Check();
+  const auto names = ListImages(flags.image_path);
+  const auto pairs = ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end()));
+  ColmapDatabase db(flags.database_path, ColmapDatabase::Mode::kCreateIfMissing);
+  std::set<std::string> needed;
+  for (const auto& p : pairs) needed.insert({p.name0, p.name1});
+  std::vector<std::string> missing;
+  for (const auto& name : needed) {
+    if (!db.FindImage(name)) missing.push_back(name);
+  }
+  const auto added = AddImagesToDatabase(&db, flags.image_path, missing, flags.image.ToOptions());
+  for (const auto& why : added.skipped) std::fprintf(stderr, "cgmatch: warning: skipped image %s\n", why.c_str());
+  std::vector<ImagePair> kept;
+  for (const auto& p : pairs) {
+    if (db.FindImage(p.name0) && db.FindImage(p.name1)) kept.push_back(p);
+  }
+  const Matcher matcher(ResolveMatcherOptions(flags.matcher));
+  std::printf("matcher: %s\n", matcher.Describe().c_str());
+  NetworkMatchSource source(matcher, flags.image_path, static_cast<size_t>(flags.cache_mb * (1 << 20)));
+  MatchImportJob job(&db, kept, flags.job);
+  PrintStats(RunMatchJob(job, source));
+  std::printf("backbone runs: %zu for %zu images\n", source.num_extracted(), needed.size());
+}
+
+}  // namespace
+
+void RegisterMatchCommands(CLI::App& app) {
+  auto pair_flags = std::make_shared<MatchPairFlags>();
+  auto* pair = app.add_subcommand("match-pair", "Match two images; write x0 y0 x1 y1 confidence per line");
+  pair->add_option("image0", pair_flags->image0, "First image")->required();
+  pair->add_option("image1", pair_flags->image1, "Second image")->required();
+  pair->add_option("--output", pair_flags->output, "Raw matches text file (COLMAP pixel coordinates)")->required();
+  pair->add_option("--visualize", pair_flags->visualize, "PNG with the matches and both confidence maps");
+  AddMatcherFlags(pair, &pair_flags->matcher);
+  pair->callback([=] { RunMatchPair(*pair_flags); });
+
+  auto flags = std::make_shared<MatchFlags>();
+  auto* match = app.add_subcommand("match", "Run the network on every pair and write quantized matches to a database");
+  match->add_option("--database_path", flags->database_path, "COLMAP database (created if missing)")->required();
+  match->add_option("--image_path", flags->image_path, "Image root")->required();
+  match->add_option("--pairs", flags->pairs_path, "Pairs file")->required();
+  match->add_option("--cache_mb", flags->cache_mb, "Memory cap of the per-image feature cache (MiB)")->capture_default_str();
+  AddImageOptionFlags(match, &flags->image);
+  AddMatchJobFlags(match, &flags->job);
+  AddMatcherFlags(match, &flags->matcher);
+  match->callback([=] { RunMatch(*flags); });
+}
+
+}  // namespace cgmatch

@@ -1,0 +1,40 @@
+// Flags that configure the network, shared by match, match-pair and bench.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "matcher/matcher.h"
+
+namespace cgmatch {
+
+// The shipped weights, when the tree has them (weights/ in the source tree).
+inline std::string DefaultWeights() {
+  const std::string path = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
+  return std::filesystem::exists(path) ? path : std::string();
+}
+
+inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
+  cmd->add_option("--config", options->config, "eloftr_full, eloftr_opt, cgmatch_full or cgmatch_tiny")
+      ->capture_default_str();
+  cmd->add_option("--weights", options->weights, "safetensors weights (default: weights/cgmatch_tiny.safetensors)");
+  cmd->add_option("--resize_max", options->resize_max, "Longest side fed to the network (0: no limit)")
+      ->capture_default_str();
+  cmd->add_option("--num_threads", options->num_threads, "Torch threads (0: torch's default)")->capture_default_str();
+  cmd->add_option("--match_threshold", options->threshold, "Coarse threshold (< 0: the config's)");
+  cmd->add_option("--max_num_matches", options->max_matches, "Cap on coarse matches (< 0: the config's)");
+}
+
+// Fills in the default weights; random weights only for configs without shipped ones.
+inline MatcherOptions ResolveMatcherOptions(MatcherOptions options) {
+  if (options.weights.empty() && options.config == "cgmatch_tiny") options.weights = DefaultWeights();
+  if (options.weights.empty()) {
+    std::fprintf(stderr, "cgmatch: warning: no --weights: %s runs with random weights (matches are meaningless)\n",
+                 options.config.c_str());
+  }
+  return options;
+}
+
+}  // namespace cgmatch

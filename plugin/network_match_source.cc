@@ -1,0 +1,51 @@
+#include "plugin/network_match_source.h"
+
+#include <filesystem>
+
+#include "plugin/image_loading.h"
+
+namespace cgmatch {
+
+NetworkMatchSource::NetworkMatchSource(const Matcher& matcher, std::string image_path, size_t cache_bytes)
+    : matcher_(matcher), image_path_(std::move(image_path)), cache_bytes_(cache_bytes) {}
+
+std::shared_ptr<const ImageFeatures> NetworkMatchSource::Features(const std::string& name) {
+  const auto it = cache_.find(name);
+  if (it != cache_.end()) {
+    lru_.splice(lru_.begin(), lru_, it->second.second);
+    return it->second.first;
+  }
+  GrayImage image;
+  try {
+    image = LoadGrayImage((std::filesystem::path(image_path_) / name).string());
+  } catch (const std::runtime_error& e) {
+    throw PairSourceError(e.what());
+  }
+  auto features = matcher_.Extract(image);
+  ++num_extracted_;
+  lru_.push_front(name);
+  cache_[name] = {features, lru_.begin()};
+  cached_bytes_ += features->NumBytes();
+  while (cached_bytes_ > cache_bytes_ && lru_.size() > 2) {
+    const auto victim = cache_.find(lru_.back());
+    cached_bytes_ -= victim->second.first->NumBytes();
+    cache_.erase(victim);
+    lru_.pop_back();
+  }
+  return features;
+}
+
+std::vector<RawMatch> NetworkMatchSource::Load(const ImagePair& pair) {
+  const auto f0 = Features(pair.name0);
+  const auto f1 = Features(pair.name1);
+  const MatchResult result = matcher_.Match(*f0, *f1);
+  std::vector<RawMatch> raw;
+  raw.reserve(result.scores.size());
+  for (size_t i = 0; i < result.scores.size(); ++i) {
+    raw.push_back({result.keypoints0[i].x, result.keypoints0[i].y, result.keypoints1[i].x, result.keypoints1[i].y,
+                   result.scores[i]});
+  }
+  return raw;
+}
+
+}  // namespace cgmatch

@@ -1,0 +1,33 @@
+// The network as a MatchSource for the import job: images are read and their backbone
+// features cached (least recently used first out, under a memory cap), so each image's
+// backbone runs once per job when its pairs are near each other in the list.
+#pragma once
+
+#include <list>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "db_io/match_source.h"
+#include "matcher/matcher.h"
+
+namespace cgmatch {
+
+class NetworkMatchSource : public MatchSource {
+ public:
+  NetworkMatchSource(const Matcher& matcher, std::string image_path, size_t cache_bytes);
+  std::vector<RawMatch> Load(const ImagePair& pair) override;
+  size_t num_extracted() const { return num_extracted_; }
+
+ private:
+  std::shared_ptr<const ImageFeatures> Features(const std::string& name);
+  const Matcher& matcher_;
+  std::string image_path_;
+  size_t cache_bytes_;
+  size_t cached_bytes_ = 0;
+  size_t num_extracted_ = 0;
+  std::list<std::string> lru_;  // Most recent first.
+  std::map<std::string, std::pair<std::shared_ptr<const ImageFeatures>, std::list<std::string>::iterator>> cache_;
+};
+
+}  // namespace cgmatch
