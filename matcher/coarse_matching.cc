@@ -1,13 +1,20 @@
 #include "matcher/coarse_matching.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace cgmatch {
 
-torch::Tensor ConfidenceMatrix(const torch::Tensor& feat0, const torch::Tensor& feat1,
+torch::Tensor SimilarityMatrix(const torch::Tensor& feat0, const torch::Tensor& feat1,
                                const CoarseMatchingConfig& config) {
   const double scale = 1.0 / std::sqrt(static_cast<double>(feat0.size(-1)));
-  const torch::Tensor sim = torch::bmm(feat0 * scale, (feat1 * scale).transpose(1, 2)) / config.temperature;
+  return torch::bmm(feat0 * scale, (feat1 * scale).transpose(1, 2)) / config.temperature;
+}
+
+torch::Tensor ConfidenceMatrix(const torch::Tensor& feat0, const torch::Tensor& feat1,
+                               const CoarseMatchingConfig& config) {
+  const torch::Tensor sim = SimilarityMatrix(feat0, feat1, config);
   if (config.skip_softmax) return sim;
   return torch::softmax(sim, 1) * torch::softmax(sim, 2);
 }
@@ -45,6 +52,77 @@ CoarseMatches MutualNearestMatches(const torch::Tensor& conf, int64_t h0, int64_
     m.i_ids = m.i_ids.index({keep});
     m.j_ids = m.j_ids.index({keep});
     m.mconf = m.mconf.index({keep});
+  }
+  return m;
+}
+
+CoarseMatches MutualNearestFromSimilarity(const torch::Tensor& sim, int64_t h0, int64_t w0, int64_t h1, int64_t w1,
+                                          const CoarseMatchingConfig& config) {
+  if (config.skip_softmax) return MutualNearestMatches(sim, h0, w0, h1, w1, config);
+  torch::NoGradGuard no_grad;
+  const int64_t n = sim.size(0);
+  // Row blocks keep every temporary at block size: the [N, L, S] similarity is the only
+  // full-size tensor (the official code holds about five).
+  constexpr int64_t kBlock = 1024;
+  const int64_t num_rows = sim.size(1);
+  std::vector<torch::Tensor> log_rows;
+  torch::Tensor col_max, col_sum;
+  for (int64_t r = 0; r < num_rows; r += kBlock) {
+    const torch::Tensor block = sim.slice(1, r, std::min(r + kBlock, num_rows));
+    log_rows.push_back(torch::logsumexp(block, 2));
+    // Online log-sum-exp over the rows for every column.
+    const torch::Tensor m = block.amax(1);
+    if (!col_max.defined()) {
+      col_max = m;
+      col_sum = torch::exp(block - m.unsqueeze(1)).sum(1);
+    } else {
+      const torch::Tensor new_max = torch::maximum(col_max, m);
+      col_sum = col_sum * torch::exp(col_max - new_max) + torch::exp(block - new_max.unsqueeze(1)).sum(1);
+      col_max = new_max;
+    }
+  }
+  const torch::Tensor log_row = torch::cat(log_rows, 1);  // [N, L]
+  const torch::Tensor log_col = col_max + torch::log(col_sum);  // [N, S]
+  std::vector<torch::Tensor> row_bests;
+  torch::Tensor col_value, col_best;
+  for (int64_t r = 0; r < num_rows; r += kBlock) {
+    const int64_t end = std::min(r + kBlock, num_rows);
+    const torch::Tensor block = sim.slice(1, r, end);
+    row_bests.push_back((2 * block - log_col.unsqueeze(1)).argmax(2));
+    const auto [value, index] = (2 * block - log_row.slice(1, r, end).unsqueeze(2)).max(1);
+    if (!col_value.defined()) {
+      col_value = value;
+      col_best = index;
+    } else {
+      // Strictly greater: on ties the earlier (lower) row wins, as argmax over all rows.
+      const torch::Tensor better = value > col_value;
+      col_value = torch::where(better, value, col_value);
+      col_best = torch::where(better, index + r, col_best);
+    }
+  }
+  const torch::Tensor row_best = torch::cat(row_bests, 1);  // [N, L]
+  const torch::Tensor rows = torch::arange(sim.size(1), row_best.options()).expand({n, -1});
+  const torch::Tensor mutual = col_best.gather(1, row_best) == rows;            // [N, L]
+  const torch::Tensor ok0 = InteriorCells(h0, w0, config.border_rm, sim.options()).view({1, -1});
+  const torch::Tensor ok1 = InteriorCells(h1, w1, config.border_rm, sim.options());
+  const torch::Tensor candidates = (mutual & ok0 & ok1.index({row_best})).nonzero();  // [K, 2]
+  CoarseMatches m;
+  m.b_ids = candidates.select(1, 0);
+  m.i_ids = candidates.select(1, 1);
+  m.j_ids = row_best.index({m.b_ids, m.i_ids});
+  m.mconf = torch::exp(2 * sim.index({m.b_ids, m.i_ids, m.j_ids}) - log_row.index({m.b_ids, m.i_ids}) -
+                       log_col.index({m.b_ids, m.j_ids}));
+  const torch::Tensor keep = (m.mconf > config.threshold).nonzero().squeeze(1);
+  m.b_ids = m.b_ids.index({keep});
+  m.i_ids = m.i_ids.index({keep});
+  m.j_ids = m.j_ids.index({keep});
+  m.mconf = m.mconf.index({keep});
+  if (config.max_matches > 0 && m.mconf.size(0) > config.max_matches) {
+    const torch::Tensor top = std::get<0>(std::get<1>(m.mconf.topk(config.max_matches)).sort());
+    m.b_ids = m.b_ids.index({top});
+    m.i_ids = m.i_ids.index({top});
+    m.j_ids = m.j_ids.index({top});
+    m.mconf = m.mconf.index({top});
   }
   return m;
 }

@@ -33,8 +33,9 @@ std::pair<torch::Tensor, torch::Tensor> ConfidenceEstimatorImpl::forward(const t
   const torch::Tensor a = f0.flatten(2).transpose(1, 2);  // [N, L, C]
   const torch::Tensor b = f1.flatten(2).transpose(1, 2);  // [N, S, C]
   const torch::Tensor s = torch::bmm(a, b.transpose(1, 2)) / temperature_;  // [N, L, S]
-  const torch::Tensor w0 = Squash(std::get<0>(s.max(2)), s.mean(2));
-  const torch::Tensor w1 = Squash(std::get<0>(s.max(1)), s.mean(1));
+  const bool row_mean = config_.variant == ConfidenceVariant::kRowMean;
+  const torch::Tensor w0 = Squash(torch::amax(s, 2), row_mean ? s.mean(2) : torch::Tensor());
+  const torch::Tensor w1 = Squash(torch::amax(s, 1), row_mean ? s.mean(1) : torch::Tensor());
   return {w0.reshape({n, 1, f0.size(2), f0.size(3)}), w1.reshape({n, 1, f1.size(2), f1.size(3)})};
 }
 

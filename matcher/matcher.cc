@@ -66,6 +66,9 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
   impl_->config = MatcherConfigByName(options.config);
   if (options.threshold >= 0) impl_->config.coarse_matching.threshold = options.threshold;
   if (options.max_matches >= 0) impl_->config.coarse_matching.max_matches = options.max_matches;
+  // Without weights the model is randomly initialised from a fixed seed, so that runs
+  // (and a resumed run) see the same network.
+  if (options.weights.empty()) torch::manual_seed(0);
   impl_->model = CgMatchModel(impl_->config);
   if (!options.weights.empty()) LoadWeights(*impl_->model, options.weights);
   impl_->model->eval();
@@ -144,7 +147,10 @@ MatchResult Matcher::Match(const GrayImage& image0, const GrayImage& image1) con
 std::map<std::string, double> Matcher::StageMilliseconds() const { return impl_->times.ms; }
 
 std::string Matcher::Describe() const {
-  return impl_->config.name + " (" + (impl_->options.weights.empty() ? "random weights" : impl_->options.weights) + ")";
+  int64_t params = 0;
+  for (const auto& p : impl_->model->parameters()) params += p.numel();
+  return impl_->config.name + " (" + (impl_->options.weights.empty() ? "random weights, seed 0" : impl_->options.weights) +
+         ", " + std::to_string(params) + " parameters in inference form)";
 }
 
 }  // namespace cgmatch

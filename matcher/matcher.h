@@ -29,7 +29,7 @@ struct MatcherOptions {
   int num_threads = 0;                  // Torch intra-op threads; 0: torch's default.
   double threshold = -1;                // Coarse threshold; < 0: the config's.
   int max_matches = -1;                 // Cap on coarse matches; < 0: the config's.
-  bool confidence_maps = true;          // Also return the per-cell confidence maps W1, W2.
+  bool confidence_maps = false;         // Also return W1, W2 when the attention does not use them.
   void Check() const;
 };
 
@@ -70,7 +70,7 @@ class Matcher {
   // Milliseconds per stage of the calls so far (backbone, confidence, transformer,
   // coarse_matching, fpn, fine).
   std::map<std::string, double> StageMilliseconds() const;
-  std::string Describe() const;
+  std::string Describe() const;  // Config, weights, parameter count.
 
  private:
   struct Impl;

@@ -91,9 +91,13 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
   out.feat_c1 = t1.flatten(2).transpose(1, 2);
   timer.Lap("transformer");
 
-  const torch::Tensor conf = ConfidenceMatrix(out.feat_c0, out.feat_c1, config_.coarse_matching);
-  out.coarse = MutualNearestMatches(conf, h0, w0, h1, w1, config_.coarse_matching);
-  if (options.keep_conf_matrix) out.conf_matrix = conf;
+  if (options.keep_conf_matrix) {
+    out.conf_matrix = ConfidenceMatrix(out.feat_c0, out.feat_c1, config_.coarse_matching);
+    out.coarse = MutualNearestMatches(out.conf_matrix, h0, w0, h1, w1, config_.coarse_matching);
+  } else {
+    const torch::Tensor sim = SimilarityMatrix(out.feat_c0, out.feat_c1, config_.coarse_matching);
+    out.coarse = MutualNearestFromSimilarity(sim, h0, w0, h1, w1, config_.coarse_matching);
+  }
   const double scale = static_cast<double>(image0_height) / static_cast<double>(h0);
   out.mkpts0_c = CellCoordinates(out.coarse.i_ids, w0, scale);
   out.mkpts1_c = CellCoordinates(out.coarse.j_ids, w1, scale);

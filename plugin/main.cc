@@ -1,11 +1,18 @@
 // The `cgmatch` command line: parses flags, runs one subcommand, and turns any error
 // into one line on stderr and a non-zero exit code.
+#include <malloc.h>
+
 #include <cstdio>
 #include <exception>
 
 #include "plugin/commands.h"
 
 int main(int argc, char** argv) {
+  // The matcher allocates and frees tensors of ~100 MB per pair. glibc serves those with
+  // fresh mmap()s whose page faults cost more than the arithmetic on this kind of machine
+  // (3-10x on exp/softmax, measured: README "Performance"); keep them on the heap for reuse.
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"cgmatch: semi-dense matching into COLMAP databases and hloc files"};
   app.require_subcommand(1);
   cgmatch::RegisterVersionCommand(app);

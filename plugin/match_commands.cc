@@ -22,7 +22,9 @@ struct MatchPairFlags {
 };
 
 void RunMatchPair(const MatchPairFlags& flags) {
-  const Matcher matcher(ResolveMatcherOptions(flags.matcher));
+  MatcherOptions options = ResolveMatcherOptions(flags.matcher);
+  options.confidence_maps = !flags.visualize.empty();
+  const Matcher matcher(options);
   const GrayImage a = LoadGrayImage(flags.image0), b = LoadGrayImage(flags.image1);
   const MatchResult result = matcher.Match(a, b);
   PairMatches block{{flags.image0, flags.image1}, {}};

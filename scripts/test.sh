@@ -17,16 +17,16 @@ test -x build/plugin/cgmatch
 phase "tests (ctest: unit + integration)"
 (cd build && ctest -j"$(nproc)" --output-on-failure --timeout 600)
 
-phase "sanitizer build (ASan + UBSan, unit test targets)"
+phase "sanitizer build (ASan + UBSan, torch-free unit test targets)"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCGMATCH_SANITIZE=ON >/dev/null
-cmake --build build-asan -j"$(nproc)" --target db_io_tests localization_tests 2>&1 | grep -E "warning|error|Error" || true
+cmake --build build-asan -j"$(nproc)" --target db_io_tests localization_tests safetensors_tests 2>&1 | grep -E "warning|error|Error" || true
 
-phase "tests under ASan + UBSan (ctest -L unit)"
+phase "tests under ASan + UBSan (ctest -L unit -LE torch: the torch-free libraries)"
 # LeakSanitizer is left on; COLMAP's and glog's static singletons are not leaks we own,
 # so leaks are reported for our own test binaries only through the suppressions file.
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-(cd build-asan && ctest -j"$(nproc)" -L unit --output-on-failure --timeout 600)
+(cd build-asan && ctest -j"$(nproc)" -L unit -LE torch --output-on-failure --timeout 600)
 
 phase "done"

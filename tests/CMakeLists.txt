@@ -3,6 +3,7 @@
 add_executable(integration_tests
   cli_failure_test.cc
   colmap_interop_test.cc
+  match_command_test.cc
 )
 target_link_libraries(integration_tests PRIVATE cgmatch_localization GTest::gtest_main)
 target_compile_definitions(integration_tests PRIVATE
@@ -10,3 +11,8 @@ target_compile_definitions(integration_tests PRIVATE
   CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}")
 add_dependencies(integration_tests cgmatch)
 gtest_discover_tests(integration_tests PROPERTIES LABELS "integration" DISCOVERY_TIMEOUT 60)
+
+add_test(NAME ConvertEloftrCheckpoint
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_ckpt_test.sh $<TARGET_FILE:cgmatch>
+          ${CMAKE_SOURCE_DIR}/../shared/parity ${CMAKE_SOURCE_DIR})
+set_tests_properties(ConvertEloftrCheckpoint PROPERTIES LABELS "integration" SKIP_REGULAR_EXPRESSION "SKIP:")

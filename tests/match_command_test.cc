@@ -1,0 +1,85 @@
+// `cgmatch match` end to end with the network (random weights: the geometry is
+// meaningless, the plumbing is not): images -> network -> quantizer -> database that
+// Debian's colmap reads; a killed run resumes to the uninterrupted result.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <fstream>
+
+#include "db_io/colmap_database.h"
+#include "db_io/raw_matches_text.h"
+#include "db_io/testing.h"
+#include "tests/integration_util.h"
+
+namespace cgmatch {
+namespace {
+
+using testing::CanonicalDump;
+using testing::Cgmatch;
+using testing::RunCommand;
+using testing::TempDir;
+
+struct MatchExample {
+  TempDir dir;
+  std::string root, args;
+  MatchExample() {
+    root = dir.File("example");
+    EXPECT_EQ(RunCommand(Cgmatch("example --output_path " + root + " --num_images 5")).exit_code, 0);
+    args = " --image_path " + root + "/images --pairs " + root + "/pairs.txt --config cgmatch_tiny --match_threshold 0";
+  }
+};
+
+TEST(MatchCommand, NetworkMatchesReachAColmapReadableDatabase) {
+  CGMATCH_REQUIRE_COLMAP();
+  MatchExample ex;
+  const std::string db = ex.dir.File("db.db");
+  const auto r = RunCommand(Cgmatch("match --database_path " + db + ex.args));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("backbone runs: 5 for 5 images"), std::string::npos) << r.output;
+  {
+    ColmapDatabase database(db, ColmapDatabase::Mode::kOpenExisting);
+    EXPECT_EQ(database.ReadImages().size(), 5u);
+    EXPECT_EQ(database.ReadMatchedPairs().size(), 9u);  // Sequential window 3 over 5 images.
+    for (const auto& image : database.ReadImages()) EXPECT_GT(database.NumKeypoints(image.image_id), 0u);
+  }
+  const auto verify = RunCommand("colmap matches_importer --database_path " + db + " --match_list_path " + ex.root +
+                                 "/pairs.txt --match_type pairs --SiftMatching.use_gpu 0");
+  EXPECT_EQ(verify.exit_code, 0) << verify.output;
+}
+
+TEST(MatchCommand, KilledRunResumes) {
+  MatchExample ex;
+  const std::string full = ex.dir.File("full.db"), killed = ex.dir.File("killed.db");
+  ASSERT_EQ(RunCommand(Cgmatch("match --database_path " + full + ex.args)).exit_code, 0);
+  auto r = RunCommand("CGMATCH_TEST_KILL_AFTER_PAIRS=4 " + Cgmatch("match --database_path " + killed + ex.args));
+  EXPECT_EQ(r.exit_code, 128 + SIGKILL) << r.output;
+  r = RunCommand(Cgmatch("match --database_path " + killed + ex.args + " --resume"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("(4 resumed"), std::string::npos) << r.output;
+  EXPECT_SAME_DUMP(CanonicalDump(ColmapDatabase(killed, ColmapDatabase::Mode::kOpenExisting)),
+                   CanonicalDump(ColmapDatabase(full, ColmapDatabase::Mode::kOpenExisting)));
+}
+
+TEST(MatchCommand, MatchPairWritesTheTextFormatAndAVisualization) {
+  MatchExample ex;
+  const std::string out = ex.dir.File("m.txt"), png = ex.dir.File("m.png");
+  const auto r = RunCommand(Cgmatch("match-pair " + ex.root + "/images/view_00.png " + ex.root +
+                                    "/images/view_01.png --match_threshold 0 --output " + out + " --visualize " + png));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto blocks = ReadRawMatchesText(out);
+  ASSERT_EQ(blocks.size(), 1u);
+  EXPECT_GT(blocks[0].matches.size(), 0u);
+  for (const auto& m : blocks[0].matches) {
+    EXPECT_GE(m.x0, 0);
+    EXPECT_LE(m.x0, 640);
+    EXPECT_LE(m.y1, 480);
+  }
+  EXPECT_GT(std::filesystem::file_size(png), 1000u);
+  const auto bad = RunCommand(Cgmatch("match-pair " + ex.root + "/images/view_00.png " + ex.root +
+                                      "/images/missing.png --output " + out));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("missing.png: no such image file"), std::string::npos) << bad.output;
+}
+
+}  // namespace
+}  // namespace cgmatch
