@@ -14,6 +14,7 @@ target_compile_definitions(cgmatch_colmap INTERFACE OPENMP_ENABLED)
 add_library(cgmatch_localization STATIC
   image_files.cc
   reference_model.cc
+  sfm.cc
   synthetic_scene.cc
 )
 target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap)

@@ -24,6 +24,18 @@ target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors PRIVATE ${TORCH
 target_include_directories(cgmatch_matcher PUBLIC ${PROJECT_SOURCE_DIR})
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
+# Training: data generation needs OpenCV, the rest libtorch.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+add_library(cgmatch_training STATIC
+  training/homography_pairs.cc
+  training/losses.cc
+  training/supervision.cc
+  training/trainer.cc
+)
+target_link_libraries(cgmatch_training PUBLIC cgmatch_matcher ${TORCH_LIBRARIES} ${OpenCV_LIBS})
+target_include_directories(cgmatch_training PUBLIC ${PROJECT_SOURCE_DIR})
+target_precompile_headers(cgmatch_training REUSE_FROM cgmatch_matcher)
+
 add_executable(safetensors_tests safetensors_test.cc)
 target_link_libraries(safetensors_tests PRIVATE cgmatch_safetensors GTest::gtest_main)
 gtest_discover_tests(safetensors_tests PROPERTIES LABELS "unit")
@@ -32,8 +44,10 @@ add_executable(matcher_tests
   matcher_test.cc
   model_test.cc
   parity_test.cc
+  training/training_test.cc
 )
-target_link_libraries(matcher_tests PRIVATE cgmatch_matcher ${TORCH_LIBRARIES} GTest::gtest_main)
+target_link_libraries(matcher_tests PRIVATE cgmatch_training GTest::gtest_main)
+target_compile_definitions(matcher_tests PRIVATE CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}")
 target_precompile_headers(matcher_tests REUSE_FROM cgmatch_matcher)
 target_compile_definitions(matcher_tests PRIVATE
   CGMATCH_DEFAULT_SHARED_PARITY="${CMAKE_SOURCE_DIR}/../shared/parity")

@@ -68,9 +68,17 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
   if (options.max_matches >= 0) impl_->config.coarse_matching.max_matches = options.max_matches;
   // Without weights the model is randomly initialised from a fixed seed, so that runs
   // (and a resumed run) see the same network.
-  if (options.weights.empty()) torch::manual_seed(0);
+  SafetensorsFile weights;
+  if (!options.weights.empty()) {
+    weights = ReadSafetensors(options.weights);
+    // Weights trained with another attention mode (the ablations) say so in their metadata.
+    const auto it = weights.metadata.find("attention");
+    if (it != weights.metadata.end()) impl_->config.confidence.mode = AttentionModeFromString(it->second);
+  } else {
+    torch::manual_seed(0);
+  }
   impl_->model = CgMatchModel(impl_->config);
-  if (!options.weights.empty()) LoadWeights(*impl_->model, options.weights);
+  if (!options.weights.empty()) LoadWeights(*impl_->model, weights, options.weights);
   impl_->model->eval();
   impl_->model->Fuse();
 }

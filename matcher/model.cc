@@ -93,7 +93,12 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
 
   if (options.keep_conf_matrix) {
     out.conf_matrix = ConfidenceMatrix(out.feat_c0, out.feat_c1, config_.coarse_matching);
-    out.coarse = MutualNearestMatches(out.conf_matrix, h0, w0, h1, w1, config_.coarse_matching);
+    if (options.forced_matches) {
+      out.coarse = *options.forced_matches;
+      out.coarse.mconf = out.conf_matrix.index({out.coarse.b_ids, out.coarse.i_ids, out.coarse.j_ids});
+    } else {
+      out.coarse = MutualNearestMatches(out.conf_matrix, h0, w0, h1, w1, config_.coarse_matching);
+    }
   } else {
     const torch::Tensor sim = SimilarityMatrix(out.feat_c0, out.feat_c1, config_.coarse_matching);
     out.coarse = MutualNearestFromSimilarity(sim, h0, w0, h1, w1, config_.coarse_matching);

@@ -37,6 +37,9 @@ struct ForwardOptions {
   bool keep_conf_matrix = false;  // Training and parity tests need it; inference does not.
   bool confidence_maps = false;   // Compute the maps even when the attention does not use them.
   StageTimes* times = nullptr;
+  // Training: refine these coarse matches (e.g. the ground truth) instead of the predicted
+  // ones, as ELoFTR supervises its fine stage on ground-truth coarse matches.
+  const CoarseMatches* forced_matches = nullptr;
 };
 
 class CgMatchModelImpl : public torch::nn::Module {

@@ -13,9 +13,11 @@ add_executable(cgmatch
   network_match_source.cc
   pairs_command.cc
   progress_bar.cc
+  sfm_commands.cc
+  train_command.cc
   version_command.cc
   visualization.cc
 )
 target_compile_definitions(cgmatch PRIVATE CGMATCH_VERSION="${PROJECT_VERSION}"
   CGMATCH_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")
-target_link_libraries(cgmatch PRIVATE cgmatch_localization cgmatch_matcher ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
+target_link_libraries(cgmatch PRIVATE cgmatch_localization cgmatch_training ${OpenCV_LIBS} ${CMAKE_DL_LIBS})

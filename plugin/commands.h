@@ -14,5 +14,7 @@ void RegisterExportHlocCommand(CLI::App& app);
 void RegisterExampleCommand(CLI::App& app);
 void RegisterMatchCommands(CLI::App& app);
 void RegisterBenchCommand(CLI::App& app);
+void RegisterSfmCommands(CLI::App& app);
+void RegisterTrainCommand(CLI::App& app);
 
 }  // namespace cgmatch

@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   cgmatch::RegisterExampleCommand(app);
   cgmatch::RegisterMatchCommands(app);
   cgmatch::RegisterBenchCommand(app);
+  cgmatch::RegisterSfmCommands(app);
+  cgmatch::RegisterTrainCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

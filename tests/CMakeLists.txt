@@ -4,6 +4,7 @@ add_executable(integration_tests
   cli_failure_test.cc
   colmap_interop_test.cc
   match_command_test.cc
+  sfm_commands_test.cc
 )
 target_link_libraries(integration_tests PRIVATE cgmatch_localization GTest::gtest_main)
 target_compile_definitions(integration_tests PRIVATE

@@ -1,0 +1,56 @@
+// Everything `cgmatch train` reads from its JSON config, with the defaults in one place.
+// No torch or OpenCV here, so the command line includes it freely.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace cgmatch {
+
+struct HomographyPairOptions {
+  int width = 320;                  // Network input size (multiples of 32).
+  int height = 256;
+  double max_rotation_deg = 25;
+  double min_scale = 0.7, max_scale = 1.4;
+  double max_shear = 0.15;
+  double max_perspective = 0.15;    // Corner displacement as a fraction of the size.
+  double max_translation = 0.15;    // Fraction of the size.
+  // Photometric augmentation (both images independently).
+  double max_brightness = 0.15, max_contrast = 0.3, max_gamma = 0.3, max_blur_sigma = 1.2;
+  double max_noise_std = 0.02, jpeg_probability = 0.3;
+  void Check() const;
+};
+
+struct LossWeights {
+  double coarse = 1.0;
+  double fine = 1.0;
+  double subpixel = 1.0;
+  double confidence = 1.0;  // β; 0 disables L_m.
+  double focal_alpha = 0.25;
+  double focal_gamma = 2.0;
+};
+
+struct TrainConfig {
+  std::string model = "cgmatch_tiny";   // MatcherConfigByName.
+  std::string attention = "cga";        // eloftr, bias, value, cga (overrides the model's).
+  std::vector<std::string> photo_dirs;  // Folders of training photos.
+  HomographyPairOptions data;
+  LossWeights loss;
+  int steps = 20000;
+  double learning_rate = 2e-3;
+  double weight_decay = 0.01;
+  int warmup_steps = 300;
+  double gradient_clip = 1.0;
+  int max_fine_matches = 256;   // GT coarse matches refined per pair (a random subset).
+  int checkpoint_every = 100;
+  int validate_every = 500;
+  int validation_pairs = 16;
+  int num_threads = 0;          // Torch threads; 0: torch's default.
+  unsigned seed = 0;
+  void Check() const;
+};
+
+// Parses the JSON config; unknown keys and wrong types are errors naming the key.
+TrainConfig ReadTrainConfig(const std::string& path);
+
+}  // namespace cgmatch

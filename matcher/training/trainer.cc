@@ -1,0 +1,251 @@
+#include "matcher/training/trainer.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "matcher/training/homography_pairs.h"
+#include "matcher/training/losses.h"
+#include "matcher/weights.h"
+
+namespace cgmatch {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+template <typename T>
+void Take(nlohmann::json& j, const char* key, T* value, const std::string& path) {
+  if (!j.contains(key)) return;
+  try {
+    *value = j.at(key).get<T>();
+  } catch (const nlohmann::json::exception&) {
+    throw std::invalid_argument(path + ": key '" + key + "' has the wrong type");
+  }
+  j.erase(key);
+}
+
+void NoUnknownKeys(const nlohmann::json& j, const std::string& path, const std::string& where) {
+  if (!j.empty()) throw std::invalid_argument(path + ": unknown key '" + j.begin().key() + "'" + where);
+}
+
+torch::Tensor ToTensor(const cv::Mat& image) {
+  return torch::from_blob(const_cast<float*>(image.ptr<float>()), {1, 1, image.rows, image.cols}, torch::kFloat32).clone();
+}
+
+std::array<double, 9> ToArray(const cv::Matx33d& m) {
+  return {m(0, 0), m(0, 1), m(0, 2), m(1, 0), m(1, 1), m(1, 2), m(2, 0), m(2, 1), m(2, 2)};
+}
+
+double LearningRate(const TrainConfig& c, int step) {
+  if (step < c.warmup_steps) return c.learning_rate * (step + 1) / c.warmup_steps;
+  const double t = static_cast<double>(step - c.warmup_steps) / std::max(1, c.steps - c.warmup_steps);
+  return c.learning_rate * 0.5 * (1 + std::cos(M_PI * std::min(1.0, t)));
+}
+
+struct StepResult {
+  LossTerms loss;
+  double precision = 0, recall = 0, fine_error = 0;
+};
+
+// One pair through the model with its supervision; `train` adds the backward pass.
+StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainConfig& config) {
+  const torch::Tensor image0 = ToTensor(pair.image0), image1 = ToTensor(pair.image1);
+  const auto H = ToArray(pair.H), Hinv = ToArray(pair.H.inv());
+  const PointWarp forward = [&](const torch::Tensor& p) { return WarpByHomography(p, H); };
+  const PointWarp backward = [&](const torch::Tensor& p) { return WarpByHomography(p, Hinv); };
+  const int64_t h = pair.image0.rows / 8, w = pair.image0.cols / 8;
+  const CoarseSupervision gt = CoarseGroundTruth(forward, backward, h, w, h, w);
+  CoarseMatches forced;
+  torch::Tensor order = torch::randperm(gt.i_ids.size(0), torch::TensorOptions().dtype(torch::kLong))
+                            .slice(0, 0, config.max_fine_matches);
+  forced.i_ids = gt.i_ids.index({order});
+  forced.j_ids = gt.j_ids.index({order});
+  forced.b_ids = torch::zeros_like(forced.i_ids);
+  ForwardOptions options;
+  options.keep_conf_matrix = true;
+  options.confidence_maps = config.loss.confidence > 0;
+  options.forced_matches = &forced;
+  const ModelOutput out = model->forward(image0, image1, options);
+  const torch::Tensor targets = FineStage1Targets(forward, forced.i_ids, forced.j_ids, w, w);
+  StepResult r;
+  r.loss = ComputeLosses(out, gt, targets, forward, config.loss);
+  {
+    // Coarse precision/recall of the mutual nearest neighbours at the config's threshold.
+    torch::NoGradGuard no_grad;
+    const auto pred = MutualNearestMatches(out.conf_matrix.detach(), h, w, h, w, model->config().coarse_matching);
+    const int64_t n = pred.i_ids.size(0);
+    const double correct = n ? gt.matrix.index({pred.i_ids, pred.j_ids}).sum().item<double>() : 0;
+    r.precision = n ? correct / n : 0;
+    r.recall = gt.i_ids.size(0) ? correct / gt.i_ids.size(0) : 0;
+    if (out.fine.mkpts1_f.size(0) > 0) {
+      const torch::Tensor err = (forward(out.fine.mkpts0_f.detach()) - out.fine.mkpts1_f.detach()).norm(2, 1);
+      r.fine_error = err.index({torch::isfinite(err)}).mean().item<double>();
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+void TrainConfig::Check() const {
+  MatcherConfigByName(model);
+  AttentionModeFromString(attention);
+  data.Check();
+  if (photo_dirs.empty()) throw std::invalid_argument("train config: photo_dirs is empty");
+  if (steps < 1 || warmup_steps < 0 || checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
+    throw std::invalid_argument("train config: steps, checkpoint_every, validate_every must be >= 1");
+  }
+  if (!(learning_rate > 0) || weight_decay < 0 || !(gradient_clip > 0) || max_fine_matches < 1) {
+    throw std::invalid_argument("train config: learning_rate, gradient_clip, max_fine_matches must be > 0");
+  }
+}
+
+TrainConfig ReadTrainConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open train config");
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(path + ": not valid JSON (" + e.what() + ")");
+  }
+  if (!j.is_object()) throw std::invalid_argument(path + ": the config must be a JSON object");
+  TrainConfig c;
+  Take(j, "model", &c.model, path);
+  Take(j, "attention", &c.attention, path);
+  Take(j, "photo_dirs", &c.photo_dirs, path);
+  Take(j, "steps", &c.steps, path);
+  Take(j, "learning_rate", &c.learning_rate, path);
+  Take(j, "weight_decay", &c.weight_decay, path);
+  Take(j, "warmup_steps", &c.warmup_steps, path);
+  Take(j, "gradient_clip", &c.gradient_clip, path);
+  Take(j, "max_fine_matches", &c.max_fine_matches, path);
+  Take(j, "checkpoint_every", &c.checkpoint_every, path);
+  Take(j, "validate_every", &c.validate_every, path);
+  Take(j, "validation_pairs", &c.validation_pairs, path);
+  Take(j, "num_threads", &c.num_threads, path);
+  Take(j, "seed", &c.seed, path);
+  if (j.contains("loss")) {
+    nlohmann::json l = j["loss"];
+    j.erase("loss");
+    Take(l, "coarse", &c.loss.coarse, path);
+    Take(l, "fine", &c.loss.fine, path);
+    Take(l, "subpixel", &c.loss.subpixel, path);
+    Take(l, "confidence", &c.loss.confidence, path);
+    NoUnknownKeys(l, path, " in 'loss'");
+  }
+  if (j.contains("data")) {
+    nlohmann::json d = j["data"];
+    j.erase("data");
+    Take(d, "width", &c.data.width, path);
+    Take(d, "height", &c.data.height, path);
+    Take(d, "max_rotation_deg", &c.data.max_rotation_deg, path);
+    Take(d, "min_scale", &c.data.min_scale, path);
+    Take(d, "max_scale", &c.data.max_scale, path);
+    Take(d, "max_perspective", &c.data.max_perspective, path);
+    NoUnknownKeys(d, path, " in 'data'");
+  }
+  NoUnknownKeys(j, path, "");
+  c.Check();
+  return c;
+}
+
+Trainer::Trainer(TrainConfig config, std::string output_path)
+    : config_(std::move(config)), output_path_(std::move(output_path)) {
+  config_.Check();
+}
+
+void Trainer::RequestStop() { g_stop = true; }
+
+void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& progress, int stop_at) {
+  if (config_.num_threads > 0) torch::set_num_threads(config_.num_threads);
+  fs::create_directories(output_path_);
+  std::vector<std::string> photos;
+  for (const auto& dir : config_.photo_dirs) {
+    for (const auto& p : ListPhotos(dir)) photos.push_back(p);
+  }
+  const HomographyPairSampler sampler(photos, config_.data, config_.seed);
+  const HomographyPairSampler validation(photos, config_.data, config_.seed + 1000003);
+
+  MatcherConfig model_config = MatcherConfigByName(config_.model);
+  model_config.confidence.mode = AttentionModeFromString(config_.attention);
+  torch::manual_seed(config_.seed);
+  CgMatchModel model(model_config);
+  torch::optim::AdamW optimizer(model->parameters(),
+                                torch::optim::AdamWOptions(config_.learning_rate).weight_decay(config_.weight_decay));
+  const std::string checkpoint = (fs::path(output_path_) / "checkpoint.pt").string();
+  int start = 0;
+  if (resume) {
+    if (!fs::exists(checkpoint)) throw std::runtime_error(checkpoint + ": no checkpoint to resume from");
+    torch::serialize::InputArchive archive;
+    archive.load_from(checkpoint);
+    model->load(archive);
+    torch::serialize::InputArchive opt_archive;
+    archive.read("optimizer", opt_archive);
+    optimizer.load(opt_archive);
+    torch::Tensor step;
+    archive.read("step", step);
+    start = static_cast<int>(step.item<int64_t>());
+  }
+  auto save = [&](int step) {
+    torch::serialize::OutputArchive archive;
+    model->save(archive);
+    torch::serialize::OutputArchive opt_archive;
+    optimizer.save(opt_archive);
+    archive.write("optimizer", opt_archive);
+    archive.write("step", torch::tensor(static_cast<int64_t>(step)));
+    archive.save_to(checkpoint + ".tmp");
+    fs::rename(checkpoint + ".tmp", checkpoint);  // Never a half-written checkpoint.
+    // The weights alone, loadable by `cgmatch match --weights` while training goes on.
+    SaveWeights(*model, (fs::path(output_path_) / "latest.safetensors").string(),
+                {{"config", config_.model}, {"attention", config_.attention}, {"steps", std::to_string(step)}});
+  };
+  const std::string log_path = (fs::path(output_path_) / "log.csv").string();
+  const bool new_log = !resume || !fs::exists(log_path);
+  std::ofstream log(log_path, new_log ? std::ios::trunc : std::ios::app);
+  if (new_log) log << "step,kind,lr,loss,coarse,fine,subpixel,confidence,precision,recall,fine_error_px,seconds\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto write = [&](int step, const char* kind, double lr, const StepResult& r) {
+    log << step << ',' << kind << ',' << lr << ',' << r.loss.total.item<double>() << ',' << r.loss.coarse.item<double>()
+        << ',' << r.loss.fine.item<double>() << ',' << r.loss.subpixel.item<double>() << ','
+        << r.loss.confidence.item<double>() << ',' << r.precision << ',' << r.recall << ',' << r.fine_error << ','
+        << seconds() << '\n';
+    log.flush();
+  };
+  for (int step = start; step < config_.steps; ++step) {
+    // The data and the fine subset of step k depend on k alone: resuming repeats nothing.
+    torch::manual_seed(config_.seed * 1000003ull + static_cast<uint64_t>(step));
+    model->train();
+    const double lr = LearningRate(config_, step);
+    for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+    const StepResult r = RunPair(model, sampler.Sample(static_cast<uint64_t>(step)), config_);
+    optimizer.zero_grad();
+    r.loss.total.backward();
+    torch::nn::utils::clip_grad_norm_(model->parameters(), config_.gradient_clip);
+    optimizer.step();
+    write(step + 1, "train", lr, r);
+    if (progress) progress({step + 1, r.loss.total.item<double>()});
+    const bool last = step + 1 == config_.steps;
+    if ((step + 1) % config_.validate_every == 0 || last) {
+      torch::NoGradGuard no_grad;
+      model->eval();
+      for (int k = 0; k < config_.validation_pairs; ++k) {
+        torch::manual_seed(static_cast<uint64_t>(k));
+        write(step + 1, "val", lr, RunPair(model, validation.Sample(static_cast<uint64_t>(k)), config_));
+      }
+    }
+    const bool stop = g_stop || step + 1 == stop_at;
+    if ((step + 1) % config_.checkpoint_every == 0 || last || stop) save(step + 1);
+    if (stop) return;
+  }
+  SaveWeights(*model, (fs::path(output_path_) / "final.safetensors").string(),
+              {{"config", config_.model}, {"attention", config_.attention}, {"steps", std::to_string(config_.steps)}});
+}
+
+}  // namespace cgmatch

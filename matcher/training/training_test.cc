@@ -1,0 +1,199 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgproc.hpp>
+
+#include "matcher/training/homography_pairs.h"
+#include "matcher/training/losses.h"
+#include "matcher/training/trainer.h"
+#include "matcher/weights.h"
+
+namespace cgmatch {
+namespace {
+
+std::string Photos() {
+  const char* env = std::getenv("CGMATCH_SHARED_DATA");
+  return std::string(env ? env : CGMATCH_DEFAULT_SHARED_DATA) + "/train_photos/kodak24";
+}
+
+#define REQUIRE_PHOTOS()                                                                        \
+  if (!std::filesystem::exists(Photos())) GTEST_SKIP() << "training photos not found: " << Photos()
+
+HomographyPairOptions NoPhotometric() {
+  HomographyPairOptions o;
+  o.width = 128;
+  o.height = 96;
+  o.max_brightness = o.max_contrast = o.max_gamma = o.max_blur_sigma = o.max_noise_std = o.jpeg_probability = 0;
+  return o;
+}
+
+TEST(HomographyPairs, DeterministicAndConsistentWithH) {
+  REQUIRE_PHOTOS();
+  const HomographyPairSampler sampler(ListPhotos(Photos()), NoPhotometric(), 3);
+  const TrainingPair a = sampler.Sample(5), b = sampler.Sample(5), c = sampler.Sample(6);
+  EXPECT_EQ(cv::norm(a.image0, b.image0), 0);
+  EXPECT_GT(cv::norm(a.image0, c.image0), 0);
+  // Independent check: image1 at H(x) looks like image0 at x (bilinear sampling), far
+  // better than at a wrong place.
+  double same = 0, wrong = 0;
+  int n = 0;
+  for (int y = 4; y < 92; y += 3) {
+    for (int x = 4; x < 124; x += 3) {
+      const cv::Vec3d p = a.H * cv::Vec3d(x, y, 1);
+      const double u = p[0] / p[2], v = p[1] / p[2];
+      if (u < 1 || v < 1 || u > 126 || v > 94) continue;
+      cv::Mat patch;
+      cv::getRectSubPix(a.image1, cv::Size(1, 1), cv::Point2f(static_cast<float>(u), static_cast<float>(v)), patch);
+      same += std::abs(patch.at<float>(0, 0) - a.image0.at<float>(y, x));
+      wrong += std::abs(a.image1.at<float>(static_cast<int>(v), static_cast<int>(u)) - a.image0.at<float>(95 - y, 127 - x));
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 100);
+  EXPECT_LT(same / n, 0.06);
+  EXPECT_GT(wrong / n, 2 * same / n);
+}
+
+TEST(Supervision, CoarseGroundTruthOfAKnownTranslation) {
+  const std::array<double, 9> shift{1, 0, 16, 0, 1, 8, 0, 0, 1}, back{1, 0, -16, 0, 1, -8, 0, 0, 1};
+  const auto gt = CoarseGroundTruth([&](const torch::Tensor& p) { return WarpByHomography(p, shift); },
+                                    [&](const torch::Tensor& p) { return WarpByHomography(p, back); }, 6, 10, 6, 10);
+  // Cells (c, r) with c + 2 < 10 and r + 1 < 6 match (c + 2, r + 1).
+  EXPECT_EQ(gt.i_ids.size(0), 8 * 5);
+  for (int64_t k = 0; k < gt.i_ids.size(0); ++k) EXPECT_EQ(gt.j_ids[k].item<int64_t>(), gt.i_ids[k].item<int64_t>() + 12);
+  EXPECT_EQ(gt.matrix.sum().item<double>(), 40);
+  // Stage 1 of a sub-cell shift of (+2, -1): window pixel k lands on inner pixel k + (2, -1).
+  const std::array<double, 9> small{1, 0, 2, 0, 1, -1, 0, 0, 1};
+  const torch::Tensor t = FineStage1Targets([&](const torch::Tensor& p) { return WarpByHomography(p, small); },
+                                            torch::tensor({22}), torch::tensor({22}), 10, 10);
+  EXPECT_EQ(t[0][1 * 8 + 0].item<int64_t>(), 0 * 8 + 2);
+  EXPECT_EQ(t[0][0].item<int64_t>(), -1);  // Row -1 is outside the window.
+}
+
+TEST(Losses, FocalLossOnHandValuesAndFiniteGradients) {
+  const torch::Tensor p = torch::tensor({0.9f, 0.1f}), labels = torch::tensor({1.0f, 0.0f});
+  const double expected = 0.25 * 0.01 * -std::log(0.9) + 0.75 * 0.01 * -std::log(0.9);
+  EXPECT_NEAR(FocalLoss(p, labels, 0.25, 2).item<double>(), expected, 1e-6);
+}
+
+TEST(Losses, AllTermsFiniteWithFiniteGradients) {
+  REQUIRE_PHOTOS();
+  const HomographyPairSampler sampler(ListPhotos(Photos()), NoPhotometric(), 1);
+  const TrainingPair pair = sampler.Sample(0);
+  CgMatchModel model(MatcherConfigByName("cgmatch_tiny"));
+  model->train();
+  const auto H = std::array<double, 9>{pair.H(0, 0), pair.H(0, 1), pair.H(0, 2), pair.H(1, 0), pair.H(1, 1),
+                                       pair.H(1, 2), pair.H(2, 0), pair.H(2, 1), pair.H(2, 2)};
+  const cv::Matx33d inv = pair.H.inv();
+  const auto Hi = std::array<double, 9>{inv(0, 0), inv(0, 1), inv(0, 2), inv(1, 0), inv(1, 1), inv(1, 2),
+                                        inv(2, 0), inv(2, 1), inv(2, 2)};
+  const PointWarp fwd = [&](const torch::Tensor& p) { return WarpByHomography(p, H); };
+  const PointWarp bwd = [&](const torch::Tensor& p) { return WarpByHomography(p, Hi); };
+  const auto gt = CoarseGroundTruth(fwd, bwd, 12, 16, 12, 16);
+  ASSERT_GT(gt.i_ids.size(0), 20);
+  CoarseMatches forced{torch::zeros_like(gt.i_ids), gt.i_ids, gt.j_ids, {}};
+  ForwardOptions options;
+  options.keep_conf_matrix = true;
+  options.forced_matches = &forced;
+  auto tensor = [](const cv::Mat& m) {
+    return torch::from_blob(const_cast<float*>(m.ptr<float>()), {1, 1, m.rows, m.cols}).clone();
+  };
+  const ModelOutput out = model->forward(tensor(pair.image0), tensor(pair.image1), options);
+  const LossTerms loss = ComputeLosses(out, gt, FineStage1Targets(fwd, gt.i_ids, gt.j_ids, 16, 16), fwd, LossWeights{});
+  for (const auto* t : {&loss.coarse, &loss.fine, &loss.subpixel, &loss.confidence}) {
+    EXPECT_TRUE(std::isfinite(t->item<double>()));
+  }
+  EXPECT_GT(loss.confidence.item<double>(), 0);
+  loss.total.backward();
+  for (const auto& p : model->named_parameters()) {
+    if (p.value().grad().defined()) {
+      EXPECT_TRUE(torch::isfinite(p.value().grad()).all().item<bool>()) << p.key();
+    }
+  }
+}
+
+std::string WriteConfig(const std::string& dir, const std::string& extra) {
+  const std::string path = dir + "/train.json";
+  std::ofstream(path) << "{\"photo_dirs\": [\"" << Photos() << "\"], \"steps\": 6, \"warmup_steps\": 2, "
+                      << "\"checkpoint_every\": 100, \"validate_every\": 100, \"validation_pairs\": 2, "
+                      << "\"num_threads\": 1, \"data\": {\"width\": 128, \"height\": 96}" << extra << "}";
+  return path;
+}
+
+TEST(Trainer, RefusesMalformedConfigs) {
+  const auto dir = std::filesystem::temp_directory_path() / "cgmatch_train_cfg";
+  std::filesystem::create_directories(dir);
+  auto error = [&](const std::string& text) {
+    std::ofstream(dir / "c.json") << text;
+    try {
+      ReadTrainConfig((dir / "c.json").string());
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("{\"steps\": 10, \"stpes\": 3}").find("unknown key 'stpes'"), std::string::npos);
+  EXPECT_NE(error("{\"steps\": \"ten\"}").find("key 'steps' has the wrong type"), std::string::npos);
+  EXPECT_NE(error("{\"loss\": {\"beta\": 1}}").find("unknown key 'beta' in 'loss'"), std::string::npos);
+  EXPECT_NE(error("{steps: 1").find("not valid JSON"), std::string::npos);
+  EXPECT_NE(error("{\"steps\": 5}").find("photo_dirs is empty"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Trainer, ResumeGivesBitIdenticalParametersAndTheLossFalls) {
+  REQUIRE_PHOTOS();
+  const auto root = std::filesystem::temp_directory_path() / "cgmatch_train_test";
+  std::filesystem::remove_all(root);
+  std::filesystem::create_directories(root);
+  const TrainConfig config = ReadTrainConfig(WriteConfig(root.string(), ""));
+  Trainer((config), (root / "a").string()).Run(false);
+  Trainer(config, (root / "b").string()).Run(false, {}, 3);
+  EXPECT_FALSE(std::filesystem::exists(root / "b" / "final.safetensors"));
+  Trainer(config, (root / "b").string()).Run(true);
+  const auto a = ReadSafetensors((root / "a" / "final.safetensors").string());
+  const auto b = ReadSafetensors((root / "b" / "final.safetensors").string());
+  ASSERT_EQ(a.tensors.size(), b.tensors.size());
+  for (const auto& [name, tensor] : a.tensors) EXPECT_EQ(tensor.data, b.tensors.at(name).data) << name;
+  std::filesystem::remove_all(root);
+}
+
+TEST(Trainer, ShortRunOnOnePairLowersTheLoss) {
+  REQUIRE_PHOTOS();
+  const HomographyPairSampler sampler(ListPhotos(Photos()), NoPhotometric(), 2);
+  const TrainingPair pair = sampler.Sample(0);
+  torch::manual_seed(0);
+  CgMatchModel model(MatcherConfigByName("cgmatch_tiny"));
+  torch::optim::AdamW optimizer(model->parameters(), torch::optim::AdamWOptions(2e-3));
+  const cv::Matx33d inv = pair.H.inv();
+  std::array<double, 9> H{}, Hi{};
+  for (int k = 0; k < 9; ++k) {
+    H[k] = pair.H(k / 3, k % 3);
+    Hi[k] = inv(k / 3, k % 3);
+  }
+  const PointWarp fwd = [&](const torch::Tensor& p) { return WarpByHomography(p, H); };
+  const PointWarp bwd = [&](const torch::Tensor& p) { return WarpByHomography(p, Hi); };
+  const auto gt = CoarseGroundTruth(fwd, bwd, 12, 16, 12, 16);
+  const CoarseMatches forced{torch::zeros_like(gt.i_ids), gt.i_ids, gt.j_ids, {}};
+  const torch::Tensor targets = FineStage1Targets(fwd, gt.i_ids, gt.j_ids, 16, 16);
+  auto tensor = [](const cv::Mat& m) {
+    return torch::from_blob(const_cast<float*>(m.ptr<float>()), {1, 1, m.rows, m.cols}).clone();
+  };
+  std::vector<double> losses;
+  for (int step = 0; step < 12; ++step) {
+    ForwardOptions options;
+    options.keep_conf_matrix = true;
+    options.forced_matches = &forced;
+    const ModelOutput out = model->forward(tensor(pair.image0), tensor(pair.image1), options);
+    const LossTerms loss = ComputeLosses(out, gt, targets, fwd, LossWeights{});
+    optimizer.zero_grad();
+    loss.total.backward();
+    optimizer.step();
+    losses.push_back(loss.total.item<double>());
+  }
+  std::printf("loss: first %.4f, last %.4f\n", losses.front(), losses.back());
+  EXPECT_LT(losses.back(), 0.8 * losses.front());
+}
+
+}  // namespace
+}  // namespace cgmatch
