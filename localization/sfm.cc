@@ -108,7 +108,12 @@ VerificationStats ForEachPair(ColmapDatabase* db, const VerificationOptions& opt
 VerificationStats VerifyPairs(ColmapDatabase* database, const VerificationOptions& options) {
   colmap::TwoViewGeometry::Options estimation;
   estimation.min_num_inliers = static_cast<size_t>(options.min_num_inliers);
+  // `colmap matches_importer`'s defaults (SiftMatchingOptions). RANSACOptions' own defaults
+  // (min_inlier_ratio 0.1, unlimited trials) let the homography run ~50k trials per pair.
   estimation.ransac_options.max_error = options.max_error;  // COLMAP aborts on its default of 0.
+  estimation.ransac_options.confidence = 0.999;
+  estimation.ransac_options.max_num_trials = 10000;
+  estimation.ransac_options.min_inlier_ratio = 0.25;
   return ForEachPair(database, options, [&](const PairData& pair) {
     colmap::FeatureMatches matches;
     for (const auto& m : pair.matches) matches.emplace_back(m.idx1, m.idx2);
@@ -182,7 +187,10 @@ ModelStats TriangulateWithKnownPoses(const std::string& database_path, const std
   ColmapDatabase db(database_path, ColmapDatabase::Mode::kOpenExisting);
   std::map<camera_t, Camera> cameras;
   for (const auto& c : db.ReadCameras()) cameras[c.camera_id] = c;
-  for (const auto& [image_id, image] : reconstruction.Images()) {
+  std::map<std::string, const colmap::Image*> by_name;  // Sorted: the first mismatch is reported.
+  for (const auto& [image_id, image] : reconstruction.Images()) by_name[image.Name()] = &image;
+  for (const auto& [name, image_ptr] : by_name) {
+    const colmap::Image& image = *image_ptr;
     const auto record = db.FindImage(image.Name());
     if (!record) throw std::runtime_error(reference_path + ": image '" + image.Name() + "' is not in " + database_path);
     const Camera& dbcam = cameras.at(record->camera_id);
