@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <opencv2/imgproc.hpp>
 #include <map>
 #include <random>
 #include <sstream>
@@ -27,6 +28,14 @@ GrayImage Noise(int w, int h, unsigned seed) {
   return image;
 }
 
+// Real images are resized to the benchmark size (bilinear, as the reference demo).
+GrayImage Resized(const GrayImage& image, int w, int h) {
+  cv::Mat src(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(image.pixels.data())), dst;
+  cv::resize(src, dst, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+  GrayImage out{w, h, std::vector<uint8_t>(dst.data, dst.data + static_cast<size_t>(w) * h)};
+  return out;
+}
+
 double PeakRssMb() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -47,11 +56,8 @@ void RunBench(const BenchFlags& flags) {
     if (std::sscanf(size.c_str(), "%dx%d", &w, &h) != 2 || w < 32 || h < 32) {
       throw std::invalid_argument("--sizes: '" + size + "' is not WIDTHxHEIGHT");
     }
-    GrayImage a = flags.image0.empty() ? Noise(w, h, 1) : LoadGrayImage(flags.image0);
-    GrayImage b = flags.image1.empty() ? Noise(w, h, 2) : LoadGrayImage(flags.image1);
-    if (a.width != w || a.height != h || b.width != w || b.height != h) {
-      throw std::invalid_argument("bench images must be " + size + " (give --sizes to match them)");
-    }
+    const GrayImage a = flags.image0.empty() ? Noise(w, h, 1) : Resized(LoadGrayImage(flags.image0), w, h);
+    const GrayImage b = flags.image1.empty() ? Noise(w, h, 2) : Resized(LoadGrayImage(flags.image1), w, h);
     std::map<std::string, std::vector<double>> stages;
     size_t matches = 0;
     for (int r = 0; r <= flags.repeats; ++r) {
@@ -84,7 +90,7 @@ void RegisterBenchCommand(CLI::App& app) {
   auto flags = std::make_shared<BenchFlags>();
   auto* cmd = app.add_subcommand("bench", "Per-stage milliseconds and peak RSS of the matcher");
   cmd->add_option("--sizes", flags->sizes, "Comma-separated WIDTHxHEIGHT list")->capture_default_str();
-  cmd->add_option("--image0", flags->image0, "Real image instead of noise (must have the --sizes size)");
+  cmd->add_option("--image0", flags->image0, "Real image instead of noise (resized to each size)");
   cmd->add_option("--image1", flags->image1, "Second real image");
   cmd->add_option("--repeats", flags->repeats, "Timed runs per size")->capture_default_str();
   AddMatcherFlags(cmd, &flags->matcher);

@@ -34,6 +34,7 @@ struct TrainConfig {
   std::string model = "cgmatch_tiny";   // MatcherConfigByName.
   std::string attention = "cga";        // eloftr, bias, value, cga (overrides the model's).
   std::vector<std::string> photo_dirs;  // Folders of training photos.
+  std::string init_weights;             // Start from these weights (safetensors) instead of random.
   HomographyPairOptions data;
   LossWeights loss;
   int steps = 20000;

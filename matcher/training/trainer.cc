@@ -119,6 +119,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
   Take(j, "model", &c.model, path);
   Take(j, "attention", &c.attention, path);
   Take(j, "photo_dirs", &c.photo_dirs, path);
+  Take(j, "init_weights", &c.init_weights, path);
   Take(j, "steps", &c.steps, path);
   Take(j, "learning_rate", &c.learning_rate, path);
   Take(j, "weight_decay", &c.weight_decay, path);
@@ -176,6 +177,7 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
   model_config.confidence.mode = AttentionModeFromString(config_.attention);
   torch::manual_seed(config_.seed);
   CgMatchModel model(model_config);
+  if (!config_.init_weights.empty() && !resume) LoadWeights(*model, config_.init_weights);
   torch::optim::AdamW optimizer(model->parameters(),
                                 torch::optim::AdamWOptions(config_.learning_rate).weight_decay(config_.weight_decay));
   const std::string checkpoint = (fs::path(output_path_) / "checkpoint.pt").string();
