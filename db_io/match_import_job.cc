@@ -216,21 +216,20 @@ void MatchImportJob::StagePair(size_t index, const std::vector<RawMatch>& matche
   stage.BindInt64(3, pair_ids_[index].second);
   stage.BindBlob(4, matches.data(), matches.size() * sizeof(RawMatch));
   stage.Step();
-  SqliteStatement mark(conn, "INSERT OR REPLACE INTO cgmatch_pair_state(pair_index, state) VALUES(?, ?);");
-  mark.BindInt64(1, static_cast<int64_t>(index));
-  mark.BindInt64(2, kStaged);
-  mark.Step();
+  SetPairState(index, kStaged);
   txn.Commit();
-  state_[index] = kStaged;
+}
+
+void MatchImportJob::SetPairState(size_t index, PairState state) {
+  SqliteStatement mark(db_->connection(), "INSERT OR REPLACE INTO cgmatch_pair_state(pair_index, state) VALUES(?, ?);");
+  mark.BindInt64(1, static_cast<int64_t>(index));
+  mark.BindInt64(2, state);
+  mark.Step();
+  state_[index] = state;
 }
 
 void MatchImportJob::MarkFailed(size_t index) {
-  auto& conn = db_->connection();
-  SqliteStatement mark(conn, "INSERT OR REPLACE INTO cgmatch_pair_state(pair_index, state) VALUES(?, ?);");
-  mark.BindInt64(1, static_cast<int64_t>(index));
-  mark.BindInt64(2, kFailed);
-  mark.Step();
-  state_[index] = kFailed;
+  SetPairState(index, kFailed);
   ++stats_.num_pairs_failed;
 }
 
@@ -308,12 +307,8 @@ void MatchImportJob::FinalizePair(size_t index) {
   SqliteStatement del(conn, "DELETE FROM cgmatch_staged_matches WHERE pair_index = ?;");
   del.BindInt64(1, static_cast<int64_t>(index));
   del.Step();
-  SqliteStatement mark(conn, "INSERT OR REPLACE INTO cgmatch_pair_state(pair_index, state) VALUES(?, ?);");
-  mark.BindInt64(1, static_cast<int64_t>(index));
-  mark.BindInt64(2, kWritten);
-  mark.Step();
+  SetPairState(index, kWritten);
   txn.Commit();
-  state_[index] = kWritten;
   stats_.num_matches_written += assigned.matches.size();
 }
 

@@ -62,6 +62,8 @@ class MatchImportJob {
   void StartOrResume();
   void LoadState();
   void StagePair(size_t index, const std::vector<RawMatch>& matches);
+  // In the caller's transaction when there is one (the state commits with the data).
+  void SetPairState(size_t index, PairState state);
   void MarkFailed(size_t index);
   void ImageProcessed(image_t image_id);
   void FinalizeImage(image_t image_id);

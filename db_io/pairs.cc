@@ -1,5 +1,7 @@
 #include "db_io/pairs.h"
 
+#include "db_io/text_fields.h"
+
 #include <algorithm>
 #include <fstream>
 #include <map>
@@ -36,12 +38,8 @@ std::vector<ImagePair> ParsePairsText(const std::string& text, const std::string
   };
   while (std::getline(in, line)) {
     ++line_number;
-    if (line.find('\0') != std::string::npos) fail("binary data, not a pairs list");
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    std::istringstream fields(line);
     std::vector<std::string> tokens;
-    for (std::string t; fields >> t;) tokens.push_back(t);
+    if (!SplitFields(line, &tokens)) fail("binary data, not a pairs list");
     if (tokens.empty()) continue;
     if (tokens.size() != 2) {
       fail("expected two image names, found " + std::to_string(tokens.size()) + " fields");

@@ -1,5 +1,7 @@
 #include "db_io/raw_matches_text.h"
 
+#include "db_io/text_fields.h"
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -19,12 +21,8 @@ std::vector<PairMatches> ReadRawMatchesText(const std::string& path) {
   };
   while (std::getline(file, line)) {
     ++line_number;
-    if (line.find('\0') != std::string::npos) fail("binary data, not a raw matches file");
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    std::istringstream fields(line);
     std::vector<std::string> tokens;
-    for (std::string t; fields >> t;) tokens.push_back(t);
+    if (!SplitFields(line, &tokens)) fail("binary data, not a raw matches file");
     if (tokens.empty()) continue;
     if (tokens.size() == 2) {
       if (tokens[0] == tokens[1]) fail("self-pair '" + tokens[0] + "'");

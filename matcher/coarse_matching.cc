@@ -28,6 +28,16 @@ torch::Tensor InteriorCells(int64_t h, int64_t w, int64_t b, const torch::Tensor
   return ok.flatten();
 }
 
+CoarseMatches Select(const CoarseMatches& m, const torch::Tensor& keep) {
+  return {m.b_ids.index({keep}), m.i_ids.index({keep}), m.j_ids.index({keep}), m.mconf.index({keep})};
+}
+
+// The `max_matches` most confident (0: all), kept in their original (row-major) order.
+CoarseMatches KeepTopMatches(CoarseMatches m, int64_t max_matches) {
+  if (max_matches <= 0 || m.mconf.size(0) <= max_matches) return m;
+  return Select(m, std::get<0>(std::get<1>(m.mconf.topk(max_matches)).sort()));
+}
+
 }  // namespace
 
 CoarseMatches MutualNearestMatches(const torch::Tensor& conf, int64_t h0, int64_t w0, int64_t h1, int64_t w1,
@@ -46,14 +56,7 @@ CoarseMatches MutualNearestMatches(const torch::Tensor& conf, int64_t h0, int64_
   m.i_ids = nz.select(1, 1);
   m.j_ids = first_col.index({m.b_ids, m.i_ids});
   m.mconf = conf.index({m.b_ids, m.i_ids, m.j_ids});
-  if (config.max_matches > 0 && m.mconf.size(0) > config.max_matches) {
-    const torch::Tensor keep = std::get<0>(std::get<1>(m.mconf.topk(config.max_matches)).sort());
-    m.b_ids = m.b_ids.index({keep});
-    m.i_ids = m.i_ids.index({keep});
-    m.j_ids = m.j_ids.index({keep});
-    m.mconf = m.mconf.index({keep});
-  }
-  return m;
+  return KeepTopMatches(std::move(m), config.max_matches);
 }
 
 CoarseMatches MutualNearestFromSimilarity(const torch::Tensor& sim, int64_t h0, int64_t w0, int64_t h1, int64_t w1,
@@ -112,19 +115,7 @@ CoarseMatches MutualNearestFromSimilarity(const torch::Tensor& sim, int64_t h0, 
   m.j_ids = row_best.index({m.b_ids, m.i_ids});
   m.mconf = torch::exp(2 * sim.index({m.b_ids, m.i_ids, m.j_ids}) - log_row.index({m.b_ids, m.i_ids}) -
                        log_col.index({m.b_ids, m.j_ids}));
-  const torch::Tensor keep = (m.mconf > config.threshold).nonzero().squeeze(1);
-  m.b_ids = m.b_ids.index({keep});
-  m.i_ids = m.i_ids.index({keep});
-  m.j_ids = m.j_ids.index({keep});
-  m.mconf = m.mconf.index({keep});
-  if (config.max_matches > 0 && m.mconf.size(0) > config.max_matches) {
-    const torch::Tensor top = std::get<0>(std::get<1>(m.mconf.topk(config.max_matches)).sort());
-    m.b_ids = m.b_ids.index({top});
-    m.i_ids = m.i_ids.index({top});
-    m.j_ids = m.j_ids.index({top});
-    m.mconf = m.mconf.index({top});
-  }
-  return m;
+  return KeepTopMatches(Select(m, (m.mconf > config.threshold).nonzero().squeeze(1)), config.max_matches);
 }
 
 }  // namespace cgmatch
