@@ -56,11 +56,14 @@ void ImageImportOptions::Check() const {
 }
 
 ImageImportResult AddImagesToDatabase(ColmapDatabase* database, const std::string& image_path,
-                                      const std::vector<std::string>& names, const ImageImportOptions& options) {
+                                      const std::vector<std::string>& names, const ImageImportOptions& options,
+                                      const std::function<void(size_t, size_t)>& progress) {
   options.Check();
   ImageImportResult result;
   std::vector<ImageFileInfo> infos;
+  size_t done = 0;
   for (const auto& name : names) {
+    if (progress) progress(done++, names.size());
     if (database->FindImage(name)) {
       ++result.num_existing;
       continue;
@@ -72,6 +75,7 @@ ImageImportResult AddImagesToDatabase(ColmapDatabase* database, const std::strin
       result.skipped.push_back(e.what());
     }
   }
+  if (progress) progress(names.size(), names.size());
   SqliteTransaction txn(database->connection());
   std::map<std::string, camera_t> shared_cameras;  // folder (or "") -> camera
   for (const auto& info : infos) {

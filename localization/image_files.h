@@ -3,6 +3,7 @@
 // extractor would record.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,7 +46,9 @@ struct ImageImportResult {
 
 // Adds the images (names relative to image_path) that the database does not have yet,
 // with cameras as COLMAP would create them; all in one transaction.
+// `progress(done, total)` is called after each image is read.
 ImageImportResult AddImagesToDatabase(ColmapDatabase* database, const std::string& image_path,
-                                      const std::vector<std::string>& names, const ImageImportOptions& options);
+                                      const std::vector<std::string>& names, const ImageImportOptions& options,
+                                      const std::function<void(size_t, size_t)>& progress = {});
 
 }  // namespace cgmatch

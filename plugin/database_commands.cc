@@ -75,7 +75,7 @@ void RegisterDatabaseCommands(CLI::App& app) {
     if (!reference_path->empty()) {
       AddModelToDatabase(&db, ReadReferenceModel(*reference_path));
     } else if (!image_path->empty()) {
-      const auto result = AddImagesToDatabase(&db, *image_path, ListImages(*image_path), image_options->ToOptions());
+      const auto result = AddImagesWithProgress(&db, *image_path, ListImages(*image_path), image_options->ToOptions());
       for (const auto& s : result.skipped) std::fprintf(stderr, "cgmatch: warning: skipped %s\n", s.c_str());
     } else {
       throw std::invalid_argument("database create needs --image_path or --reference_path");

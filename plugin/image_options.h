@@ -7,6 +7,7 @@
 #include <string>
 
 #include "localization/image_files.h"
+#include "plugin/progress_bar.h"
 
 namespace cgmatch {
 
@@ -32,6 +33,15 @@ struct ImageOptionFlags {
     return options;
   }
 };
+
+// AddImagesToDatabase with a progress bar on stderr.
+inline ImageImportResult AddImagesWithProgress(ColmapDatabase* db, const std::string& image_path,
+                                               const std::vector<std::string>& names, const ImageImportOptions& options) {
+  ProgressBar bar("reading images", "images");
+  auto result = AddImagesToDatabase(db, image_path, names, options, [&](size_t d, size_t t) { bar.Update(d, t); });
+  bar.Finish();
+  return result;
+}
 
 inline void AddImageOptionFlags(CLI::App* cmd, ImageOptionFlags* flags) {
   cmd->add_option("--camera_model", flags->camera_model, "COLMAP camera model of new cameras")->capture_default_str();

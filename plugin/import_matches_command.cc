@@ -65,7 +65,7 @@ void RunImport(const ImportFlags& flags) {
       throw std::invalid_argument("image '" + missing.front() + "' is not in " + flags.database_path +
                                   "; give --image_path to add it");
     }
-    const auto added = AddImagesToDatabase(&db, flags.image_path, missing, flags.image.ToOptions());
+    const auto added = AddImagesWithProgress(&db, flags.image_path, missing, flags.image.ToOptions());
     for (const auto& why : added.skipped) std::fprintf(stderr, "cgmatch: warning: skipped image %s\n", why.c_str());
     std::vector<ImagePair> kept;
     for (const auto& p : pairs) {

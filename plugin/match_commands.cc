@@ -56,7 +56,7 @@ void RunMatch(const MatchFlags& flags) {
   for (const auto& name : needed) {
     if (!db.FindImage(name)) missing.push_back(name);
   }
-  const auto added = AddImagesToDatabase(&db, flags.image_path, missing, flags.image.ToOptions());
+  const auto added = AddImagesWithProgress(&db, flags.image_path, missing, flags.image.ToOptions());
   for (const auto& why : added.skipped) std::fprintf(stderr, "cgmatch: warning: skipped image %s\n", why.c_str());
   std::vector<ImagePair> kept;
   for (const auto& p : pairs) {
