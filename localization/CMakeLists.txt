@@ -11,15 +11,18 @@ target_link_directories(cgmatch_colmap INTERFACE ${COLMAP_LINK_DIRS})
 target_link_libraries(cgmatch_colmap INTERFACE ${COLMAP_LIBRARIES} OpenMP::OpenMP_CXX)
 target_compile_definitions(cgmatch_colmap INTERFACE OPENMP_ENABLED)
 
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
 add_library(cgmatch_localization STATIC
+  homography_evaluation.cc
   image_files.cc
   reference_model.cc
   sfm.cc
   synthetic_scene.cc
 )
-target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap)
+target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap PRIVATE ${OpenCV_LIBS})
 
 add_executable(localization_tests
+  homography_evaluation_test.cc
   image_files_test.cc
   reference_model_test.cc
 )

@@ -4,6 +4,7 @@ add_executable(cgmatch
   bench_command.cc
   blas_info.cc
   database_commands.cc
+  evaluate_command.cc
   example_command.cc
   export_hloc_command.cc
   image_loading.cc

@@ -16,5 +16,6 @@ void RegisterMatchCommands(CLI::App& app);
 void RegisterBenchCommand(CLI::App& app);
 void RegisterSfmCommands(CLI::App& app);
 void RegisterTrainCommand(CLI::App& app);
+void RegisterEvaluateCommands(CLI::App& app);
 
 }  // namespace cgmatch

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   cgmatch::RegisterBenchCommand(app);
   cgmatch::RegisterSfmCommands(app);
   cgmatch::RegisterTrainCommand(app);
+  cgmatch::RegisterEvaluateCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

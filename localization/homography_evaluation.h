@@ -1,0 +1,43 @@
+// Homography benchmark metrics (graf): mean matching accuracy (the fraction of matches whose
+// ground-truth reprojection error is below a threshold) and the AUC of the corner error of
+// the homography estimated from the matches, plus the OpenCV SIFT + ratio-test baseline.
+// Coordinates here are 0-based pixel centres, the convention of the Oxford homographies.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace cgmatch {
+
+struct PointMatch {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+struct HomographyEvalOptions {
+  std::vector<double> mma_thresholds{1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+  std::vector<double> auc_thresholds{3, 5, 10};
+  double ransac_threshold = 3.0;  // OpenCV findHomography RANSAC reprojection threshold (px).
+};
+
+struct HomographyPairResult {
+  size_t num_matches = 0;
+  std::vector<double> mma;         // Per mma_threshold.
+  double corner_error = 1e9;       // Mean corner distance of the estimate (1e9: no estimate).
+};
+
+using Matrix3 = std::array<double, 9>;  // Row-major.
+
+Matrix3 ReadOxfordHomography(const std::string& path);
+
+HomographyPairResult EvaluateHomographyPair(const std::vector<PointMatch>& matches, const Matrix3& H, int width,
+                                            int height, const HomographyEvalOptions& options);
+
+// Area under the recall-vs-error curve up to each threshold, normalised to [0, 1] (the
+// pose/homography AUC of SuperGlue and LoFTR).
+std::vector<double> ErrorAuc(std::vector<double> errors, const std::vector<double>& thresholds);
+
+// OpenCV SIFT, Lowe's ratio test (0.8) and mutual check, for gray 8-bit images.
+std::vector<PointMatch> SiftMatches(const std::string& image0, const std::string& image1);
+
+}  // namespace cgmatch
