@@ -8,6 +8,7 @@ add_library(cgmatch_db_io STATIC
   match_import_job.cc
   pairs.cc
   quantizer.cc
+  query_list.cc
   raw_matches_text.cc
   sqlite_handle.cc
 )
@@ -23,6 +24,7 @@ add_executable(db_io_tests
   match_import_job_test.cc
   pairs_test.cc
   quantizer_test.cc
+  query_list_test.cc
   raw_matches_text_test.cc
 )
 target_link_libraries(db_io_tests PRIVATE cgmatch_db_io GTest::gtest_main)

@@ -15,7 +15,10 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3
 add_library(cgmatch_localization STATIC
   homography_evaluation.cc
   image_files.cc
+  localization_evaluation.cc
+  query_localizer.cc
   reference_model.cc
+  relative_pose_evaluation.cc
   sfm.cc
   synthetic_scene.cc
 )
@@ -24,7 +27,10 @@ target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap P
 add_executable(localization_tests
   homography_evaluation_test.cc
   image_files_test.cc
+  localization_evaluation_test.cc
+  query_localizer_test.cc
   reference_model_test.cc
+  relative_pose_evaluation_test.cc
 )
 target_link_libraries(localization_tests PRIVATE cgmatch_localization GTest::gtest_main)
 gtest_discover_tests(localization_tests PROPERTIES LABELS "unit")
