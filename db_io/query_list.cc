@@ -95,6 +95,17 @@ std::vector<QueryWithIntrinsics> ReadQueryList(const std::string& path) {
   return ParseQueryList(ReadWholeFile(path, "query list"), path);
 }
 
+std::vector<std::string> ReadNameList(const std::string& path) {
+  std::vector<std::string> names;
+  std::set<std::string> seen;
+  ForEachLine(ReadWholeFile(path, "name list"), path, "a name list",
+              [&](const std::vector<std::string>& f, const auto& fail) {
+                if (!seen.insert(f[0]).second) fail("'" + f[0] + "' listed twice");
+                names.push_back(f[0]);
+              });
+  return names;
+}
+
 void WriteQueryList(const std::string& path, const std::vector<QueryWithIntrinsics>& queries) {
   std::ofstream file(path);
   if (!file) throw std::runtime_error(path + ": cannot write query list");

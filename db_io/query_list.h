@@ -30,6 +30,10 @@ std::vector<QueryWithIntrinsics> ParseQueryList(const std::string& text, const s
 std::vector<QueryWithIntrinsics> ReadQueryList(const std::string& path);
 void WriteQueryList(const std::string& path, const std::vector<QueryWithIntrinsics>& queries);
 
+// The first field of every line: a plain list of image names, or a query list (the
+// Aachen evaluation subsets come in both forms). Duplicates are an error.
+std::vector<std::string> ReadNameList(const std::string& path);
+
 struct CameraPose {
   std::array<double, 4> qvec{1, 0, 0, 0};  // w, x, y, z; world-to-camera rotation.
   std::array<double, 3> tvec{0, 0, 0};     // world-to-camera translation.

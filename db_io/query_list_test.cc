@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "db_io/testing.h"
 
 namespace cgmatch {
@@ -62,6 +64,19 @@ TEST(QueryList, WriteThenReadRoundTrips) {
   EXPECT_EQ(back[0].camera.model_id, queries[0].camera.model_id);
   EXPECT_TRUE(ParseQueryList("# nothing\n\n", "q").empty());
   EXPECT_THROW(ReadQueryList(dir.File("missing.txt")), QueryListParseError);
+}
+
+TEST(QueryList, NameListsTakeTheFirstField) {
+  TempDir dir;
+  std::ofstream(dir.File("names.txt")) << "# night\na.jpg\nb.jpg PINHOLE 640 480 500 500 320 240\n";
+  EXPECT_EQ(ReadNameList(dir.File("names.txt")), (std::vector<std::string>{"a.jpg", "b.jpg"}));
+  std::ofstream(dir.File("twice.txt")) << "a.jpg\n\na.jpg\n";
+  try {
+    ReadNameList(dir.File("twice.txt"));
+    FAIL();
+  } catch (const QueryListParseError& e) {
+    EXPECT_EQ(std::string(e.what()), dir.File("twice.txt") + ":3: 'a.jpg' listed twice");
+  }
 }
 
 TEST(Poses, ParsesNormalizesAndRoundTrips) {

@@ -16,6 +16,7 @@ add_library(cgmatch_localization STATIC
   homography_evaluation.cc
   image_files.cc
   localization_evaluation.cc
+  localization_log.cc
   query_localizer.cc
   reference_model.cc
   relative_pose_evaluation.cc
@@ -28,6 +29,7 @@ add_executable(localization_tests
   homography_evaluation_test.cc
   image_files_test.cc
   localization_evaluation_test.cc
+  localization_log_test.cc
   query_localizer_test.cc
   reference_model_test.cc
   relative_pose_evaluation_test.cc

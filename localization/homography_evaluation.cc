@@ -6,6 +6,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 namespace cgmatch {
@@ -78,9 +79,25 @@ std::vector<double> ErrorAuc(std::vector<double> errors, const std::vector<doubl
   return aucs;
 }
 
-std::vector<PointMatch> SiftMatches(const std::string& image0, const std::string& image1) {
-  const cv::Mat a = cv::imread(image0, cv::IMREAD_GRAYSCALE), b = cv::imread(image1, cv::IMREAD_GRAYSCALE);
+namespace {
+
+// Returns the factor that maps downscaled pixel centres back: x_full + 0.5 = s (x + 0.5).
+double Downscale(cv::Mat* image, int resize_max) {
+  const int longest = std::max(image->cols, image->rows);
+  if (resize_max <= 0 || longest <= resize_max) return 1.0;
+  const double scale = static_cast<double>(resize_max) / longest;
+  const cv::Size size(static_cast<int>(std::lround(image->cols * scale)), static_cast<int>(std::lround(image->rows * scale)));
+  const double back = static_cast<double>(image->cols) / size.width;
+  cv::resize(*image, *image, size, 0, 0, cv::INTER_AREA);
+  return back;
+}
+
+}  // namespace
+
+std::vector<PointMatch> SiftMatches(const std::string& image0, const std::string& image1, int resize_max) {
+  cv::Mat a = cv::imread(image0, cv::IMREAD_GRAYSCALE), b = cv::imread(image1, cv::IMREAD_GRAYSCALE);
   if (a.empty() || b.empty()) throw std::runtime_error("cannot read " + (a.empty() ? image0 : image1));
+  const double sa = Downscale(&a, resize_max), sb = Downscale(&b, resize_max);
   auto sift = cv::SIFT::create();
   std::vector<cv::KeyPoint> ka, kb;
   cv::Mat da, db;
@@ -97,7 +114,7 @@ std::vector<PointMatch> SiftMatches(const std::string& image0, const std::string
     if (ba[m[0].trainIdx].empty() || ba[m[0].trainIdx][0].trainIdx != m[0].queryIdx) continue;  // Mutual.
     const auto& p = ka[m[0].queryIdx].pt;
     const auto& q = kb[m[0].trainIdx].pt;
-    out.push_back({p.x, p.y, q.x, q.y});
+    out.push_back({sa * (p.x + 0.5) - 0.5, sa * (p.y + 0.5) - 0.5, sb * (q.x + 0.5) - 0.5, sb * (q.y + 0.5) - 0.5});
   }
   return out;
 }

@@ -37,7 +37,9 @@ HomographyPairResult EvaluateHomographyPair(const std::vector<PointMatch>& match
 // pose/homography AUC of SuperGlue and LoFTR).
 std::vector<double> ErrorAuc(std::vector<double> errors, const std::vector<double>& thresholds);
 
-// OpenCV SIFT, Lowe's ratio test (0.8) and mutual check, for gray 8-bit images.
-std::vector<PointMatch> SiftMatches(const std::string& image0, const std::string& image1);
+// OpenCV SIFT, Lowe's ratio test (0.8) and mutual check, for gray 8-bit images. With
+// resize_max > 0, images whose longest side exceeds it are downscaled first (area
+// interpolation; the network's resize_max) and the matches mapped back to full resolution.
+std::vector<PointMatch> SiftMatches(const std::string& image0, const std::string& image1, int resize_max = 0);
 
 }  // namespace cgmatch

@@ -6,7 +6,6 @@
 
 #include <chrono>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <set>
 #include <stdexcept>
@@ -191,20 +190,6 @@ std::vector<std::vector<std::string>> RetrievedImages(const std::vector<QueryWit
     retrieved[query_index.at(q0 ? p.name0 : p.name1)].push_back(db);
   }
   return retrieved;
-}
-
-void WriteLocalizationLog(const std::string& path, const std::vector<QueryResult>& results) {
-  std::ofstream file(path);
-  if (!file) throw std::runtime_error(path + ": cannot write localization log");
-  file << "name,status,fallback_image,num_retrieved,num_failed_pairs,num_matches,num_correspondences,num_inliers,"
-          "seconds,failure\n";
-  for (const auto& r : results) {
-    const char* status = !r.has_pose ? "no_pose" : r.used_fallback ? "fallback" : "localized";
-    file << r.name << ',' << status << ',' << r.fallback_image << ',' << r.num_retrieved << ',' << r.num_failed_pairs
-         << ',' << r.num_matches << ',' << r.num_correspondences << ',' << r.num_inliers << ',' << r.seconds << ",\""
-         << r.failure << "\"\n";
-  }
-  if (!file.flush()) throw std::runtime_error(path + ": write error");
 }
 
 }  // namespace cgmatch

@@ -69,7 +69,4 @@ std::vector<std::vector<std::string>> RetrievedImages(const std::vector<QueryWit
                                                       const std::vector<ImagePair>& pairs,
                                                       const QueryLocalizer& localizer, const std::string& pairs_name);
 
-// The per-query log: CSV with a header, one row per query.
-void WriteLocalizationLog(const std::string& path, const std::vector<QueryResult>& results);
-
 }  // namespace cgmatch

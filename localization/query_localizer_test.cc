@@ -4,7 +4,6 @@
 
 #include <base/reconstruction.h>
 
-#include <fstream>
 #include <map>
 #include <random>
 
@@ -215,28 +214,6 @@ TEST(QueryLocalizer, RefusesAModelWithoutPoints) {
   LocalizerOptions bad;
   bad.max_error = 0;
   EXPECT_THROW(QueryLocalizer(scene.reference, bad), std::invalid_argument);
-}
-
-TEST(QueryLocalizer, LogHasOneRowPerQuery) {
-  TempDir dir;
-  QueryResult a;
-  a.name = "q1.jpg";
-  a.has_pose = true;
-  a.num_inliers = 42;
-  QueryResult b;
-  b.name = "q2.jpg";
-  b.has_pose = b.used_fallback = true;
-  b.fallback_image = "db.jpg";
-  b.failure = "only 0 2D-3D correspondences";
-  WriteLocalizationLog(dir.File("log.csv"), {a, b});
-  std::ifstream in(dir.File("log.csv"));
-  std::string header, row1, row2;
-  std::getline(in, header);
-  std::getline(in, row1);
-  std::getline(in, row2);
-  EXPECT_EQ(row1.rfind("q1.jpg,localized,,0,0,0,0,42,", 0), 0u);
-  EXPECT_EQ(row2.rfind("q2.jpg,fallback,db.jpg,", 0), 0u);
-  EXPECT_NE(row2.find("\"only 0 2D-3D correspondences\""), std::string::npos);
 }
 
 }  // namespace

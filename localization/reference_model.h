@@ -33,4 +33,15 @@ void AddModelToDatabase(ColmapDatabase* database, const ReferenceModel& model);
 
 std::vector<ImageObservations> ModelObservations(const ReferenceModel& model);
 
+// The held-out-views protocol: splits a posed model into a reference (the other images,
+// 3D points removed, text format) and queries. Writes into output_path:
+//   reference/                   the model to build the map from (cgmatch triangulate);
+//   queries_with_intrinsics.txt  the queries in Aachen format;
+//   pairs_loc.txt                every query with every reference image, nearest camera
+//                                centre first (hloc's pairs_from_poses order, which only
+//                                matters for the top-1 fallback).
+// Throws naming a query that the model lacks, or when no reference image would remain.
+void SplitModel(const std::string& model_path, const std::vector<std::string>& query_names,
+                const std::string& output_path);
+
 }  // namespace cgmatch

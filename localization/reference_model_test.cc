@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "db_io/query_list.h"
 #include "db_io/testing.h"
 #include "localization/synthetic_scene.h"
 
@@ -42,6 +43,28 @@ TEST(ReferenceModel, MissingPartsAreReportedBeforeColmapSeesThem) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("no images.bin or images.txt"), std::string::npos);
   }
+}
+
+TEST(ReferenceModel, SplitModelHoldsOutQueriesWithIntrinsicsAndNearestFirstPairs) {
+  TempDir dir;
+  SyntheticSceneOptions options;
+  options.num_images = 5;
+  WriteSyntheticScene(dir.path().string(), options);
+  SplitModel(dir.File("gt_model"), {"view_02.png"}, dir.File("split"));
+  const auto reference = ReadReferenceModel(dir.File("split/reference"));
+  ASSERT_EQ(reference.images.size(), 4u);
+  EXPECT_EQ(reference.images[2].record.name, "view_03.png");
+  EXPECT_EQ(reference.images[2].record.image_id, 4u);  // Ids are kept.
+  const auto queries = ReadQueryList(dir.File("split/queries_with_intrinsics.txt"));
+  ASSERT_EQ(queries.size(), 1u);
+  EXPECT_EQ(queries[0].camera.params, (std::vector<double>{600, 600, 320, 240}));
+  // Ring cameras 30 degrees apart: views 1 and 3 are nearest to view 2, then 0 and 4.
+  const auto pairs = ReadPairsFile(dir.File("split/pairs_loc.txt"), {});
+  ASSERT_EQ(pairs.size(), 4u);
+  EXPECT_EQ(pairs[0].name0, "view_02.png");
+  EXPECT_TRUE((pairs[0].name1 == "view_01.png" && pairs[1].name1 == "view_03.png") ||
+              (pairs[0].name1 == "view_03.png" && pairs[1].name1 == "view_01.png"));
+  EXPECT_THROW(SplitModel(dir.File("gt_model"), {"nope.png"}, dir.File("x")), std::invalid_argument);
 }
 
 // Parses images.txt/cameras.txt ourselves (an independent reading of the model) and

@@ -3,12 +3,14 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_executable(cgmatch
   bench_command.cc
   blas_info.cc
+  curve_plot.cc
   database_commands.cc
   evaluate_command.cc
   example_command.cc
   export_hloc_command.cc
   image_loading.cc
   import_matches_command.cc
+  localize_command.cc
   main.cc
   match_commands.cc
   network_match_source.cc

@@ -15,6 +15,7 @@ void RegisterExampleCommand(CLI::App& app);
 void RegisterMatchCommands(CLI::App& app);
 void RegisterBenchCommand(CLI::App& app);
 void RegisterSfmCommands(CLI::App& app);
+void RegisterLocalizeCommand(CLI::App& app);
 void RegisterTrainCommand(CLI::App& app);
 void RegisterEvaluateCommands(CLI::App& app);
 

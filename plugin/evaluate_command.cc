@@ -1,10 +1,17 @@
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
 
 #include "localization/homography_evaluation.h"
+#include "localization/localization_evaluation.h"
+#include "localization/relative_pose_evaluation.h"
 #include "plugin/commands.h"
+#include "plugin/curve_plot.h"
 #include "plugin/image_loading.h"
 #include "plugin/matcher_flags.h"
+#include "plugin/network_match_source.h"
 
 namespace cgmatch {
 namespace {
@@ -12,23 +19,29 @@ namespace {
 struct HomographyFlags {
   std::string dataset;
   std::string method = "cgmatch";
+  std::string plot;
   MatcherOptions matcher;
 };
+
+std::string MethodName(const std::unique_ptr<Matcher>& matcher) {
+  return matcher ? matcher->Describe() : "OpenCV SIFT + ratio 0.8";
+}
+
+std::unique_ptr<Matcher> MatcherForMethod(const std::string& method, const MatcherOptions& options) {
+  if (method == "cgmatch") return std::make_unique<Matcher>(ResolveMatcherOptions(options));
+  if (method != "sift") throw std::invalid_argument("--method must be cgmatch or sift");
+  return nullptr;
+}
 
 void EvaluateHomography(const HomographyFlags& flags) {
   namespace fs = std::filesystem;
   const fs::path root(flags.dataset);
   if (!fs::exists(root / "img1.png")) throw std::runtime_error(flags.dataset + ": no img1.png (Oxford layout expected)");
-  std::unique_ptr<Matcher> matcher;
-  if (flags.method == "cgmatch") {
-    matcher = std::make_unique<Matcher>(ResolveMatcherOptions(flags.matcher));
-  } else if (flags.method != "sift") {
-    throw std::invalid_argument("--method must be cgmatch or sift");
-  }
+  const std::unique_ptr<Matcher> matcher = MatcherForMethod(flags.method, flags.matcher);
   const HomographyEvalOptions options;
   const GrayImage reference = LoadGrayImage((root / "img1.png").string());
   std::vector<double> corner_errors, mma(options.mma_thresholds.size(), 0.0);
-  std::printf("%s on %s\n%-6s %8s %7s %7s %7s %7s %12s\n", matcher ? matcher->Describe().c_str() : "OpenCV SIFT + ratio 0.8",
+  std::printf("%s on %s\n%-6s %8s %7s %7s %7s %7s %12s\n", MethodName(matcher).c_str(),
               flags.dataset.c_str(), "pair", "matches", "MMA@1", "MMA@3", "MMA@5", "MMA@10", "corner err");
   int pairs = 0;
   for (int k = 2; fs::exists(root / ("img" + std::to_string(k) + ".png")); ++k) {
@@ -56,6 +69,108 @@ void EvaluateHomography(const HomographyFlags& flags) {
   const auto auc = ErrorAuc(corner_errors, options.auc_thresholds);
   std::printf("mean   MMA@1 %.3f  MMA@3 %.3f  MMA@5 %.3f  MMA@10 %.3f | corner AUC@3 %.3f  @5 %.3f  @10 %.3f\n",
               mma[0] / pairs, mma[2] / pairs, mma[4] / pairs, mma[9] / pairs, auc[0], auc[1], auc[2]);
+  if (!flags.plot.empty()) {
+    Curve curve{MethodName(matcher), options.mma_thresholds, {}};
+    for (double m : mma) curve.y.push_back(m / pairs);
+    WriteCurvePlot(flags.plot, {curve}, {"MMA on " + root.filename().string(), "threshold (px)", "MMA"});
+    std::printf("plot: %s\n", flags.plot.c_str());
+  }
+}
+
+struct PairsFlags {
+  std::string model_path, image_path, pairs_path, method = "cgmatch", plot;
+  double max_view_angle = 45;
+  RelativePoseEvalOptions options;
+  MatcherOptions matcher;
+};
+
+std::vector<PointMatch> NetworkMatches(MatchSource& source, const ImagePair& pair) {
+  std::vector<PointMatch> matches;
+  for (const auto& m : source.Load(pair)) matches.push_back({m.x0, m.y0, m.x1, m.y1});
+  return matches;
+}
+
+std::vector<PointMatch> SiftMatchesColmap(const std::string& root, const ImagePair& pair, int resize_max) {
+  namespace fs = std::filesystem;
+  auto matches = SiftMatches((fs::path(root) / pair.name0).string(), (fs::path(root) / pair.name1).string(), resize_max);
+  for (auto& m : matches) m = {m.x0 + 0.5, m.y0 + 0.5, m.x1 + 0.5, m.y1 + 0.5};  // OpenCV -> COLMAP pixels.
+  return matches;
+}
+
+void EvaluatePairs(const PairsFlags& flags) {
+  flags.options.Check();
+  const auto images = ReadPosedImages(flags.model_path);
+  std::map<std::string, const PosedImage*> by_name;
+  std::set<std::string> names;
+  for (const auto& image : images) by_name[image.name] = &image, names.insert(image.name);
+  const auto pairs =
+      flags.pairs_path.empty() ? OverlappingPairs(images, flags.max_view_angle) : ReadPairsFile(flags.pairs_path, names);
+  if (pairs.empty()) throw std::runtime_error(flags.model_path + ": no pairs to evaluate");
+  const std::unique_ptr<Matcher> matcher = MatcherForMethod(flags.method, flags.matcher);
+  std::unique_ptr<NetworkMatchSource> source;
+  if (matcher) source = std::make_unique<NetworkMatchSource>(*matcher, flags.image_path, size_t{4} << 30);
+  std::printf("%s on %zu pairs of %s\n%-24s %8s %8s %9s %8s %8s\n", MethodName(matcher).c_str(), pairs.size(),
+              flags.model_path.c_str(), "pair", "matches", "inliers", "precision", "R err", "t err");
+  std::vector<double> errors;
+  double precision = 0;
+  for (const auto& pair : pairs) {
+    const auto matches = source ? NetworkMatches(*source, pair)
+                                : SiftMatchesColmap(flags.image_path, pair, flags.matcher.resize_max);
+    const auto r = EvaluateRelativePose(matches, *by_name.at(pair.name0), *by_name.at(pair.name1), flags.options);
+    std::printf("%-24s %8zu %8zu %9.3f %8.2f %8.2f\n", (pair.name0 + " " + pair.name1).c_str(), r.num_matches,
+                r.num_inliers, r.precision, r.rotation_error_deg, r.translation_error_deg);
+    std::fflush(stdout);
+    errors.push_back(r.PoseError());
+    precision += r.precision;
+  }
+  const auto auc = ErrorAuc(errors, flags.options.auc_thresholds);
+  std::printf("pose AUC");
+  for (size_t t = 0; t < auc.size(); ++t) std::printf("  @%g %.3f", flags.options.auc_thresholds[t], auc[t]);
+  std::printf(" | precision %.3f | %zu pairs\n", precision / static_cast<double>(pairs.size()), pairs.size());
+  if (!flags.plot.empty()) {
+    Curve curve{MethodName(matcher), {}, {}};
+    std::vector<double> sorted = errors;
+    std::sort(sorted.begin(), sorted.end());
+    for (double threshold = 0; threshold <= flags.options.auc_thresholds.back(); threshold += 0.25) {
+      curve.x.push_back(threshold);
+      curve.y.push_back(static_cast<double>(std::upper_bound(sorted.begin(), sorted.end(), threshold) - sorted.begin()) /
+                        static_cast<double>(sorted.size()));
+    }
+    WriteCurvePlot(flags.plot, {curve}, {"relative pose on " + flags.model_path, "pose error (deg)", "share of pairs"});
+    std::printf("plot: %s\n", flags.plot.c_str());
+  }
+}
+
+struct LocalizationFlags {
+  std::string poses_path, gt_path, queries_path, thresholds;
+  std::vector<std::string> subsets;
+};
+
+void EvaluateLocalizationCommand(const LocalizationFlags& flags) {
+  LocalizationEvaluationOptions options;
+  if (!flags.thresholds.empty()) options.thresholds = ParsePoseThresholds(flags.thresholds);
+  std::vector<QuerySubset> subsets;
+  if (!flags.queries_path.empty()) subsets.push_back({"all", ReadNameList(flags.queries_path)});
+  for (const auto& spec : flags.subsets) {
+    const auto eq = spec.find('=');
+    if (eq == std::string::npos || eq == 0) throw std::invalid_argument("--subset '" + spec + "': expected NAME=list.txt");
+    subsets.push_back({spec.substr(0, eq), ReadNameList(spec.substr(eq + 1))});
+  }
+  if (subsets.empty()) throw std::invalid_argument("give --queries or at least one --subset: the queries to evaluate");
+  const auto results =
+      EvaluateLocalization(ReadPoses(flags.poses_path), ReadGroundTruthPoses(flags.gt_path), subsets, options);
+  std::printf("%-10s %8s %8s", "subset", "queries", "missing");
+  for (const auto& t : options.thresholds) {
+    std::ostringstream label;
+    label << "(" << t.position << "m," << t.rotation_deg << "deg)";
+    std::printf(" %14s", label.str().c_str());
+  }
+  std::printf(" %12s %12s\n", "median pos", "median rot");
+  for (const auto& r : results) {
+    std::printf("%-10s %8zu %8zu", r.name.c_str(), r.num_queries, r.num_missing);
+    for (double v : r.recall) std::printf(" %13.1f%%", 100 * v);
+    std::printf(" %11.3fm %10.3fdeg\n", r.median_position, r.median_rotation_deg);
+  }
 }
 
 }  // namespace
@@ -68,8 +183,33 @@ void RegisterEvaluateCommands(CLI::App& app) {
       "homography", "MMA and homography corner-error AUC on an Oxford-style sequence (img1 vs imgN, H1toNp)");
   homography->add_option("--dataset", flags->dataset, "Folder with img1.png.. and H1to2p..")->required();
   homography->add_option("--method", flags->method, "cgmatch or sift")->capture_default_str();
+  homography->add_option("--plot", flags->plot, "PNG of the MMA curve");
   AddMatcherFlags(homography, &flags->matcher);
   homography->callback([=] { EvaluateHomography(*flags); });
+
+  auto pairs_flags = std::make_shared<PairsFlags>();
+  auto* pairs = evaluate->add_subcommand(
+      "pairs", "Relative pose AUC and matching precision against a ground-truth model (ELoFTR's protocol)");
+  pairs->add_option("--model_path", pairs_flags->model_path, "COLMAP model with the ground-truth poses")->required();
+  pairs->add_option("--image_path", pairs_flags->image_path, "Images of the model")->required();
+  pairs->add_option("--pairs", pairs_flags->pairs_path, "Pairs to evaluate (default: all with --max_view_angle)");
+  pairs->add_option("--max_view_angle", pairs_flags->max_view_angle, "Overlap: optical axes within (deg)")
+      ->capture_default_str();
+  pairs->add_option("--method", pairs_flags->method, "cgmatch or sift (SIFT also honours --resize_max)")
+      ->capture_default_str();
+  pairs->add_option("--plot", pairs_flags->plot, "PNG of the pose-error recall curve");
+  AddMatcherFlags(pairs, &pairs_flags->matcher);
+  pairs->callback([=] { EvaluatePairs(*pairs_flags); });
+
+  auto loc_flags = std::make_shared<LocalizationFlags>();
+  auto* loc = evaluate->add_subcommand(
+      "localization", "Share of queries within (position, rotation) thresholds, per subset (Aachen style)");
+  loc->add_option("--poses", loc_flags->poses_path, "Estimated poses: name qw qx qy qz tx ty tz")->required();
+  loc->add_option("--gt", loc_flags->gt_path, "Ground truth: COLMAP model folder or a pose file")->required();
+  loc->add_option("--queries", loc_flags->queries_path, "Query list (names in the first field): subset 'all'");
+  loc->add_option("--subset", loc_flags->subsets, "NAME=list.txt, repeatable (e.g. day=..., night=...)");
+  loc->add_option("--thresholds", loc_flags->thresholds, "metres,degrees;... (default 0.25,2;0.5,5;5,10)");
+  loc->callback([=] { EvaluateLocalizationCommand(*loc_flags); });
 }
 
 }  // namespace cgmatch

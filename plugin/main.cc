@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   cgmatch::RegisterMatchCommands(app);
   cgmatch::RegisterBenchCommand(app);
   cgmatch::RegisterSfmCommands(app);
+  cgmatch::RegisterLocalizeCommand(app);
   cgmatch::RegisterTrainCommand(app);
   cgmatch::RegisterEvaluateCommands(app);
   try {

@@ -1,5 +1,6 @@
 #include <cstdio>
 
+#include "localization/reference_model.h"
 #include "localization/sfm.h"
 #include "plugin/commands.h"
 
@@ -58,6 +59,21 @@ void RegisterSfmCommands(CLI::App& app) {
   map->add_option("--output_path", *map_out, "Output folder (models 0, 1, ...)")->required();
   map->add_option("--num_threads", map_opts->num_threads, "-1: all cores")->capture_default_str();
   map->callback([=] { PrintModel(*map_out + " (largest model)", MapFromScratch(*map_db, *map_images, *map_out, *map_opts)); });
+
+  auto split_model = std::make_shared<std::string>();
+  auto split_queries = std::make_shared<std::vector<std::string>>();
+  auto split_out = std::make_shared<std::string>();
+  auto* split = app.add_subcommand(
+      "split-model", "Hold out views of a posed model: reference model, query list with intrinsics, pairs");
+  split->add_option("--model_path", *split_model, "Posed COLMAP model (e.g. ground truth)")->required();
+  split->add_option("--query_names", *split_queries, "Images to hold out as queries")->required()->delimiter(',');
+  split->add_option("--output_path", *split_out, "Writes reference/, queries_with_intrinsics.txt, pairs_loc.txt")
+      ->required();
+  split->callback([=] {
+    SplitModel(*split_model, *split_queries, *split_out);
+    std::printf("%s: reference/, queries_with_intrinsics.txt (%zu queries), pairs_loc.txt\n", split_out->c_str(),
+                split_queries->size());
+  });
 }
 
 }  // namespace cgmatch

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Held-out-view localization on strecha fountain-P11 (README "Localization"): 3 of the 11
+# views become queries; the map is triangulated from the other 8 with their GT poses
+# (network matches -> quantized database -> known-pose verification -> COLMAP point
+# triangulator); the 3 queries are localized against it and evaluated Aachen-style.
+# Usage: scripts/fountain_localization.sh [OUT] [extra matcher flags, e.g. --weights W]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT=${1:-out/fountain}
+shift || true
+DATA=${CGMATCH_SHARED_DATA:-../shared/data}/multiview/strecha_fountain-P11
+CGMATCH=${CGMATCH:-build/plugin/cgmatch}
+rm -rf "$OUT" && mkdir -p "$OUT"
+set -x
+$CGMATCH split-model --model_path "$DATA/colmap_gt_model" --query_names 0002.jpg,0005.jpg,0008.jpg \
+  --output_path "$OUT"
+$CGMATCH database create --database_path "$OUT/database.db" --reference_path "$OUT/reference"
+$CGMATCH pairs exhaustive --database_path "$OUT/database.db" --output_path "$OUT/pairs.txt"
+$CGMATCH match --image_path "$DATA/images" --pairs "$OUT/pairs.txt" --database_path "$OUT/database.db" "$@"
+$CGMATCH verify --database_path "$OUT/database.db" --reference_path "$OUT/reference"
+$CGMATCH triangulate --database_path "$OUT/database.db" --reference_path "$OUT/reference" \
+  --image_path "$DATA/images" --output_path "$OUT/map"
+$CGMATCH localize --reference_path "$OUT/map" --queries "$OUT/queries_with_intrinsics.txt" \
+  --pairs "$OUT/pairs_loc.txt" --image_path "$DATA/images" --output_path "$OUT/poses.txt" "$@"
+$CGMATCH evaluate localization --poses "$OUT/poses.txt" --gt "$DATA/colmap_gt_model" \
+  --queries "$OUT/queries_with_intrinsics.txt"
