@@ -3,6 +3,7 @@
 add_executable(integration_tests
   cli_failure_test.cc
   colmap_interop_test.cc
+  localize_command_test.cc
   match_command_test.cc
   sfm_commands_test.cc
 )
