@@ -145,4 +145,29 @@ void WriteSyntheticScene(const std::string& output_path, const SyntheticSceneOpt
   model.WriteText((root / "gt_model").string());
 }
 
+void WritePosedModel(const std::string& model_path, const Camera& camera,
+                     const std::vector<std::pair<std::string, CameraPose>>& images) {
+  colmap::Reconstruction model;
+  colmap::Camera c;
+  c.SetCameraId(1);
+  c.SetModelId(camera.model_id);
+  c.SetWidth(camera.width);
+  c.SetHeight(camera.height);
+  c.SetParams(camera.params);
+  model.AddCamera(c);
+  colmap::image_t id = 0;
+  for (const auto& [name, pose] : images) {
+    colmap::Image image;
+    image.SetImageId(++id);
+    image.SetName(name);
+    image.SetCameraId(1);
+    image.SetQvec(Eigen::Vector4d(pose.qvec[0], pose.qvec[1], pose.qvec[2], pose.qvec[3]));
+    image.SetTvec(Eigen::Vector3d(pose.tvec[0], pose.tvec[1], pose.tvec[2]));
+    model.AddImage(image);
+    model.RegisterImage(id);
+  }
+  fs::create_directories(model_path);
+  model.WriteText(model_path);
+}
+
 }  // namespace cgmatch

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "db_io/camera_models.h"
+#include "db_io/query_list.h"
 #include "db_io/raw_matches_text.h"
 
 namespace cgmatch {
@@ -35,5 +37,10 @@ struct SyntheticSceneOptions {
 // Writes `images/` (textured noise PNGs of the cameras' size), `gt_model/` (COLMAP text
 // model, PINHOLE, points3D empty) into output_path.
 void WriteSyntheticScene(const std::string& output_path, const SyntheticSceneOptions& options);
+
+// A COLMAP text model of posed images sharing one camera (points3D empty): the ground
+// truth of a generated scene (e.g. `cgmatch demo`'s rendered views).
+void WritePosedModel(const std::string& model_path, const Camera& camera,
+                     const std::vector<std::pair<std::string, CameraPose>>& images);
 
 }  // namespace cgmatch

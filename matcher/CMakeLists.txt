@@ -26,13 +26,16 @@ target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
 # Training: data generation needs OpenCV, the rest libtorch.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(Eigen3 REQUIRED NO_MODULE)
 add_library(cgmatch_training STATIC
   training/homography_pairs.cc
   training/losses.cc
+  training/rendered_pairs.cc
+  training/scene_renderer.cc
   training/supervision.cc
   training/trainer.cc
 )
-target_link_libraries(cgmatch_training PUBLIC cgmatch_matcher ${TORCH_LIBRARIES} ${OpenCV_LIBS})
+target_link_libraries(cgmatch_training PUBLIC cgmatch_matcher ${TORCH_LIBRARIES} ${OpenCV_LIBS} Eigen3::Eigen)
 target_include_directories(cgmatch_training PUBLIC ${PROJECT_SOURCE_DIR})
 target_precompile_headers(cgmatch_training REUSE_FROM cgmatch_matcher)
 
@@ -44,6 +47,7 @@ add_executable(matcher_tests
   matcher_test.cc
   model_test.cc
   parity_test.cc
+  training/scene_renderer_test.cc
   training/training_test.cc
 )
 target_link_libraries(matcher_tests PRIVATE cgmatch_training GTest::gtest_main)

@@ -5,6 +5,7 @@ add_executable(cgmatch
   blas_info.cc
   curve_plot.cc
   database_commands.cc
+  demo_command.cc
   evaluate_command.cc
   example_command.cc
   export_hloc_command.cc

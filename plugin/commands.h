@@ -12,6 +12,7 @@ void RegisterPairsCommand(CLI::App& app);
 void RegisterImportMatchesCommand(CLI::App& app);
 void RegisterExportHlocCommand(CLI::App& app);
 void RegisterExampleCommand(CLI::App& app);
+void RegisterDemoCommand(CLI::App& app);
 void RegisterMatchCommands(CLI::App& app);
 void RegisterBenchCommand(CLI::App& app);
 void RegisterSfmCommands(CLI::App& app);

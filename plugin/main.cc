@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   cgmatch::RegisterImportMatchesCommand(app);
   cgmatch::RegisterExportHlocCommand(app);
   cgmatch::RegisterExampleCommand(app);
+  cgmatch::RegisterDemoCommand(app);
   cgmatch::RegisterMatchCommands(app);
   cgmatch::RegisterBenchCommand(app);
   cgmatch::RegisterSfmCommands(app);

@@ -61,20 +61,20 @@ cv::Matx33d HomographyPairSampler::RandomHomography(std::mt19937_64& rng) const 
   return translation * centre * perspective * rotation * affine * uncentre;
 }
 
-cv::Mat HomographyPairSampler::Augment(const cv::Mat& image, std::mt19937_64& rng) const {
+cv::Mat PhotometricAugment(const cv::Mat& image, const HomographyPairOptions& options, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-1, 1), u01(0, 1);
   cv::Mat out = image.clone();
-  const double gamma = std::exp(options_.max_gamma * u(rng));
+  const double gamma = std::exp(options.max_gamma * u(rng));
   cv::pow(cv::max(out, 0.0), gamma, out);
-  out = out * (1 + options_.max_contrast * u(rng)) + options_.max_brightness * u(rng);
-  const double sigma = options_.max_blur_sigma * u01(rng);
+  out = out * (1 + options.max_contrast * u(rng)) + options.max_brightness * u(rng);
+  const double sigma = options.max_blur_sigma * u01(rng);
   if (sigma > 0.3) cv::GaussianBlur(out, out, cv::Size(0, 0), sigma);
   cv::Mat noise(out.size(), CV_32F);
   cv::theRNG().state = rng();
-  cv::randn(noise, 0, options_.max_noise_std * u01(rng));
+  cv::randn(noise, 0, options.max_noise_std * u01(rng));
   out += noise;
   out = cv::min(cv::max(out, 0.0), 1.0);
-  if (u01(rng) < options_.jpeg_probability) {
+  if (u01(rng) < options.jpeg_probability) {
     cv::Mat bytes;
     out.convertTo(bytes, CV_8U, 255);
     std::vector<uint8_t> buffer;
@@ -103,8 +103,8 @@ TrainingPair HomographyPairSampler::Sample(uint64_t index) const {
   cv::Mat image0 = scaled(cv::Rect(ox, oy, w, h)).clone(), image1;
   cv::warpPerspective(scaled, image1, cv::Mat(to_photo * pair.H.inv()), cv::Size(w, h),
                       cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, 0);
-  pair.image0 = Augment(image0, rng);
-  pair.image1 = Augment(image1, rng);
+  pair.image0 = PhotometricAugment(image0, options_, rng);
+  pair.image1 = PhotometricAugment(image1, options_, rng);
   return pair;
 }
 

@@ -5,18 +5,31 @@
 
 #include <array>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "matcher/training/scene_renderer.h"
 #include "matcher/training/train_config.h"
 
 namespace cgmatch {
 
+// The geometry of a rendered pair: depth maps, intrinsics and poses of both views.
+struct DepthGeometry {
+  cv::Mat depth0, depth1;
+  PinholeCamera camera0, camera1;
+  ViewPose pose0, pose1;
+};
+
 struct TrainingPair {
   cv::Mat image0, image1;  // CV_32F in [0, 1], height x width.
-  cv::Matx33d H;           // image0 pixel -> image1 pixel (0-based pixel centres).
+  cv::Matx33d H = cv::Matx33d::eye();  // image0 pixel -> image1 pixel (0-based), homography pairs.
+  std::optional<DepthGeometry> depth;  // Set for rendered pairs (H is then unused).
 };
+
+// Gamma, contrast, brightness, blur, noise and JPEG, each drawn from `rng`.
+cv::Mat PhotometricAugment(const cv::Mat& image, const HomographyPairOptions& options, std::mt19937_64& rng);
 
 class HomographyPairSampler {
  public:
@@ -25,10 +38,10 @@ class HomographyPairSampler {
                         unsigned seed);
   TrainingPair Sample(uint64_t index) const;
   size_t num_photos() const { return photos_.size(); }
+  const std::vector<cv::Mat>& photos() const { return photos_; }
 
  private:
   cv::Matx33d RandomHomography(std::mt19937_64& rng) const;
-  cv::Mat Augment(const cv::Mat& image, std::mt19937_64& rng) const;
   std::vector<cv::Mat> photos_;
   HomographyPairOptions options_;
   unsigned seed_;

@@ -12,6 +12,24 @@ torch::Tensor WarpByHomography(const torch::Tensor& points, const std::array<dou
   return out.to(torch::kFloat32);
 }
 
+torch::Tensor WarpByDepth(const torch::Tensor& points, const DepthGeometry& g, bool reverse) {
+  constexpr double kMaxRelativeDepth = 0.2;  // ELoFTR's depth-consistency threshold.
+  const torch::Tensor p = points.to(torch::kFloat64).contiguous();
+  const auto a = p.accessor<double, 2>();
+  torch::Tensor out = torch::full({p.size(0), 2}, std::numeric_limits<double>::quiet_NaN(), torch::kFloat64);
+  auto o = out.accessor<double, 2>();
+  for (int64_t k = 0; k < p.size(0); ++k) {
+    if (!std::isfinite(a[k][0]) || !std::isfinite(a[k][1])) continue;
+    Eigen::Vector2d q;
+    const bool ok = reverse ? ReprojectWithDepth({a[k][0], a[k][1]}, g.depth1, g.camera1, g.pose1, g.depth0, g.camera0,
+                                                 g.pose0, kMaxRelativeDepth, &q)
+                            : ReprojectWithDepth({a[k][0], a[k][1]}, g.depth0, g.camera0, g.pose0, g.depth1, g.camera1,
+                                                 g.pose1, kMaxRelativeDepth, &q);
+    if (ok) o[k][0] = q.x(), o[k][1] = q.y();
+  }
+  return out.to(torch::kFloat32);
+}
+
 namespace {
 
 torch::Tensor GridPoints(int64_t h, int64_t w) {

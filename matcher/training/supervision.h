@@ -7,12 +7,18 @@
 
 #include <functional>
 
+#include "matcher/training/homography_pairs.h"
+
 namespace cgmatch {
 
 // Maps [K, 2] points of image0 to image1 (0-based pixel centres), NaN where undefined.
 using PointWarp = std::function<torch::Tensor(const torch::Tensor&)>;
 
 torch::Tensor WarpByHomography(const torch::Tensor& points, const std::array<double, 9>& H);
+
+// ELoFTR's ground truth from depth and poses (ReprojectWithDepth: reprojection, then the
+// relative depth check against occlusion); `reverse` maps view 1 -> view 0.
+torch::Tensor WarpByDepth(const torch::Tensor& points, const DepthGeometry& geometry, bool reverse);
 
 struct CoarseSupervision {
   torch::Tensor i_ids, j_ids;  // [G] GT coarse matches (cells, row-major).

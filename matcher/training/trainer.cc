@@ -5,10 +5,12 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <nlohmann/json.hpp>
 
 #include "matcher/training/homography_pairs.h"
 #include "matcher/training/losses.h"
+#include "matcher/training/rendered_pairs.h"
 #include "matcher/weights.h"
 
 namespace cgmatch {
@@ -41,6 +43,32 @@ std::array<double, 9> ToArray(const cv::Matx33d& m) {
   return {m(0, 0), m(0, 1), m(0, 2), m(1, 0), m(1, 1), m(1, 2), m(2, 0), m(2, 1), m(2, 2)};
 }
 
+// Homography pairs, and rendered pairs for a share `rendered_fraction` of the indices
+// (chosen by a hash of the index, so any index is the same pair in every run).
+class TrainingData {
+ public:
+  TrainingData(const std::vector<std::string>& photos, const TrainConfig& config, unsigned seed)
+      : homographies_(photos, config.data, seed),
+        rendered_(homographies_.photos(), config.data, seed),
+        fraction_(config.rendered_fraction),
+        seed_(seed) {}
+
+  TrainingPair Sample(uint64_t index) const {
+    uint64_t z = (static_cast<uint64_t>(seed_) << 32) + index + 0x9E3779B97F4A7C15ull;  // splitmix64
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    const bool rendered = static_cast<double>(z >> 11) * 0x1.0p-53 < fraction_;
+    return rendered ? rendered_.Sample(index) : homographies_.Sample(index);
+  }
+
+ private:
+  HomographyPairSampler homographies_;
+  RenderedPairSampler rendered_;
+  double fraction_;
+  unsigned seed_;
+};
+
 double LearningRate(const TrainConfig& c, int step) {
   if (step < c.warmup_steps) return c.learning_rate * (step + 1) / c.warmup_steps;
   const double t = static_cast<double>(step - c.warmup_steps) / std::max(1, c.steps - c.warmup_steps);
@@ -56,8 +84,12 @@ struct StepResult {
 StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainConfig& config) {
   const torch::Tensor image0 = ToTensor(pair.image0), image1 = ToTensor(pair.image1);
   const auto H = ToArray(pair.H), Hinv = ToArray(pair.H.inv());
-  const PointWarp forward = [&](const torch::Tensor& p) { return WarpByHomography(p, H); };
-  const PointWarp backward = [&](const torch::Tensor& p) { return WarpByHomography(p, Hinv); };
+  PointWarp forward = [&](const torch::Tensor& p) { return WarpByHomography(p, H); };
+  PointWarp backward = [&](const torch::Tensor& p) { return WarpByHomography(p, Hinv); };
+  if (pair.depth) {
+    forward = [&](const torch::Tensor& p) { return WarpByDepth(p, *pair.depth, false); };
+    backward = [&](const torch::Tensor& p) { return WarpByDepth(p, *pair.depth, true); };
+  }
   const int64_t h = pair.image0.rows / 8, w = pair.image0.cols / 8;
   const CoarseSupervision gt = CoarseGroundTruth(forward, backward, h, w, h, w);
   CoarseMatches forced;
@@ -100,6 +132,9 @@ void TrainConfig::Check() const {
   if (steps < 1 || warmup_steps < 0 || checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
     throw std::invalid_argument("train config: steps, checkpoint_every, validate_every must be >= 1");
   }
+  if (!(rendered_fraction >= 0 && rendered_fraction <= 1)) {
+    throw std::invalid_argument("train config: rendered_fraction must be in [0, 1]");
+  }
   if (!(learning_rate > 0) || weight_decay < 0 || !(gradient_clip > 0) || max_fine_matches < 1) {
     throw std::invalid_argument("train config: learning_rate, gradient_clip, max_fine_matches must be > 0");
   }
@@ -120,6 +155,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
   Take(j, "attention", &c.attention, path);
   Take(j, "photo_dirs", &c.photo_dirs, path);
   Take(j, "init_weights", &c.init_weights, path);
+  Take(j, "rendered_fraction", &c.rendered_fraction, path);
   Take(j, "steps", &c.steps, path);
   Take(j, "learning_rate", &c.learning_rate, path);
   Take(j, "weight_decay", &c.weight_decay, path);
@@ -170,8 +206,8 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
   for (const auto& dir : config_.photo_dirs) {
     for (const auto& p : ListPhotos(dir)) photos.push_back(p);
   }
-  const HomographyPairSampler sampler(photos, config_.data, config_.seed);
-  const HomographyPairSampler validation(photos, config_.data, config_.seed + 1000003);
+  const TrainingData training_data(photos, config_, config_.seed);
+  const TrainingData validation(photos, config_, config_.seed + 1000003);
 
   MatcherConfig model_config = MatcherConfigByName(config_.model);
   model_config.confidence.mode = AttentionModeFromString(config_.attention);
@@ -220,13 +256,22 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
         << seconds() << '\n';
     log.flush();
   };
+  // The next step's pair is generated on a second thread while the network trains on
+  // this one (pairs depend on their index alone, so the order of work changes nothing).
+  auto prefetch = [&](int step) {
+    return std::async(std::launch::async, [&training_data, step] { return training_data.Sample(static_cast<uint64_t>(step)); });
+  };
+  std::future<TrainingPair> next;
+  if (start < config_.steps) next = prefetch(start);
   for (int step = start; step < config_.steps; ++step) {
     // The data and the fine subset of step k depend on k alone: resuming repeats nothing.
     torch::manual_seed(config_.seed * 1000003ull + static_cast<uint64_t>(step));
     model->train();
     const double lr = LearningRate(config_, step);
     for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-    const StepResult r = RunPair(model, sampler.Sample(static_cast<uint64_t>(step)), config_);
+    const TrainingPair pair = next.get();
+    if (step + 1 < config_.steps) next = prefetch(step + 1);
+    const StepResult r = RunPair(model, pair, config_);
     optimizer.zero_grad();
     r.loss.total.backward();
     torch::nn::utils::clip_grad_norm_(model->parameters(), config_.gradient_clip);
@@ -244,7 +289,10 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
     }
     const bool stop = g_stop || step + 1 == stop_at;
     if ((step + 1) % config_.checkpoint_every == 0 || last || stop) save(step + 1);
-    if (stop) return;
+    if (stop) {
+      if (next.valid()) next.wait();  // The prefetch thread reads `training_data`.
+      return;
+    }
   }
   SaveWeights(*model, (fs::path(output_path_) / "final.safetensors").string(),
               {{"config", config_.model}, {"attention", config_.attention}, {"steps", std::to_string(config_.steps)}});

@@ -1,0 +1,26 @@
+// Training pairs rendered from random piecewise-planar scenes (scene_renderer.h): two
+// views of the same boxes with a real baseline, so the pair has parallax, occlusion and
+// partial overlap that no homography has. Deterministic: sample k of a seed is always the
+// same pair. Ground truth comes from the depth maps (supervision.h, WarpByDepth).
+#pragma once
+
+#include <vector>
+
+#include "matcher/training/homography_pairs.h"
+
+namespace cgmatch {
+
+class RenderedPairSampler {
+ public:
+  // Textures are random crops of `photos` (CV_32F); the size and photometric
+  // augmentation come from `options`.
+  RenderedPairSampler(const std::vector<cv::Mat>& photos, const HomographyPairOptions& options, unsigned seed);
+  TrainingPair Sample(uint64_t index) const;
+
+ private:
+  const std::vector<cv::Mat>& photos_;
+  HomographyPairOptions options_;
+  unsigned seed_;
+};
+
+}  // namespace cgmatch

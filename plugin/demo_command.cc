@@ -1,0 +1,156 @@
+// `cgmatch demo`: the whole pipeline on a rendered scene with known poses, needing
+// nothing downloaded -- render views, match them with the network, quantize into a
+// COLMAP database, verify with the known poses, triangulate with COLMAP, localize two
+// held-out views against that map and evaluate them Aachen-style.
+#include <Eigen/Geometry>
+#include <cstdio>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+#include "db_io/pairs.h"
+#include "localization/localization_evaluation.h"
+#include "localization/localization_log.h"
+#include "localization/query_localizer.h"
+#include "localization/reference_model.h"
+#include "localization/sfm.h"
+#include "localization/synthetic_scene.h"
+#include "matcher/training/homography_pairs.h"
+#include "matcher/training/scene_renderer.h"
+#include "plugin/commands.h"
+#include "plugin/match_job_flags.h"
+#include "plugin/matcher_flags.h"
+#include "plugin/network_match_source.h"
+
+namespace cgmatch {
+namespace {
+namespace fs = std::filesystem;
+
+struct DemoFlags {
+  std::string output_path;
+  std::string photo_path;  // Textures from these photos instead of procedural ones.
+  int num_views = 8;
+  unsigned seed = 0;
+  MatcherOptions matcher;
+};
+
+CameraPose ToCameraPose(const ViewPose& pose) {
+  const Eigen::Quaterniond q(pose.R);
+  CameraPose p;
+  p.qvec = {q.w(), q.x(), q.y(), q.z()};
+  p.tvec = {pose.t.x(), pose.t.y(), pose.t.z()};
+  return p;
+}
+
+// Renders the views and writes images/ and gt_model/; returns the image names.
+std::vector<std::string> RenderDemoScene(const DemoFlags& flags) {
+  std::vector<cv::Mat> photos;
+  if (!flags.photo_path.empty()) {
+    for (const auto& path : ListPhotos(flags.photo_path)) {
+      cv::Mat gray = cv::imread(path, cv::IMREAD_GRAYSCALE), f;
+      if (gray.empty()) throw std::runtime_error(path + ": cannot read photo");
+      gray.convertTo(f, CV_32F, 1.0 / 255);
+      photos.push_back(f);
+    }
+  }
+  std::mt19937_64 rng(flags.seed);
+  RandomSceneOptions scene_options;
+  scene_options.num_boxes = 6;
+  const PlanarScene scene = RandomScene(photos, scene_options, rng);
+  const PinholeCamera camera{640, 480, 500, 500, 319.5, 239.5};
+  const Eigen::Vector3d target(0, 0, 0.6);
+  fs::create_directories(fs::path(flags.output_path) / "images");
+  std::vector<std::pair<std::string, CameraPose>> posed;
+  for (int i = 0; i < flags.num_views; ++i) {
+    // An 80-degree arc 7 m in front of the boxes, slightly above them.
+    const double azimuth = (-40.0 + 80.0 * i / (flags.num_views - 1)) * M_PI / 180.0;
+    const Eigen::Vector3d centre = target + 7.0 * Eigen::Vector3d(std::sin(azimuth), -std::cos(azimuth), 0.35).normalized();
+    const ViewPose pose = LookAt(centre, target, Eigen::Vector3d::UnitZ());
+    const RenderedView view = RenderView(scene, camera, pose);
+    char name[32];
+    std::snprintf(name, sizeof(name), "view_%02d.png", i);
+    cv::Mat bytes;
+    view.image.convertTo(bytes, CV_8U, 255);
+    const std::string path = (fs::path(flags.output_path) / "images" / name).string();
+    if (!cv::imwrite(path, bytes)) throw std::runtime_error(path + ": cannot write image");
+    posed.emplace_back(name, ToCameraPose(pose));
+  }
+  // COLMAP puts the first pixel's centre at (0.5, 0.5); the renderer at (0, 0).
+  const Camera colmap_camera =
+      CameraFromParams("PINHOLE", camera.width, camera.height, {camera.fx, camera.fy, camera.cx + 0.5, camera.cy + 0.5});
+  WritePosedModel((fs::path(flags.output_path) / "gt_model").string(), colmap_camera, posed);
+  std::vector<std::string> names;
+  for (const auto& [name, pose] : posed) names.push_back(name);
+  return names;
+}
+
+void RunDemo(const DemoFlags& flags) {
+  if (flags.num_views < 5) throw std::invalid_argument("--num_views must be at least 5");
+  const fs::path root(flags.output_path);
+  for (const char* stale : {"database.db", "map", "images", "gt_model", "reference"}) fs::remove_all(root / stale);
+  const auto names = RenderDemoScene(flags);
+  std::printf("rendered %zu views of a scene with known poses: %s/images\n", names.size(), flags.output_path.c_str());
+
+  const std::vector<std::string> query_names = {names[2], names[names.size() - 3]};
+  SplitModel((root / "gt_model").string(), query_names, flags.output_path);
+  const std::string reference = (root / "reference").string(), database_path = (root / "database.db").string();
+  const std::string images = (root / "images").string(), map = (root / "map").string();
+
+  const Matcher matcher(ResolveMatcherOptions(flags.matcher));
+  std::printf("matcher: %s\n", matcher.Describe().c_str());
+  NetworkMatchSource source(matcher, images, size_t{2} << 30);
+  {
+    ColmapDatabase db(database_path, ColmapDatabase::Mode::kCreateIfMissing);
+    const ReferenceModel model = ReadReferenceModel(reference);
+    AddModelToDatabase(&db, model);
+    std::vector<std::string> db_names;
+    for (const auto& image : model.images) db_names.push_back(image.record.name);
+    MatchImportJob job(&db, ExhaustivePairs(db_names), {});
+    PrintStats(RunMatchJob(job, source));
+    const VerificationStats v = VerifyPairsWithKnownPoses(&db, reference, {});
+    std::printf("verified %zu/%zu pairs, %zu/%zu matches are inliers\n", v.num_verified, v.num_pairs, v.num_inliers,
+                v.num_matches);
+  }
+  const ModelStats m = TriangulateWithKnownPoses(database_path, reference, images, map, {});
+  std::printf("map: %zu/%zu images registered, %zu points, mean track length %.3f, mean reprojection error %.3f px\n",
+              m.num_registered, m.num_images, m.num_points, m.mean_track_length, m.mean_reprojection_error);
+
+  const auto queries = ReadQueryList((root / "queries_with_intrinsics.txt").string());
+  const QueryLocalizer localizer(map, {});
+  const auto retrieved =
+      RetrievedImages(queries, ReadPairsFile((root / "pairs_loc.txt").string(), {}), localizer, "pairs_loc.txt");
+  LocalizationLog log((root / "poses.txt_log.csv").string(), false);
+  std::map<std::string, CameraPose> estimates;
+  std::vector<std::pair<std::string, CameraPose>> poses;
+  const auto gt = ReadGroundTruthPoses((root / "gt_model").string());
+  for (size_t i = 0; i < queries.size(); ++i) {
+    const QueryResult r = localizer.Localize(queries[i], retrieved[i], source);
+    log.Append(r);
+    if (!r.has_pose) continue;
+    estimates[r.name] = r.pose;
+    poses.emplace_back(r.name, r.pose);
+    const PoseError e = ComparePoses(r.pose, gt.at(r.name));
+    std::printf("query %s: %s, %zu/%zu inliers, position error %.3f m, rotation error %.3f deg\n", r.name.c_str(),
+                r.used_fallback ? "top-1 fallback" : "localized", r.num_inliers, r.num_correspondences, e.position,
+                e.rotation_deg);
+  }
+  WritePoses((root / "poses.txt").string(), poses);
+  const auto eval = EvaluateLocalization(estimates, gt, {{"all", query_names}}, {});
+  std::printf("localized within (0.25 m, 2 deg): %.0f%%, (0.5 m, 5 deg): %.0f%%, (5 m, 10 deg): %.0f%%\n",
+              100 * eval[0].recall[0], 100 * eval[0].recall[1], 100 * eval[0].recall[2]);
+}
+
+}  // namespace
+
+void RegisterDemoCommand(CLI::App& app) {
+  auto flags = std::make_shared<DemoFlags>();
+  auto* cmd = app.add_subcommand(
+      "demo", "Render a scene, match, quantize, triangulate with COLMAP, localize held-out views, evaluate");
+  cmd->add_option("--output_path", flags->output_path, "Folder to write")->required();
+  cmd->add_option("--num_views", flags->num_views, "Rendered views (two are held out as queries)")->capture_default_str();
+  cmd->add_option("--photo_path", flags->photo_path, "Texture the scene with crops of these photos");
+  cmd->add_option("--seed", flags->seed, "Scene seed")->capture_default_str();
+  AddMatcherFlags(cmd, &flags->matcher);
+  cmd->callback([=] { RunDemo(*flags); });
+}
+
+}  // namespace cgmatch
