@@ -19,6 +19,7 @@ add_executable(cgmatch
   progress_bar.cc
   sfm_commands.cc
   train_command.cc
+  training_plot.cc
   version_command.cc
   visualization.cc
 )

@@ -15,7 +15,7 @@ const cv::Scalar kColours[] = {{180, 119, 31}, {14, 127, 255}, {44, 160, 44}, {4
 
 std::string Label(double v) {
   char text[32];
-  std::snprintf(text, sizeof(text), "%g", v);
+  std::snprintf(text, sizeof(text), "%.3g", v);
   return text;
 }
 
@@ -69,8 +69,8 @@ void WriteCurvePlot(const std::string& path, const std::vector<Curve>& curves, c
     if (points.size() == 1) cv::circle(image, points[0], 3, colour, cv::FILLED);
     if (points.size() > 1) cv::polylines(image, points, false, colour, 2, cv::LINE_AA);
     const int ly = area.y + 20 + 20 * static_cast<int>(c);
-    cv::line(image, {area.x + area.width - 200, ly - 5}, {area.x + area.width - 175, ly - 5}, colour, 2);
-    cv::putText(image, curves[c].label, {area.x + area.width - 170, ly}, font, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::line(image, {area.x + area.width - 280, ly - 5}, {area.x + area.width - 255, ly - 5}, colour, 2);
+    cv::putText(image, curves[c].label, {area.x + area.width - 250, ly}, font, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
   if (!cv::imwrite(path, image)) throw std::runtime_error(path + ": cannot write plot");
 }

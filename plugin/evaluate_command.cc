@@ -97,6 +97,11 @@ std::vector<PointMatch> SiftMatchesColmap(const std::string& root, const ImagePa
   return matches;
 }
 
+double DownscaleFactor(const Camera& camera, int resize_max) {
+  const double longest = static_cast<double>(std::max(camera.width, camera.height));
+  return resize_max > 0 && longest > resize_max ? longest / resize_max : 1.0;
+}
+
 void EvaluatePairs(const PairsFlags& flags) {
   flags.options.Check();
   const auto images = ReadPosedImages(flags.model_path);
@@ -116,7 +121,13 @@ void EvaluatePairs(const PairsFlags& flags) {
   for (const auto& pair : pairs) {
     const auto matches = source ? NetworkMatches(*source, pair)
                                 : SiftMatchesColmap(flags.image_path, pair, flags.matcher.resize_max);
-    const auto r = EvaluateRelativePose(matches, *by_name.at(pair.name0), *by_name.at(pair.name1), flags.options);
+    // ELoFTR evaluates on the resized images with their scaled intrinsics: its 0.5 px
+    // threshold is 0.5 px of the matching resolution, i.e. more pixels of the originals.
+    const PosedImage &image0 = *by_name.at(pair.name0), &image1 = *by_name.at(pair.name1);
+    RelativePoseEvalOptions options = flags.options;
+    options.ransac_threshold_px *= 0.5 * (DownscaleFactor(image0.camera, flags.matcher.resize_max) +
+                                          DownscaleFactor(image1.camera, flags.matcher.resize_max));
+    const auto r = EvaluateRelativePose(matches, image0, image1, options);
     std::printf("%-24s %8zu %8zu %9.3f %8.2f %8.2f\n", (pair.name0 + " " + pair.name1).c_str(), r.num_matches,
                 r.num_inliers, r.precision, r.rotation_error_deg, r.translation_error_deg);
     std::fflush(stdout);
@@ -198,6 +209,9 @@ void RegisterEvaluateCommands(CLI::App& app) {
   pairs->add_option("--method", pairs_flags->method, "cgmatch or sift (SIFT also honours --resize_max)")
       ->capture_default_str();
   pairs->add_option("--plot", pairs_flags->plot, "PNG of the pose-error recall curve");
+  pairs->add_option("--ransac_threshold", pairs_flags->options.ransac_threshold_px,
+                    "E RANSAC threshold in pixels of the matching resolution (ELoFTR: 0.5)")
+      ->capture_default_str();
   AddMatcherFlags(pairs, &pairs_flags->matcher);
   pairs->callback([=] { EvaluatePairs(*pairs_flags); });
 

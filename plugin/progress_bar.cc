@@ -12,7 +12,7 @@ ProgressBar::ProgressBar(std::string label, std::string unit)
 
 ProgressBar::~ProgressBar() { Finish(); }
 
-void ProgressBar::Update(size_t done, size_t total) {
+void ProgressBar::Update(size_t done, size_t total, const std::string& note) {
   const auto now = std::chrono::steady_clock::now();
   // Work resumed from an earlier run does not count towards the rate.
   if (first_done_ == static_cast<size_t>(-1)) first_done_ = done;
@@ -29,9 +29,10 @@ void ProgressBar::Update(size_t done, size_t total) {
   const int filled = total ? static_cast<int>(kWidth * done / total) : kWidth;
   std::string bar(static_cast<size_t>(filled), '#');
   bar.resize(kWidth, '.');
-  std::fprintf(stderr, "%s%s [%s] %zu/%zu %s  %.2f %s/s  ETA %d:%02d%s", tty_ ? "\r" : "", label_.c_str(),
-               bar.c_str(), done, total, unit_.c_str(), rate, unit_.c_str(), static_cast<int>(eta) / 60,
-               static_cast<int>(eta) % 60, tty_ ? "" : "\n");
+  std::fprintf(stderr, "%s%s [%s] %zu/%zu %s  %.2f %s/s  ETA %d:%02d:%02d%s%s%s", tty_ ? "\r" : "", label_.c_str(),
+               bar.c_str(), done, total, unit_.c_str(), rate, unit_.c_str(), static_cast<int>(eta) / 3600,
+               static_cast<int>(eta) / 60 % 60, static_cast<int>(eta) % 60, note.empty() ? "" : "  ", note.c_str(),
+               tty_ ? "  " : "\n");
   std::fflush(stderr);
   drawn_ = true;
 }

@@ -12,7 +12,8 @@ class ProgressBar {
  public:
   ProgressBar(std::string label, std::string unit);
   ~ProgressBar();
-  void Update(size_t done, size_t total);
+  // `note` is shown after the ETA (e.g. the current loss).
+  void Update(size_t done, size_t total, const std::string& note = "");
   void Finish();
 
  private:
