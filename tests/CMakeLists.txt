@@ -3,6 +3,7 @@
 add_executable(integration_tests
   cli_failure_test.cc
   colmap_interop_test.cc
+  evaluate_commands_test.cc
   localize_command_test.cc
   match_command_test.cc
   sfm_commands_test.cc
@@ -10,7 +11,8 @@ add_executable(integration_tests
 target_link_libraries(integration_tests PRIVATE cgmatch_localization GTest::gtest_main)
 target_compile_definitions(integration_tests PRIVATE
   CGMATCH_BIN="$<TARGET_FILE:cgmatch>"
-  CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}")
+  CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}"
+  CGMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(integration_tests cgmatch)
 gtest_discover_tests(integration_tests PROPERTIES LABELS "integration" DISCOVERY_TIMEOUT 60)
 

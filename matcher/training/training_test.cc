@@ -138,6 +138,8 @@ TEST(Trainer, RefusesMalformedConfigs) {
   EXPECT_NE(error("{\"loss\": {\"beta\": 1}}").find("unknown key 'beta' in 'loss'"), std::string::npos);
   EXPECT_NE(error("{steps: 1").find("not valid JSON"), std::string::npos);
   EXPECT_NE(error("{\"steps\": 5}").find("photo_dirs is empty"), std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"rendered_fraction\": 1.5}").find("rendered_fraction must be in [0, 1]"),
+            std::string::npos);
   std::filesystem::remove_all(dir);
 }
 
@@ -146,7 +148,8 @@ TEST(Trainer, ResumeGivesBitIdenticalParametersAndTheLossFalls) {
   const auto root = std::filesystem::temp_directory_path() / "cgmatch_train_test";
   std::filesystem::remove_all(root);
   std::filesystem::create_directories(root);
-  const TrainConfig config = ReadTrainConfig(WriteConfig(root.string(), ""));
+  // Half of the pairs rendered: both samplers and the prefetching thread are exercised.
+  const TrainConfig config = ReadTrainConfig(WriteConfig(root.string(), ", \"rendered_fraction\": 0.5"));
   Trainer((config), (root / "a").string()).Run(false);
   Trainer(config, (root / "b").string()).Run(false, {}, 3);
   EXPECT_FALSE(std::filesystem::exists(root / "b" / "final.safetensors"));

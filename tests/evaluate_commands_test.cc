@@ -1,0 +1,104 @@
+// The end-to-end examples of README through the real binary: `cgmatch demo` (rendered
+// scene, nothing downloaded), held-out-view localization on fountain-P11 with the shipped
+// weights, and the evaluation commands (tables and PNG plots).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "db_io/testing.h"
+#include "tests/integration_util.h"
+
+namespace cgmatch {
+namespace {
+
+using testing::Cgmatch;
+using testing::RunCommand;
+using testing::TempDir;
+
+const std::string kShippedWeights = std::string(CGMATCH_SOURCE_DIR) + "/weights/cgmatch_tiny.safetensors";
+
+#define CGMATCH_REQUIRE_SHIPPED_WEIGHTS()                                                       \
+  if (!std::filesystem::exists(kShippedWeights)) {                                              \
+    GTEST_SKIP() << kShippedWeights << " is missing: these checks need trained weights";       \
+  }
+
+double Number(const std::string& text, const std::string& pattern) {
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex(pattern))) return -1;
+  return std::stod(m[1]);
+}
+
+bool IsPng(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, 8);
+  return in && std::string(magic + 1, 3) == "PNG";
+}
+
+TEST(Examples, DemoLocalizesTheHeldOutRenderedViews) {
+  CGMATCH_REQUIRE_SHIPPED_WEIGHTS();
+  TempDir dir;
+  const auto r = RunCommand(Cgmatch("demo --output_path " + dir.File("demo")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Measured with the shipped weights: both queries within 1 cm and 0.1 degrees.
+  EXPECT_NE(r.output.find("localized within (0.25 m, 2 deg): 100%"), std::string::npos) << r.output;
+  EXPECT_GT(Number(r.output, R"(map: 6/6 images registered, (\d+) points)"), 500) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir.File("demo/poses.txt")));
+}
+
+TEST(Examples, FountainHeldOutViewsAreLocalizedWithTheShippedWeights) {
+  CGMATCH_REQUIRE_SHARED("multiview/strecha_fountain-P11");
+  CGMATCH_REQUIRE_SHIPPED_WEIGHTS();
+  TempDir dir;
+  const auto r = RunCommand("CGMATCH=" + std::string(CGMATCH_BIN) + " bash " + CGMATCH_SOURCE_DIR +
+                            "/scripts/fountain_localization.sh " + dir.File("fountain"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("3 queries: 3 localized, 0 with the top-1 fallback pose"), std::string::npos) << r.output;
+  // Measured: all three within (0.25 m, 2 deg); median position error 3 mm, 0.02 degrees.
+  EXPECT_NE(r.output.find("all               3        0         100.0%         100.0%         100.0%"),
+            std::string::npos)
+      << r.output;
+  EXPECT_LT(Number(r.output, R"(100\.0%\s+([0-9.]+)m)"), 0.05) << r.output;
+}
+
+TEST(Examples, PairEvaluationPrintsAucAndWritesAPlot) {
+  CGMATCH_REQUIRE_SHARED("multiview/strecha_fountain-P11");
+  TempDir dir;
+  std::ofstream(dir.File("pairs.txt")) << "0000.jpg 0001.jpg\n0004.jpg 0005.jpg\n";
+  const auto r = RunCommand(Cgmatch("evaluate pairs --model_path " + shared_dir + "/colmap_gt_model --image_path " +
+                                    shared_dir + "/images --method sift --pairs " + dir.File("pairs.txt") +
+                                    " --plot " + dir.File("pairs.png")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Measured: SIFT's pose errors on these neighbours are below 0.2 degrees.
+  EXPECT_GT(Number(r.output, R"(@5 ([0-9.]+))"), 0.9) << r.output;
+  EXPECT_GT(Number(r.output, R"(precision ([0-9.]+) \|)"), 0.9) << r.output;
+  EXPECT_NE(r.output.find("| 2 pairs"), std::string::npos) << r.output;
+  EXPECT_TRUE(IsPng(dir.File("pairs.png")));
+
+  const auto bad = RunCommand(Cgmatch("evaluate pairs --model_path " + shared_dir + "/colmap_gt_model --image_path " +
+                                      shared_dir + "/images --method orb"));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("--method must be cgmatch or sift"), std::string::npos) << bad.output;
+}
+
+TEST(Examples, TrainingPlotReadsARunLog) {
+  TempDir dir;
+  {
+    std::ofstream log(dir.File("log.csv"));
+    log << "step,kind,lr,loss,coarse,fine,subpixel,confidence,precision,recall,fine_error_px,seconds\n";
+    for (int s = 1; s <= 300; ++s) log << s << ",train,0.001," << 10.0 / s << ",1,1,1,1,0.5,0.5,1," << s << "\n";
+    log << "300,val,0.001,2,1,1,1,1,0.6,0.4,1,300\n";
+  }
+  const auto r = RunCommand(Cgmatch("plot-training --log " + dir.File("log.csv") + " --output " + dir.File("c.png")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(IsPng(dir.File("c.png")));
+  std::ofstream(dir.File("other.csv")) << "a,b\n1,2\n";
+  const auto bad = RunCommand(Cgmatch("plot-training --log " + dir.File("other.csv") + " --output " + dir.File("d.png")));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("not a cgmatch training log"), std::string::npos) << bad.output;
+}
+
+}  // namespace
+}  // namespace cgmatch
