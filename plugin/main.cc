@@ -3,6 +3,8 @@
 #include <malloc.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <exception>
 
 #include "plugin/commands.h"
@@ -11,8 +13,12 @@ int main(int argc, char** argv) {
   // The matcher allocates and frees tensors of ~100 MB per pair. glibc serves those with
   // fresh mmap()s whose page faults cost more than the arithmetic on this kind of machine
   // (3-10x on exp/softmax, measured: README "Performance"); keep them on the heap for reuse.
-  mallopt(M_MMAP_MAX, 0);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  // CGMATCH_DEFAULT_MALLOC=1 keeps glibc's defaults (to measure the trade: time vs. RSS).
+  const char* keep_default = std::getenv("CGMATCH_DEFAULT_MALLOC");
+  if (!keep_default || std::string(keep_default) != "1") {
+    mallopt(M_MMAP_MAX, 0);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  }
   CLI::App app{"cgmatch: semi-dense matching into COLMAP databases and hloc files"};
   app.require_subcommand(1);
   cgmatch::RegisterVersionCommand(app);

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The main job on a generated example, from a fresh machine: install, build, then
+# The main job on generated examples, from a fresh machine: install, build, then
 #   scene with known poses -> raw matches -> cgmatch import (quantized keypoints/matches)
 #   -> colmap geometric verification -> colmap point_triangulator with the known poses.
 set -euo pipefail
@@ -23,3 +23,7 @@ colmap point_triangulator --database_path "$OUT/database.db" --image_path "$OUT/
   --input_path "$OUT/gt_model" --output_path "$OUT/triangulated" >"$OUT/triangulate.log" 2>&1
 colmap model_analyzer --path "$OUT/triangulated" 2>&1 | sed 's/^I[0-9]* [0-9:.]* *[0-9]* [a-z_]*\.cc:[0-9]*\] //'
 $CGMATCH export-hloc --database_path "$OUT/database.db" --output_path "$OUT/hloc" 2>/dev/null
+# The network end to end on a rendered scene (cgmatch demo): match -> quantize -> database
+# -> known-pose verification -> COLMAP triangulation -> localize 2 held-out views -> evaluate.
+$CGMATCH demo --output_path "$OUT/demo" 2>&1 | \
+  grep -E '^(rendered|matcher|pairs:|verified|map:|query|localized)'
