@@ -17,6 +17,7 @@ add_library(cgmatch_localization STATIC
   image_files.cc
   localization_evaluation.cc
   localization_log.cc
+  model_alignment.cc
   query_localizer.cc
   reference_model.cc
   relative_pose_evaluation.cc
@@ -30,6 +31,7 @@ add_executable(localization_tests
   image_files_test.cc
   localization_evaluation_test.cc
   localization_log_test.cc
+  model_alignment_test.cc
   query_localizer_test.cc
   reference_model_test.cc
   relative_pose_evaluation_test.cc

@@ -6,6 +6,8 @@
 
 #include "localization/homography_evaluation.h"
 #include "localization/localization_evaluation.h"
+#include "localization/model_alignment.h"
+#include "localization/sfm.h"
 #include "localization/relative_pose_evaluation.h"
 #include "plugin/commands.h"
 #include "plugin/curve_plot.h"
@@ -184,6 +186,20 @@ void EvaluateLocalizationCommand(const LocalizationFlags& flags) {
   }
 }
 
+void EvaluateModel(const std::string& model_path, const std::string& gt_path) {
+  const ModelStats stats = AnalyzeModel(model_path);
+  const ModelAlignment a = AlignModelToGroundTruth(model_path, gt_path);
+  std::printf("%-24s %12s %12s\n", "image", "centre err", "rot err");
+  for (const auto& image : a.images) {
+    std::printf("%-24s %12.4f %11.3fd\n", image.name.c_str(), image.position, image.rotation_deg);
+  }
+  std::printf("%zu/%zu ground-truth images registered, %zu points, mean reprojection error %.3f px\n", a.num_common,
+              a.num_ground_truth, stats.num_points, stats.mean_reprojection_error);
+  std::printf("after similarity alignment (scale %.4g): camera centre error median %.4f max %.4f, rotation error "
+              "median %.3f max %.3f deg\n",
+              a.scale, a.median_position, a.max_position, a.median_rotation_deg, a.max_rotation_deg);
+}
+
 }  // namespace
 
 void RegisterEvaluateCommands(CLI::App& app) {
@@ -224,6 +240,14 @@ void RegisterEvaluateCommands(CLI::App& app) {
   loc->add_option("--subset", loc_flags->subsets, "NAME=list.txt, repeatable (e.g. day=..., night=...)");
   loc->add_option("--thresholds", loc_flags->thresholds, "metres,degrees;... (default 0.25,2;0.5,5;5,10)");
   loc->callback([=] { EvaluateLocalizationCommand(*loc_flags); });
+
+  auto model_path = std::make_shared<std::string>();
+  auto model_gt = std::make_shared<std::string>();
+  auto* model = evaluate->add_subcommand(
+      "model", "An SfM model against ground truth: similarity alignment (COLMAP), camera centre/rotation errors");
+  model->add_option("--model_path", *model_path, "Model to evaluate (e.g. cgmatch map's OUT/0)")->required();
+  model->add_option("--gt", *model_gt, "Ground-truth COLMAP model")->required();
+  model->callback([=] { EvaluateModel(*model_path, *model_gt); });
 }
 
 }  // namespace cgmatch

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# SfM from scratch on middlebury templeSparseRing (README "Localization and SfM"): network
+# matches of all pairs -> quantized database -> COLMAP two-view verification -> COLMAP's
+# incremental mapper -> similarity alignment to the ground truth and camera errors.
+# Usage: scripts/temple_sfm.sh [OUT] [extra matcher flags]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT=${1:-out/temple_sfm}
+shift || true
+DATA=${CGMATCH_SHARED_DATA:-../shared/data}/multiview/middlebury_templeSparseRing
+CGMATCH=${CGMATCH:-build/plugin/cgmatch}
+rm -rf "$OUT" && mkdir -p "$OUT"
+set -x
+# One camera for all views (they share it); focal from COLMAP's 1.2 * max(w, h) prior,
+# refined by the mapper.
+$CGMATCH database create --database_path "$OUT/database.db" --image_path "$DATA" --camera_mode single
+$CGMATCH pairs exhaustive --database_path "$OUT/database.db" --output_path "$OUT/pairs.txt"
+$CGMATCH match --image_path "$DATA" --pairs "$OUT/pairs.txt" --database_path "$OUT/database.db" "$@"
+$CGMATCH verify --database_path "$OUT/database.db"
+$CGMATCH map --database_path "$OUT/database.db" --image_path "$DATA" --output_path "$OUT/sparse"
+$CGMATCH evaluate model --model_path "$OUT/sparse/0" --gt "$DATA/colmap_gt_model"
