@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "localization/colmap_conversions.h"
 #include "localization/reference_model.h"
 
 namespace cgmatch {
@@ -22,6 +23,9 @@ Eigen::Vector3d Centre(const CameraPose& pose) {
   return -(Rotation(pose).conjugate() * Eigen::Vector3d(pose.tvec[0], pose.tvec[1], pose.tvec[2]));
 }
 
+
+}  // namespace
+
 double Median(std::vector<double> values) {
   if (values.empty()) return 0;
   const size_t mid = values.size() / 2;
@@ -31,8 +35,6 @@ double Median(std::vector<double> values) {
   const double lower = *std::max_element(values.begin(), values.begin() + mid);
   return 0.5 * (lower + upper);
 }
-
-}  // namespace
 
 PoseError ComparePoses(const CameraPose& estimate, const CameraPose& ground_truth) {
   PoseError error;
@@ -100,10 +102,7 @@ std::map<std::string, CameraPose> ReadGroundTruthPoses(const std::string& path) 
   std::map<std::string, CameraPose> poses;
   for (const auto& [id, image] : reconstruction.Images()) {
     if (!image.IsRegistered()) continue;
-    CameraPose pose;
-    for (int k = 0; k < 4; ++k) pose.qvec[k] = image.Qvec()(k);
-    for (int k = 0; k < 3; ++k) pose.tvec[k] = image.Tvec()(k);
-    poses[image.Name()] = pose;
+    poses[image.Name()] = PoseOf(image);
   }
   return poses;
 }

@@ -19,6 +19,9 @@ struct PoseError {
 
 PoseError ComparePoses(const CameraPose& estimate, const CameraPose& ground_truth);
 
+// The median (mean of the middle two for an even count; infinite values allowed; 0 if empty).
+double Median(std::vector<double> values);
+
 struct PoseThreshold {
   double position = 0;
   double rotation_deg = 0;

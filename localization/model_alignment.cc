@@ -6,27 +6,11 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "localization/colmap_conversions.h"
 #include "localization/localization_evaluation.h"
 #include "localization/reference_model.h"
 
 namespace cgmatch {
-namespace {
-
-CameraPose PoseOf(const colmap::Image& image) {
-  CameraPose pose;
-  for (int k = 0; k < 4; ++k) pose.qvec[k] = image.Qvec()(k);
-  for (int k = 0; k < 3; ++k) pose.tvec[k] = image.Tvec()(k);
-  return pose;
-}
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n == 0 ? 0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-}  // namespace
-
 ModelAlignment AlignModelToGroundTruth(const std::string& model_path, const std::string& ground_truth_path) {
   CheckModelFolder(model_path);
   CheckModelFolder(ground_truth_path);

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "db_io/quantizer.h"
+#include "localization/colmap_conversions.h"
 #include "localization/reference_model.h"
 
 namespace cgmatch {
@@ -62,26 +63,6 @@ std::vector<std::string> QueryLocalizer::ImageNames() const {
   for (const auto& [name, id] : model_->ids) names.push_back(name);
   return names;
 }
-
-namespace {
-
-colmap::Camera ToColmapCamera(const Camera& camera) {
-  colmap::Camera c;
-  c.SetModelId(camera.model_id);
-  c.SetWidth(camera.width);
-  c.SetHeight(camera.height);
-  c.SetParams(camera.params);
-  return c;
-}
-
-CameraPose PoseOf(const colmap::Image& image) {
-  CameraPose pose;
-  for (int k = 0; k < 4; ++k) pose.qvec[k] = image.Qvec()(k);
-  for (int k = 0; k < 3; ++k) pose.tvec[k] = image.Tvec()(k);
-  return pose;
-}
-
-}  // namespace
 
 QueryResult QueryLocalizer::Localize(const QueryWithIntrinsics& query, const std::vector<std::string>& retrieved,
                                      MatchSource& source, const WarningFn& warn) const {

@@ -9,6 +9,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <stdexcept>
 
+#include "localization/colmap_conversions.h"
 #include "localization/reference_model.h"
 
 namespace cgmatch {
@@ -19,15 +20,6 @@ Eigen::Matrix3d RotationOf(const CameraPose& pose) {
 }
 
 Eigen::Vector3d TranslationOf(const CameraPose& pose) { return {pose.tvec[0], pose.tvec[1], pose.tvec[2]}; }
-
-colmap::Camera ToColmapCamera(const Camera& camera) {
-  colmap::Camera c;
-  c.SetModelId(camera.model_id);
-  c.SetWidth(camera.width);
-  c.SetHeight(camera.height);
-  c.SetParams(camera.params);
-  return c;
-}
 
 double AngleDeg(double cosine) { return std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / M_PI; }
 
@@ -50,8 +42,7 @@ std::vector<PosedImage> ReadPosedImages(const std::string& model_path) {
     PosedImage p;
     p.name = image.Name();
     p.camera = CameraFromParams(c.ModelName(), c.Width(), c.Height(), c.Params());
-    for (int k = 0; k < 4; ++k) p.pose.qvec[k] = image.Qvec()(k);
-    for (int k = 0; k < 3; ++k) p.pose.tvec[k] = image.Tvec()(k);
+    p.pose = PoseOf(image);
     images.push_back(std::move(p));
   }
   std::sort(images.begin(), images.end(), [](const PosedImage& a, const PosedImage& b) { return a.name < b.name; });

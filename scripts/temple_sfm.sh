@@ -11,9 +11,11 @@ DATA=${CGMATCH_SHARED_DATA:-../shared/data}/multiview/middlebury_templeSparseRin
 CGMATCH=${CGMATCH:-build/plugin/cgmatch}
 rm -rf "$OUT" && mkdir -p "$OUT"
 set -x
-# One camera for all views (they share it); focal from COLMAP's 1.2 * max(w, h) prior,
-# refined by the mapper.
-$CGMATCH database create --database_path "$OUT/database.db" --image_path "$DATA" --camera_mode single
+# One camera for all views with the dataset's calibration (PINHOLE fx fy cx cy, from
+# colmap_gt_model/cameras.txt): with a focal prior COLMAP verifies with the essential matrix.
+# Only the intrinsics come from the ground truth; no pose does.
+$CGMATCH database create --database_path "$OUT/database.db" --image_path "$DATA" --camera_mode single \
+  --camera_model PINHOLE --camera_params "1520.4,1525.9,302.32,246.87"
 $CGMATCH pairs exhaustive --database_path "$OUT/database.db" --output_path "$OUT/pairs.txt"
 $CGMATCH match --image_path "$DATA" --pairs "$OUT/pairs.txt" --database_path "$OUT/database.db" "$@"
 $CGMATCH verify --database_path "$OUT/database.db"
