@@ -51,7 +51,7 @@ FinePreprocessImpl::FinePreprocessImpl(const BackboneConfig& config) {
 torch::Tensor FinePreprocessImpl::forward(const torch::Tensor& feat_c, const torch::Tensor& x2, const torch::Tensor& x1) {
   const torch::Tensor c = Up2(layer3_outconv->forward(feat_c));
   const torch::Tensor y2 = Up2(layer2_outconv2->forward(layer2_outconv->forward(x2) + c));
-  return Up2(layer1_outconv2->forward(layer1_outconv->forward(x1) + y2));
+  return layer1_outconv2->forward(layer1_outconv->forward(x1) + y2);
 }
 
 void FinePreprocessImpl::Fuse() {
@@ -62,18 +62,52 @@ void FinePreprocessImpl::Fuse() {
   replace_module("layer1_outconv2", layer1_outconv2);
 }
 
-torch::Tensor CropWindows(const torch::Tensor& fine, const torch::Tensor& b_ids, const torch::Tensor& cells,
-                          int64_t w_c, int64_t size, int64_t pad) {
-  const int64_t c = fine.size(1), stride = 8;
-  const torch::Tensor padded = pad > 0 ? F::pad(fine, F::PadFuncOptions({pad, pad, pad, pad})) : fine;
-  const int64_t wp = padded.size(3);
-  const auto opts = torch::TensorOptions().dtype(torch::kLong).device(fine.device());
-  // Top-left corner of each window in the padded map, then every pixel of the window.
-  const torch::Tensor top = cells.div(w_c, "floor") * stride, left = cells.remainder(w_c) * stride;
-  const torch::Tensor ky = torch::arange(size, opts).view({1, size, 1}), kx = torch::arange(size, opts).view({1, 1, size});
-  const torch::Tensor pixel = ((top.view({-1, 1, 1}) + ky) * wp + left.view({-1, 1, 1}) + kx).view({-1, size * size});
-  const torch::Tensor flat = padded.flatten(2).transpose(1, 2);  // [N, hp*wp, C]
-  return flat.index({b_ids.view({-1, 1}), pixel}).view({-1, size * size, c});
+namespace {
+
+// One axis of PyTorch's bilinear x2 upsampling (align_corners false, scale given): output
+// pixel d reads source 0.5 d - 0.25 (clamped at 0), between rows i0 and i1 = min(i0 + 1, n - 1).
+struct LinearTaps {
+  torch::Tensor i0, i1, w0, w1;
+};
+
+LinearTaps TapsOf(const torch::Tensor& dst, int64_t n_src) {
+  const torch::Tensor src = (dst.to(torch::kFloat32) * 0.5f - 0.25f).clamp_min(0);
+  LinearTaps t;
+  t.i0 = src.to(torch::kLong).clamp(0, n_src - 1);
+  t.i1 = (t.i0 + 1).clamp_max(n_src - 1);
+  t.w1 = src - t.i0.to(torch::kFloat32);
+  t.w0 = 1 - t.w1;
+  return t;
+}
+
+}  // namespace
+
+torch::Tensor CropUpsampledWindows(const torch::Tensor& half, const torch::Tensor& b_ids, const torch::Tensor& cells,
+                                   int64_t w_c, int64_t size, int64_t pad) {
+  const int64_t h2 = half.size(2), w2 = half.size(3);
+  constexpr int64_t kStride = 8;  // Full-resolution pixels per coarse cell.
+  const auto opts = torch::TensorOptions().dtype(torch::kLong).device(half.device());
+  const torch::Tensor k = torch::arange(size, opts).view({1, size});
+  const torch::Tensor y = (cells.div(w_c, "floor") * kStride - pad).view({-1, 1}) + k;  // [M, size] rows of F
+  const torch::Tensor x = (cells.remainder(w_c) * kStride - pad).view({-1, 1}) + k;     // [M, size] columns of F
+  const LinearTaps ty = TapsOf(y, h2), tx = TapsOf(x, w2);
+  const torch::Tensor flat = half.flatten(2).transpose(1, 2);  // [N, h2*w2, C]
+  const torch::Tensor b = b_ids.view({-1, 1});
+  auto gather = [&](const torch::Tensor& row, const torch::Tensor& col) {
+    const torch::Tensor index = (row.view({-1, size, 1}) * w2 + col.view({-1, 1, size})).view({-1, size * size});
+    return flat.index({b, index});  // [M, size*size, C]
+  };
+  // Weights broadcast over the window: [M, size*size, 1], varying along rows or columns.
+  auto per_row = [&](const torch::Tensor& w) { return w.view({-1, size, 1}).expand({-1, size, size}).reshape({-1, size * size, 1}); };
+  auto per_col = [&](const torch::Tensor& w) { return w.view({-1, 1, size}).expand({-1, size, size}).reshape({-1, size * size, 1}); };
+  // The reference kernel's order: w0y (w0x a + w1x b) + w1y (w0x c + w1x d).
+  auto along_x = [&](const torch::Tensor& row) {
+    return per_col(tx.w0) * gather(row, tx.i0) + per_col(tx.w1) * gather(row, tx.i1);
+  };
+  const torch::Tensor out = per_row(ty.w0) * along_x(ty.i0) + per_row(ty.w1) * along_x(ty.i1);
+  // Pixels outside F are the reference's zero padding.
+  const torch::Tensor inside = ((y >= 0) & (y < 2 * h2)).view({-1, size, 1}) & ((x >= 0) & (x < 2 * w2)).view({-1, 1, size});
+  return (out * inside.view({-1, size * size, 1}).to(out.dtype())).contiguous();
 }
 
 }  // namespace cgmatch

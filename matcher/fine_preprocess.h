@@ -13,7 +13,9 @@ class FinePreprocessImpl : public torch::nn::Module {
  public:
   explicit FinePreprocessImpl(const BackboneConfig& config);
   // feat_c: transformer output / sqrt(C) as [N, C, H/8, W/8]; x2, x1 from the backbone.
-  // Returns the full-resolution fine map [N, d0, H, W].
+  // Returns the fine map at half resolution [N, d0, H/2, W/2]: the reference's last step, a
+  // bilinear x2 upsampling to full resolution, is applied only at the pixels of the fine
+  // windows (CropUpsampledWindows), which saves the two largest tensors of the pipeline.
   torch::Tensor forward(const torch::Tensor& feat_c, const torch::Tensor& x2, const torch::Tensor& x1);
   // Folds the two BatchNorms into the preceding bias-free convs (inference only).
   void Fuse();
@@ -24,9 +26,11 @@ class FinePreprocessImpl : public torch::nn::Module {
 };
 TORCH_MODULE(FinePreprocess);
 
-// Windows of `fine` [N, C, H, W] at coarse cells `cells` (row-major on a w_c-wide grid):
-// size x size pixels starting at (8r - pad, 8c - pad), zero outside. Returns [M, size*size, C].
-torch::Tensor CropWindows(const torch::Tensor& fine, const torch::Tensor& b_ids, const torch::Tensor& cells,
-                          int64_t w_c, int64_t size, int64_t pad);
+// Windows of the full-resolution fine map F = bilinear_x2(half) (align_corners false, as the
+// reference's F.interpolate) at coarse cells `cells` (row-major on a w_c-wide grid): size x size
+// pixels starting at (8r - pad, 8c - pad) of F, zero outside F. F itself is never formed.
+// `half` is [N, C, H/2, W/2]; returns [M, size*size, C].
+torch::Tensor CropUpsampledWindows(const torch::Tensor& half, const torch::Tensor& b_ids, const torch::Tensor& cells,
+                                   int64_t w_c, int64_t size, int64_t pad);
 
 }  // namespace cgmatch

@@ -115,8 +115,8 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
     const torch::Tensor fine0 = fine_preprocess->forward(t0 * inv, out.features0.x2, out.features0.x1);
     const torch::Tensor fine1 = fine_preprocess->forward(t1 * inv, out.features1.x2, out.features1.x1);
     const int64_t w = config_.fine.window;
-    feat_f0 = CropWindows(fine0, out.coarse.b_ids, out.coarse.i_ids, w0, w, 0);
-    feat_f1 = CropWindows(fine1, out.coarse.b_ids, out.coarse.j_ids, w1, w + 2, 1);
+    feat_f0 = CropUpsampledWindows(fine0, out.coarse.b_ids, out.coarse.i_ids, w0, w, 0);
+    feat_f1 = CropUpsampledWindows(fine1, out.coarse.b_ids, out.coarse.j_ids, w1, w + 2, 1);
   } else {
     feat_f0 = torch::zeros({0, 64, config_.fine_dim()});
     feat_f1 = torch::zeros({0, 100, config_.fine_dim()});

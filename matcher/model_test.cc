@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "matcher/fine_preprocess.h"
 #include "matcher/model.h"
 #include "matcher/weights.h"
 
@@ -144,6 +145,31 @@ TEST(FineMatching, WindowIndexWrapsLikeTheReference) {
   const double shift = (std::exp(1.0) - 1) / (std::exp(1.0) + 8);
   EXPECT_NEAR(m.expectation[0][0].item<double>(), -shift, 1e-6);
   EXPECT_NEAR(m.expectation[0][1].item<double>(), -shift, 1e-6);
+}
+
+// The windows of the dense reference path (F.interpolate x2, zero padding, crop), written out
+// with torch's own upsampling, against the windows computed without the full-resolution map.
+TEST(FinePreprocess, UpsampledWindowsEqualCropsOfTheDenseUpsampledMap) {
+  torch::manual_seed(3);
+  const torch::Tensor half = torch::randn({2, 5, 8, 8});  // Full resolution 16 x 16: 2 x 2 cells of 8.
+  const torch::Tensor dense = torch::nn::functional::interpolate(
+      half, torch::nn::functional::InterpolateFuncOptions().scale_factor(std::vector<double>{2.0, 2.0})
+                .mode(torch::kBilinear).align_corners(false));
+  const torch::Tensor b_ids = torch::tensor({0, 1, 1, 0}, torch::kLong), cells = torch::tensor({0, 3, 1, 2}, torch::kLong);
+  for (const auto& [size, pad] : {std::pair<int64_t, int64_t>{8, 0}, {10, 1}}) {
+    const torch::Tensor padded = torch::nn::functional::pad(dense, torch::nn::functional::PadFuncOptions({pad, pad, pad, pad}));
+    const torch::Tensor got = CropUpsampledWindows(half, b_ids, cells, 2, size, pad);
+    ASSERT_EQ(got.sizes(), (std::vector<int64_t>{4, size * size, 5}));
+    for (int64_t m = 0; m < 4; ++m) {
+      const int64_t cell = cells[m].item<int64_t>(), top = cell / 2 * 8, left = cell % 2 * 8;
+      const torch::Tensor want = padded[b_ids[m].item<int64_t>()]
+                                     .slice(1, top, top + size)
+                                     .slice(2, left, left + size)
+                                     .flatten(1)
+                                     .transpose(0, 1);
+      EXPECT_LT((got[m] - want).abs().max().item<double>(), 1e-6) << "window " << m << " size " << size;
+    }
+  }
 }
 
 TEST(GuidedAttention, AlphaZeroAndUnitValuesIsPlainAttention) {
