@@ -22,10 +22,13 @@ torch::Tensor SimilarityMatrix(const torch::Tensor& feat0, const torch::Tensor& 
                                const CoarseMatchingConfig& config);
 
 // The same matches as MutualNearestMatches(ConfidenceMatrix(...)) without forming the
-// dual-softmax matrix: log P(i, j) = 2 s(i, j) - logZrow(i) - logZcol(j), so the row
-// maximum of P is the argmax of 2 s - logZcol and the column maximum that of 2 s - logZrow.
-CoarseMatches MutualNearestFromSimilarity(const torch::Tensor& sim, int64_t h0, int64_t w0, int64_t h1, int64_t w1,
-                                          const CoarseMatchingConfig& config);
+// dual-softmax matrix, or even the similarity: log P(i, j) = 2 s(i, j) - logZrow(i) - logZcol(j),
+// so the row maximum of P is the argmax of 2 s - logZcol and the column maximum that of
+// 2 s - logZrow. Two passes over row blocks of s, each block computed from the features
+// (the matrix products are done twice; memory stays at block_rows x S).
+CoarseMatches MutualNearestFromFeatures(const torch::Tensor& feat0, const torch::Tensor& feat1, int64_t h0, int64_t w0,
+                                        int64_t h1, int64_t w1, const CoarseMatchingConfig& config,
+                                        int64_t block_rows = 1024);
 
 // Thresholded, border-filtered mutual nearest neighbours of `conf` [N, L, S] on grids
 // (h0, w0) and (h1, w1). Ties in a row keep the first column, as the reference.

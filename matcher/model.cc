@@ -100,8 +100,7 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
       out.coarse = MutualNearestMatches(out.conf_matrix, h0, w0, h1, w1, config_.coarse_matching);
     }
   } else {
-    const torch::Tensor sim = SimilarityMatrix(out.feat_c0, out.feat_c1, config_.coarse_matching);
-    out.coarse = MutualNearestFromSimilarity(sim, h0, w0, h1, w1, config_.coarse_matching);
+    out.coarse = MutualNearestFromFeatures(out.feat_c0, out.feat_c1, h0, w0, h1, w1, config_.coarse_matching);
   }
   const double scale = static_cast<double>(image0_height) / static_cast<double>(h0);
   out.mkpts0_c = CellCoordinates(out.coarse.i_ids, w0, scale);

@@ -92,7 +92,7 @@ TEST(CoarseMatching, DualSoftmaxMutualNearestOnAHandCase) {
   EXPECT_LE(p.sum(1).max().item<double>(), 1 + 1e-5);
 }
 
-TEST(CoarseMatching, SimilarityPathEqualsTheDualSoftmaxMatrixPath) {
+TEST(CoarseMatching, BlockwisePathEqualsTheDualSoftmaxMatrixPath) {
   torch::manual_seed(7);
   CoarseMatchingConfig config;
   config.threshold = 0.01;
@@ -101,11 +101,14 @@ TEST(CoarseMatching, SimilarityPathEqualsTheDualSoftmaxMatrixPath) {
   const torch::Tensor base = torch::randn({1, 12 * 16, 32});
   const torch::Tensor f0 = base * 3, f1 = (base + 0.3 * torch::randn({1, 12 * 16, 32})).index_select(1, torch::randperm(12 * 16)) * 3;
   const auto a = MutualNearestMatches(ConfidenceMatrix(f0, f1, config), 12, 16, 12, 16, config);
-  const auto b = MutualNearestFromSimilarity(SimilarityMatrix(f0, f1, config), 12, 16, 12, 16, config);
   ASSERT_GT(a.i_ids.size(0), 50);
-  ASSERT_TRUE(torch::equal(a.i_ids, b.i_ids));
-  ASSERT_TRUE(torch::equal(a.j_ids, b.j_ids));
-  EXPECT_LE((a.mconf - b.mconf).abs().max().item<double>(), 1e-5);
+  // One block, and blocks of 50 rows (the last one partial) for the online log-sum-exp.
+  for (const int64_t rows : {1024, 50}) {
+    const auto b = MutualNearestFromFeatures(f0, f1, 12, 16, 12, 16, config, rows);
+    ASSERT_TRUE(torch::equal(a.i_ids, b.i_ids)) << rows;
+    ASSERT_TRUE(torch::equal(a.j_ids, b.j_ids)) << rows;
+    EXPECT_LE((a.mconf - b.mconf).abs().max().item<double>(), 1e-5) << rows;
+  }
 }
 
 TEST(FineMatching, SyntheticShiftHasTheKnownAnswer) {
