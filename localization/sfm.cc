@@ -27,6 +27,7 @@ void TriangulationOptions::Check() const {
 
 void MapperOptions::Check() const {
   if (min_num_matches < 1) throw std::invalid_argument("min_num_matches must be >= 1");
+  if (min_model_size < 2) throw std::invalid_argument("min_model_size must be >= 2");
 }
 
 namespace {
@@ -232,6 +233,7 @@ ModelStats MapFromScratch(const std::string& database_path, const std::string& i
   colmap::IncrementalMapperOptions mapper;
   mapper.num_threads = options.num_threads;
   mapper.min_num_matches = options.min_num_matches;
+  mapper.min_model_size = options.min_model_size;
   colmap::ReconstructionManager models;
   colmap::IncrementalMapperController controller(&mapper, image_path, database_path, &models);
   controller.Start();

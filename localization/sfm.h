@@ -54,6 +54,7 @@ ModelStats TriangulateWithKnownPoses(const std::string& database_path, const std
 struct MapperOptions {
   int num_threads = -1;
   int min_num_matches = 15;
+  int min_model_size = 10;  // COLMAP's Mapper.min_model_size: smaller models are discarded.
   void Check() const;
 };
 

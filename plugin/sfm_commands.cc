@@ -58,6 +58,8 @@ void RegisterSfmCommands(CLI::App& app) {
   map->add_option("--image_path", *map_images, "Images (for point colours)")->required();
   map->add_option("--output_path", *map_out, "Output folder (models 0, 1, ...)")->required();
   map->add_option("--num_threads", map_opts->num_threads, "-1: all cores")->capture_default_str();
+  map->add_option("--min_model_size", map_opts->min_model_size, "Models with fewer images are discarded (COLMAP)")
+      ->capture_default_str();
   map->callback([=] { PrintModel(*map_out + " (largest model)", MapFromScratch(*map_db, *map_images, *map_out, *map_opts)); });
 
   auto split_model = std::make_shared<std::string>();

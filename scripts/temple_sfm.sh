@@ -19,5 +19,7 @@ $CGMATCH database create --database_path "$OUT/database.db" --image_path "$DATA"
 $CGMATCH pairs exhaustive --database_path "$OUT/database.db" --output_path "$OUT/pairs.txt"
 $CGMATCH match --image_path "$DATA" --pairs "$OUT/pairs.txt" --database_path "$OUT/database.db" "$@"
 $CGMATCH verify --database_path "$OUT/database.db"
-$CGMATCH map --database_path "$OUT/database.db" --image_path "$DATA" --output_path "$OUT/sparse"
+# Keep partial models (COLMAP discards those under 10 images) so that a partial result is
+# measured rather than lost.
+$CGMATCH map --database_path "$OUT/database.db" --image_path "$DATA" --output_path "$OUT/sparse" --min_model_size 3
 $CGMATCH evaluate model --model_path "$OUT/sparse/0" --gt "$DATA/colmap_gt_model"
