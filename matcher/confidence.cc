@@ -30,12 +30,28 @@ torch::Tensor ConfidenceEstimatorImpl::Squash(const torch::Tensor& max_corr, con
 
 std::pair<torch::Tensor, torch::Tensor> ConfidenceEstimatorImpl::forward(const torch::Tensor& f0, const torch::Tensor& f1) {
   const int64_t n = f0.size(0);
-  const torch::Tensor a = f0.flatten(2).transpose(1, 2);  // [N, L, C]
-  const torch::Tensor b = f1.flatten(2).transpose(1, 2);  // [N, S, C]
-  const torch::Tensor s = torch::bmm(a, b.transpose(1, 2)) / temperature_;  // [N, L, S]
+  const torch::Tensor a = f0.flatten(2).transpose(1, 2);                  // [N, L, C]
+  const torch::Tensor bt = f1.flatten(2) / temperature_;                  // [N, C, S]
   const bool row_mean = config_.variant == ConfidenceVariant::kRowMean;
-  const torch::Tensor w0 = Squash(torch::amax(s, 2), row_mean ? s.mean(2) : torch::Tensor());
-  const torch::Tensor w1 = Squash(torch::amax(s, 1), row_mean ? s.mean(1) : torch::Tensor());
+  // Row blocks of the correlation [N, L, S]: its row and column maxima (and means) without
+  // forming it (at 832 x 832 it would be 10816^2 floats).
+  constexpr int64_t kBlockRows = 1024;
+  const int64_t rows = a.size(1);
+  std::vector<torch::Tensor> row_max, row_sum;
+  torch::Tensor col_max, col_sum;
+  for (int64_t r = 0; r < rows; r += kBlockRows) {
+    const torch::Tensor s = torch::bmm(a.slice(1, r, std::min(r + kBlockRows, rows)), bt);
+    row_max.push_back(torch::amax(s, 2));
+    const torch::Tensor m = torch::amax(s, 1);
+    col_max = col_max.defined() ? torch::maximum(col_max, m) : m;
+    if (row_mean) {
+      row_sum.push_back(s.sum(2));
+      col_sum = col_sum.defined() ? col_sum + s.sum(1) : s.sum(1);
+    }
+  }
+  const double num_cols = static_cast<double>(bt.size(2)), num_rows = static_cast<double>(rows);
+  const torch::Tensor w0 = Squash(torch::cat(row_max, 1), row_mean ? torch::cat(row_sum, 1) / num_cols : torch::Tensor());
+  const torch::Tensor w1 = Squash(col_max, row_mean ? col_sum / num_rows : torch::Tensor());
   return {w0.reshape({n, 1, f0.size(2), f0.size(3)}), w1.reshape({n, 1, f1.size(2), f1.size(3)})};
 }
 

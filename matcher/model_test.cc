@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "matcher/confidence.h"
 #include "matcher/fine_preprocess.h"
 #include "matcher/model.h"
 #include "matcher/weights.h"
@@ -172,6 +173,26 @@ TEST(FinePreprocess, UpsampledWindowsEqualCropsOfTheDenseUpsampledMap) {
                                      .transpose(0, 1);
       EXPECT_LT((got[m] - want).abs().max().item<double>(), 1e-6) << "window " << m << " size " << size;
     }
+  }
+}
+
+// W = sigmoid(max-correlation - mean) written out densely, against the blockwise estimator
+// on a grid of more cells than one block (40 x 32 = 1280 > 1024 rows).
+TEST(Confidence, BlockwiseMapsEqualTheDenseFormula) {
+  torch::manual_seed(5);
+  const torch::Tensor f0 = torch::randn({1, 16, 32, 40}), f1 = torch::randn({1, 16, 32, 40});
+  for (const auto variant : {ConfidenceVariant::kGlobalMean, ConfidenceVariant::kRowMean}) {
+    ConfidenceConfig config;
+    config.variant = variant;
+    ConfidenceEstimator estimator(16, config);
+    const auto [w0, w1] = estimator->forward(f0, f1);
+    const torch::Tensor s = torch::bmm(f0.flatten(2).transpose(1, 2), f1.flatten(2)) / std::sqrt(16.0);
+    const torch::Tensor m0 = std::get<0>(s.max(2)), m1 = std::get<0>(s.max(1));
+    const bool row = variant == ConfidenceVariant::kRowMean;
+    const torch::Tensor want0 = torch::sigmoid(m0 - (row ? s.mean(2) : m0.mean(-1, true)));
+    const torch::Tensor want1 = torch::sigmoid(m1 - (row ? s.mean(1) : m1.mean(-1, true)));
+    EXPECT_LT((w0.flatten() - want0.flatten()).abs().max().item<double>(), 1e-5);
+    EXPECT_LT((w1.flatten() - want1.flatten()).abs().max().item<double>(), 1e-5);
   }
 }
 
