@@ -7,6 +7,10 @@ find_package(Torch REQUIRED GLOBAL)
 add_library(cgmatch_safetensors STATIC safetensors.cc)
 target_include_directories(cgmatch_safetensors PUBLIC ${PROJECT_SOURCE_DIR})
 
+# Quarter-turn image rotations for rotation search: plain C++, covered by the sanitizer job.
+add_library(cgmatch_image_rotation STATIC image_rotation.cc)
+target_include_directories(cgmatch_image_rotation PUBLIC ${PROJECT_SOURCE_DIR})
+
 add_library(cgmatch_matcher STATIC
   backbone.cc
   coarse_matching.cc
@@ -20,7 +24,7 @@ add_library(cgmatch_matcher STATIC
   weights.cc
 )
 # PRIVATE: dependents get the torch libraries at link time but never its headers.
-target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors PRIVATE ${TORCH_LIBRARIES})
+target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation PRIVATE ${TORCH_LIBRARIES})
 target_include_directories(cgmatch_matcher PUBLIC ${PROJECT_SOURCE_DIR})
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
@@ -42,6 +46,10 @@ target_precompile_headers(cgmatch_training REUSE_FROM cgmatch_matcher)
 add_executable(safetensors_tests safetensors_test.cc)
 target_link_libraries(safetensors_tests PRIVATE cgmatch_safetensors GTest::gtest_main)
 gtest_discover_tests(safetensors_tests PROPERTIES LABELS "unit")
+
+add_executable(image_rotation_tests image_rotation_test.cc)
+target_link_libraries(image_rotation_tests PRIVATE cgmatch_image_rotation GTest::gtest_main)
+gtest_discover_tests(image_rotation_tests PROPERTIES LABELS "unit")
 
 add_executable(matcher_tests
   matcher_test.cc

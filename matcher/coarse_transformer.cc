@@ -32,8 +32,9 @@ torch::Tensor GuidedAttention(const torch::Tensor& q, const torch::Tensor& k, co
   // (Q ⊙ τ) Kᵀ: scaling a query token scales its row of logits, a per-query temperature.
   const torch::Tensor qs = query_scale.defined() ? q * query_scale.unsqueeze(-1).unsqueeze(-1) : q;
   const torch::Tensor vs = value_scale.defined() ? v * value_scale.unsqueeze(-1).unsqueeze(-1) : v;
-  const torch::Tensor logits = torch::einsum("nlhd,nshd->nhls", {qs, k}) / std::sqrt(d);
-  return torch::einsum("nhls,nshd->nlhd", {torch::softmax(logits, -1), vs});
+  // Batched over (n, h) as plain matmuls (einsum's generic path costs more on these small sizes).
+  const torch::Tensor logits = torch::matmul(qs.permute({0, 2, 1, 3}), k.permute({0, 2, 3, 1})) / std::sqrt(d);
+  return torch::matmul(torch::softmax(logits, -1), vs.permute({0, 2, 1, 3})).permute({0, 2, 1, 3});
 }
 
 AttentionLayerImpl::AttentionLayerImpl(int d_model, const CoarseConfig& coarse, const ConfidenceConfig& confidence,
@@ -66,6 +67,21 @@ AttentionLayerImpl::AttentionLayerImpl(int d_model, const CoarseConfig& coarse, 
   }
 }
 
+// The depthwise agg0 x agg0 stride-agg0 conv as one broadcast product and sum over the
+// (non-overlapping) windows: the same arithmetic as the conv without its per-call overhead.
+torch::Tensor AttentionLayerImpl::Aggregate(const torch::Tensor& x) {
+  const int64_t n = x.size(0), c = x.size(1), h = x.size(2), w = x.size(3), a = agg0_;
+  if (h % a != 0 || w % a != 0) return aggregate->forward(x);
+  const torch::Tensor windows = x.reshape({n, c, h / a, a, w / a, a});
+  return (windows * aggregate->weight.view({1, c, 1, a, 1, a})).sum({3, 5});
+}
+
+torch::Tensor AttentionLayerImpl::MaxPool(const torch::Tensor& x) {
+  const int64_t n = x.size(0), c = x.size(1), h = x.size(2), w = x.size(3), a = agg1_;
+  if (h % a != 0 || w % a != 0) return max_pool->forward(x);
+  return x.reshape({n, c, h / a, a, w / a, a}).amax({3, 5});
+}
+
 torch::Tensor AttentionLayerImpl::Alpha() const {
   return cga_eta.defined() ? torch::exp(cga_eta) : torch::zeros({1});
 }
@@ -73,8 +89,8 @@ torch::Tensor AttentionLayerImpl::Alpha() const {
 torch::Tensor AttentionLayerImpl::forward(const torch::Tensor& x, const torch::Tensor& source, const torch::Tensor& w_x,
                                           const torch::Tensor& w_source) {
   const int64_t n = x.size(0);
-  torch::Tensor query = norm1->forward(aggregate->forward(x).permute({0, 2, 3, 1}));       // [N, h, w, C]
-  torch::Tensor kv = norm1->forward(max_pool->forward(source).permute({0, 2, 3, 1}));      // [N, hs, ws, C]
+  torch::Tensor query = norm1->forward(Aggregate(x).permute({0, 2, 3, 1}));   // [N, h, w, C]
+  torch::Tensor kv = norm1->forward(MaxPool(source).permute({0, 2, 3, 1}));   // [N, hs, ws, C]
   torch::Tensor q = q_proj->forward(query), k = k_proj->forward(kv), v = v_proj->forward(kv);
   if (rope_) {
     q = ApplyRope(q, npe_);
@@ -93,15 +109,25 @@ torch::Tensor AttentionLayerImpl::forward(const torch::Tensor& x, const torch::T
   }
   if (value && w_source.defined()) value_scale = max_pool->forward(w_source).reshape({n, -1});
   const torch::Tensor message = GuidedAttention(q, k, v, query_scale, value_scale);
-  torch::Tensor m = merge->forward(message.reshape({n, -1, d_model_}));                      // [N, L, C]
-  m = m.reshape({n, hq, wq, d_model_}).permute({0, 3, 1, 2});
+  const torch::Tensor m = merge->forward(message.reshape({n, -1, d_model_}));  // [N, Lq, C]
+  // mlp[0] acts on cat(x, up(m)) as W_x x + W_m up(m). W_m is per token and the bilinear
+  // upsampling is a convex combination of tokens per channel, so W_m up(m) = up(W_m m): that
+  // half of the widest matmul runs on the agg0² times fewer aggregated tokens.
+  const torch::Tensor& w_in = mlp[0]->as<torch::nn::LinearImpl>()->weight;  // [2C, 2C]
+  const int64_t c = d_model_;
+  torch::Tensor hm = torch::matmul(m, w_in.slice(1, c, 2 * c).t());  // [N, Lq, 2C]
+  // [N, hq, wq, 2C] viewed as NCHW in channels-last layout: the upsampling keeps that layout,
+  // so permuting back to tokens costs no copy.
+  hm = hm.reshape({n, hq, wq, 2 * c}).permute({0, 3, 1, 2});
   if (agg0_ != 1) {
-    m = F::interpolate(m, F::InterpolateFuncOptions()
-                              .scale_factor(std::vector<double>{static_cast<double>(agg0_), static_cast<double>(agg0_)})
-                              .mode(torch::kBilinear)
-                              .align_corners(false));
+    hm = F::interpolate(hm, F::InterpolateFuncOptions()
+                                .scale_factor(std::vector<double>{static_cast<double>(agg0_), static_cast<double>(agg0_)})
+                                .mode(torch::kBilinear)
+                                .align_corners(false));
   }
-  torch::Tensor z = mlp->forward(torch::cat({x, m}, 1).permute({0, 2, 3, 1}));
+  const torch::Tensor hx = torch::matmul(x.permute({0, 2, 3, 1}), w_in.slice(1, 0, c).t());  // [N, H, W, 2C]
+  torch::Tensor z = mlp[1]->as<torch::nn::LeakyReLUImpl>()->forward(hx + hm.permute({0, 2, 3, 1}));
+  z = mlp[2]->as<torch::nn::LinearImpl>()->forward(z);
   z = norm2->forward(z).permute({0, 3, 1, 2});
   return x + z;
 }

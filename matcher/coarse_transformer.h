@@ -37,6 +37,8 @@ class AttentionLayerImpl : public torch::nn::Module {
   torch::Tensor Alpha() const;
 
  private:
+  torch::Tensor Aggregate(const torch::Tensor& x);  // Depthwise conv, agg0 x agg0, stride agg0.
+  torch::Tensor MaxPool(const torch::Tensor& x);    // agg1 x agg1 max-pooling, stride agg1.
   int d_model_, nhead_, agg0_, agg1_;
   bool self_, rope_;
   std::array<double, 4> npe_;

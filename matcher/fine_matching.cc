@@ -55,4 +55,34 @@ FineMatches MatchFine(const torch::Tensor& feat_f0, const torch::Tensor& feat_f1
   return out;
 }
 
+FineMatches MatchFineInChunks(const torch::Tensor& feat_f0, const torch::Tensor& feat_f1, const torch::Tensor& mkpts0_c,
+                              const torch::Tensor& mkpts1_c, const FineConfig& config, int64_t chunk) {
+  const int64_t m = feat_f0.size(0);
+  if (m <= chunk) {
+    FineMatches out = MatchFine(feat_f0, feat_f1, mkpts0_c, mkpts1_c, config);
+    out.conf_f = torch::Tensor();
+    return out;
+  }
+  std::vector<torch::Tensor> p0, p1s, p1, ex, il, ir;
+  for (int64_t i = 0; i < m; i += chunk) {
+    const int64_t end = std::min(m, i + chunk);
+    const FineMatches part = MatchFine(feat_f0.slice(0, i, end), feat_f1.slice(0, i, end), mkpts0_c.slice(0, i, end),
+                                       mkpts1_c.slice(0, i, end), config);
+    p0.push_back(part.mkpts0_f);
+    p1s.push_back(part.mkpts1_stage1);
+    p1.push_back(part.mkpts1_f);
+    ex.push_back(part.expectation);
+    il.push_back(part.idx_l);
+    ir.push_back(part.idx_r);
+  }
+  FineMatches out;
+  out.mkpts0_f = torch::cat(p0);
+  out.mkpts1_stage1 = torch::cat(p1s);
+  out.mkpts1_f = torch::cat(p1);
+  out.expectation = torch::cat(ex);
+  out.idx_l = torch::cat(il);
+  out.idx_r = torch::cat(ir);
+  return out;
+}
+
 }  // namespace cgmatch

@@ -22,4 +22,9 @@ struct FineMatches {
 FineMatches MatchFine(const torch::Tensor& feat_f0, const torch::Tensor& feat_f1, const torch::Tensor& mkpts0_c,
                       const torch::Tensor& mkpts1_c, const FineConfig& config);
 
+// Inference: the same refinement `chunk` matches at a time (each match is independent), so
+// that the [M, 64, 100] stage-1 matrices exist for one chunk only; conf_f is not returned.
+FineMatches MatchFineInChunks(const torch::Tensor& feat_f0, const torch::Tensor& feat_f1, const torch::Tensor& mkpts0_c,
+                              const torch::Tensor& mkpts1_c, const FineConfig& config, int64_t chunk = 512);
+
 }  // namespace cgmatch

@@ -1,5 +1,7 @@
 #include "matcher/fine_preprocess.h"
 
+#include <functional>
+
 namespace cgmatch {
 namespace F = torch::nn::functional;
 
@@ -48,10 +50,48 @@ FinePreprocessImpl::FinePreprocessImpl(const BackboneConfig& config) {
   layer1_outconv2 = register_module("layer1_outconv2", OutConv2(d[1], d[0]));
 }
 
-torch::Tensor FinePreprocessImpl::forward(const torch::Tensor& feat_c, const torch::Tensor& x2, const torch::Tensor& x1) {
-  const torch::Tensor c = Up2(layer3_outconv->forward(feat_c));
-  const torch::Tensor y2 = Up2(layer2_outconv2->forward(layer2_outconv->forward(x2) + c));
-  return layer1_outconv2->forward(layer1_outconv->forward(x1) + y2);
+namespace {
+
+// Rows [a, b) of Up2(src), computed from a slice of src: with one source row of margin on each
+// side the slice's upsampling equals the whole map's at these rows (PyTorch's x2 bilinear reads
+// source rows floor(0.5 d - 0.25) and the next, clamped at the borders).
+torch::Tensor Up2Rows(const torch::Tensor& src, int64_t a, int64_t b) {
+  const int64_t n = src.size(2);
+  const int64_t s0 = std::max<int64_t>(0, a / 2 - 1), s1 = std::min(n, (b + 1) / 2 + 1);
+  return Up2(src.slice(2, s0, s1)).slice(2, a - 2 * s0, b - 2 * s0);
+}
+
+// stack(input) for an h-row map, in strips of `strip_rows` output rows; input_rows(a, b) gives
+// rows [a, b) of the stack's input. The stack is two 3x3 convs, so a strip reads two halo rows
+// on each side; at the image border the convs' own zero padding is the dense one.
+torch::Tensor StackInStrips(torch::nn::Sequential& stack, int64_t h, int64_t strip_rows,
+                            const std::function<torch::Tensor(int64_t, int64_t)>& input_rows) {
+  constexpr int64_t kHalo = 2;
+  std::vector<torch::Tensor> strips;
+  for (int64_t r0 = 0; r0 < h; r0 += strip_rows) {
+    const int64_t r1 = std::min(r0 + strip_rows, h);
+    const int64_t a = std::max<int64_t>(0, r0 - kHalo), b = std::min(h, r1 + kHalo);
+    strips.push_back(stack->forward(input_rows(a, b)).slice(2, r0 - a, r1 - a));
+  }
+  return torch::cat(strips, 2);
+}
+
+}  // namespace
+
+torch::Tensor FinePreprocessImpl::forward(const torch::Tensor& feat_c, const torch::Tensor& x2, const torch::Tensor& x1,
+                                          int64_t strip_rows) {
+  const torch::Tensor c = layer3_outconv->forward(feat_c);  // 1x1: cheap at 1/8.
+  if (is_training() || strip_rows <= 0) {
+    const torch::Tensor quarter = layer2_outconv2->forward(layer2_outconv->forward(x2) + Up2(c));
+    return layer1_outconv2->forward(layer1_outconv->forward(x1) + Up2(quarter));
+  }
+  // Inference: both levels in strips, so that their convolution buffers are a strip's.
+  const torch::Tensor quarter = StackInStrips(layer2_outconv2, x2.size(2), strip_rows, [&](int64_t a, int64_t b) {
+    return layer2_outconv->forward(x2.slice(2, a, b)) + Up2Rows(c, a, b);
+  });
+  return StackInStrips(layer1_outconv2, x1.size(2), strip_rows, [&](int64_t a, int64_t b) {
+    return layer1_outconv->forward(x1.slice(2, a, b)) + Up2Rows(quarter, a, b);
+  });
 }
 
 void FinePreprocessImpl::Fuse() {
@@ -83,7 +123,18 @@ LinearTaps TapsOf(const torch::Tensor& dst, int64_t n_src) {
 }  // namespace
 
 torch::Tensor CropUpsampledWindows(const torch::Tensor& half, const torch::Tensor& b_ids, const torch::Tensor& cells,
-                                   int64_t w_c, int64_t size, int64_t pad) {
+                                   int64_t w_c, int64_t size, int64_t pad, int64_t chunk) {
+  const int64_t m = cells.size(0);
+  if (chunk > 0 && m > chunk) {
+    // Chunks of matches: the gathers and products below hold several [chunk, size², C]
+    // temporaries instead of several [M, size², C] ones.
+    std::vector<torch::Tensor> parts;
+    for (int64_t i = 0; i < m; i += chunk) {
+      const int64_t end = std::min(m, i + chunk);
+      parts.push_back(CropUpsampledWindows(half, b_ids.slice(0, i, end), cells.slice(0, i, end), w_c, size, pad, 0));
+    }
+    return torch::cat(parts, 0);
+  }
   const int64_t h2 = half.size(2), w2 = half.size(3);
   constexpr int64_t kStride = 8;  // Full-resolution pixels per coarse cell.
   const auto opts = torch::TensorOptions().dtype(torch::kLong).device(half.device());

@@ -16,7 +16,12 @@ class FinePreprocessImpl : public torch::nn::Module {
   // Returns the fine map at half resolution [N, d0, H/2, W/2]: the reference's last step, a
   // bilinear x2 upsampling to full resolution, is applied only at the pixels of the fine
   // windows (CropUpsampledWindows), which saves the two largest tensors of the pipeline.
-  torch::Tensor forward(const torch::Tensor& feat_c, const torch::Tensor& x2, const torch::Tensor& x1);
+  // In eval mode the 1/4 and 1/2 levels run in horizontal strips of `strip_rows` output rows
+  // (each with the halo its two 3x3 convs and the x2 upsampling need), so that their
+  // convolution buffers are a strip's, not the image's; the result is the dense one. 0: dense.
+  torch::Tensor forward(const torch::Tensor& feat_c, const torch::Tensor& x2, const torch::Tensor& x1,
+                        int64_t strip_rows = kStripRows);
+  static constexpr int64_t kStripRows = 32;
   // Folds the two BatchNorms into the preceding bias-free convs (inference only).
   void Fuse();
 
@@ -29,8 +34,9 @@ TORCH_MODULE(FinePreprocess);
 // Windows of the full-resolution fine map F = bilinear_x2(half) (align_corners false, as the
 // reference's F.interpolate) at coarse cells `cells` (row-major on a w_c-wide grid): size x size
 // pixels starting at (8r - pad, 8c - pad) of F, zero outside F. F itself is never formed.
-// `half` is [N, C, H/2, W/2]; returns [M, size*size, C].
+// `half` is [N, C, H/2, W/2]; returns [M, size*size, C], computed `chunk` matches at a time
+// (0: all at once).
 torch::Tensor CropUpsampledWindows(const torch::Tensor& half, const torch::Tensor& b_ids, const torch::Tensor& cells,
-                                   int64_t w_c, int64_t size, int64_t pad);
+                                   int64_t w_c, int64_t size, int64_t pad, int64_t chunk = 512);
 
 }  // namespace cgmatch

@@ -1,9 +1,12 @@
 #include "matcher/matcher.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
+#include "matcher/image_rotation.h"
 #include "matcher/model.h"
+#include "matcher/process_memory.h"
 #include "matcher/weights.h"
 
 namespace cgmatch {
@@ -13,18 +16,35 @@ void MatcherOptions::Check() const {
   MatcherConfigByName(config);
   if (resize_max < 0 || (resize_max > 0 && resize_max < 32)) throw std::invalid_argument("resize_max must be 0 or >= 32");
   if (num_threads < 0) throw std::invalid_argument("num_threads must be >= 0");
+  if (rotations.empty()) throw std::invalid_argument("rotations must name at least one angle");
+  for (int degrees : rotations) QuarterTurnsOf(degrees);
 }
 
 namespace {
 
+// The backbone features of one orientation of an image.
+struct FeatureView {
+  BackboneFeatures features;
+  int quarter_turns = 0;                  // Clockwise turns applied before the network.
+  int width = 0, height = 0;              // The turned image.
+  int64_t net_width = 0, net_height = 0;  // Network input.
+};
+
 class TorchImageFeatures : public ImageFeatures {
  public:
-  BackboneFeatures features;
-  int width = 0, height = 0;              // Original image.
-  int64_t net_width = 0, net_height = 0;  // Network input.
+  int width = 0, height = 0;     // Original image.
+  std::vector<FeatureView> views;  // views[0]: the image as given; then the other searched turns.
+  const FeatureView& View(int quarter_turns) const {
+    for (const auto& v : views) {
+      if (v.quarter_turns == quarter_turns) return v;
+    }
+    throw std::logic_error("no features for this rotation");
+  }
   size_t NumBytes() const override {
     size_t n = 0;
-    for (const auto* t : {&features.x1, &features.x2, &features.coarse}) n += t->numel() * t->element_size();
+    for (const auto& v : views) {
+      for (const auto* t : {&v.features.x1, &v.features.x2, &v.features.coarse}) n += t->numel() * t->element_size();
+    }
     return n;
   }
 };
@@ -56,12 +76,22 @@ struct Matcher::Impl {
   MatcherOptions options;
   MatcherConfig config;
   CgMatchModel model{nullptr};
+  std::vector<int> quarter_turns;  // options.rotations, deduplicated, in the given order.
   StageTimes times;
+
+  FeatureView ExtractView(const GrayImage& image);
+  MatchResult MatchViews(const FeatureView& a, const FeatureView& b);
 };
 
 Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()) {
   options.Check();
   impl_->options = options;
+  for (int degrees : options.rotations) {
+    const int turns = QuarterTurnsOf(degrees);
+    if (std::find(impl_->quarter_turns.begin(), impl_->quarter_turns.end(), turns) == impl_->quarter_turns.end()) {
+      impl_->quarter_turns.push_back(turns);
+    }
+  }
   if (options.num_threads > 0) torch::set_num_threads(options.num_threads);
   impl_->config = MatcherConfigByName(options.config);
   if (options.threshold >= 0) impl_->config.coarse_matching.threshold = options.threshold;
@@ -85,6 +115,31 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
 
 Matcher::~Matcher() = default;
 
+FeatureView Matcher::Impl::ExtractView(const GrayImage& image) {
+  FeatureView view;
+  view.width = image.width;
+  view.height = image.height;
+  std::tie(view.net_width, view.net_height) = NetworkInputSize(image.width, image.height, options.resize_max);
+  torch::Tensor t = torch::from_blob(const_cast<uint8_t*>(image.pixels.data()), {1, 1, image.height, image.width},
+                                     torch::kUInt8)
+                        .to(torch::kFloat32)
+                        .div(255.0);
+  if (t.size(2) != view.net_height || t.size(3) != view.net_width) {
+    const bool down = view.net_height < t.size(2) || view.net_width < t.size(3);
+    t = F::interpolate(t, F::InterpolateFuncOptions()
+                              .size(std::vector<int64_t>{view.net_height, view.net_width})
+                              .mode(torch::kBilinear)
+                              .align_corners(false)
+                              .antialias(down));
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const double peak_before = PeakRssMegabytes();
+  view.features = model->ExtractFeatures(t);
+  times.ms["backbone"] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  times.peak_raise_mb["backbone"] += PeakRssMegabytes() - peak_before;
+  return view;
+}
+
 std::shared_ptr<const ImageFeatures> Matcher::Extract(const GrayImage& image) const {
   if (image.width <= 0 || image.height <= 0 ||
       image.pixels.size() != static_cast<size_t>(image.width) * static_cast<size_t>(image.height)) {
@@ -94,33 +149,22 @@ std::shared_ptr<const ImageFeatures> Matcher::Extract(const GrayImage& image) co
   auto out = std::make_shared<TorchImageFeatures>();
   out->width = image.width;
   out->height = image.height;
-  std::tie(out->net_width, out->net_height) = NetworkInputSize(image.width, image.height, impl_->options.resize_max);
-  torch::Tensor t = torch::from_blob(const_cast<uint8_t*>(image.pixels.data()), {1, 1, image.height, image.width},
-                                     torch::kUInt8)
-                        .to(torch::kFloat32)
-                        .div(255.0);
-  if (t.size(2) != out->net_height || t.size(3) != out->net_width) {
-    const bool down = out->net_height < t.size(2) || out->net_width < t.size(3);
-    t = F::interpolate(t, F::InterpolateFuncOptions()
-                              .size(std::vector<int64_t>{out->net_height, out->net_width})
-                              .mode(torch::kBilinear)
-                              .align_corners(false)
-                              .antialias(down));
+  // The image as given (every first image of a pair uses it), then each other searched turn.
+  out->views.push_back(impl_->ExtractView(image));
+  for (int turns : impl_->quarter_turns) {
+    if (turns == 0) continue;
+    out->views.push_back(impl_->ExtractView(RotateClockwise(image, turns)));
+    out->views.back().quarter_turns = turns;
   }
-  const auto start = std::chrono::steady_clock::now();
-  out->features = impl_->model->ExtractFeatures(t);
-  impl_->times.ms["backbone"] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 
-MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& image1) const {
-  const auto& a = dynamic_cast<const TorchImageFeatures&>(image0);
-  const auto& b = dynamic_cast<const TorchImageFeatures&>(image1);
+MatchResult Matcher::Impl::MatchViews(const FeatureView& a, const FeatureView& b) {
   torch::InferenceMode guard;
-  ForwardOptions options;
-  options.confidence_maps = impl_->options.confidence_maps;
-  options.times = &impl_->times;
-  const ModelOutput out = impl_->model->MatchFeatures(a.features, b.features, a.net_height, options);
+  ForwardOptions forward;
+  forward.confidence_maps = options.confidence_maps;
+  forward.times = &times;
+  const ModelOutput out = model->MatchFeatures(a.features, b.features, a.net_height, forward);
   MatchResult result;
   const int64_t m = out.fine.mkpts0_f.size(0);
   // Reference coordinates are 0-based pixel centres of the network input: +0.5 gives
@@ -148,11 +192,32 @@ MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& ima
   return result;
 }
 
+MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& image1) const {
+  const auto& a = dynamic_cast<const TorchImageFeatures&>(image0);
+  const auto& b = dynamic_cast<const TorchImageFeatures&>(image1);
+  // Each searched turn of the second image; the one with the most matches wins (the first
+  // listed on a tie), and its keypoints and map are turned back into the original image.
+  MatchResult best;
+  bool have = false;
+  for (int turns : impl_->quarter_turns) {
+    MatchResult r = impl_->MatchViews(a.View(0), b.View(turns));
+    if (have && r.scores.size() <= best.scores.size()) continue;
+    for (auto& p : r.keypoints1) p = UnrotatePoint(p, turns, b.width, b.height);
+    if (!r.confidence1.values.empty()) r.confidence1 = RotateClockwise(r.confidence1, 4 - turns);
+    r.rotation_deg = 90 * turns;
+    best = std::move(r);
+    have = true;
+  }
+  return best;
+}
+
 MatchResult Matcher::Match(const GrayImage& image0, const GrayImage& image1) const {
   return Match(*Extract(image0), *Extract(image1));
 }
 
 std::map<std::string, double> Matcher::StageMilliseconds() const { return impl_->times.ms; }
+
+std::map<std::string, double> Matcher::StagePeakRaiseMegabytes() const { return impl_->times.peak_raise_mb; }
 
 std::string Matcher::Describe() const {
   int64_t params = 0;

@@ -30,6 +30,11 @@ struct MatcherOptions {
   double threshold = -1;                // Coarse threshold; < 0: the config's.
   int max_matches = -1;                 // Cap on coarse matches; < 0: the config's.
   bool confidence_maps = false;         // Also return W1, W2 when the attention does not use them.
+  // Rotations of the second image tried for every pair (clockwise degrees, multiples of 90);
+  // the one with the most matches wins. The network is not rotation invariant, so
+  // collections with upside-down or sideways views need {0, 180} or {0, 90, 180, 270}; each
+  // extra angle costs one more backbone pass per image and one more match per pair.
+  std::vector<int> rotations = {0};
   void Check() const;
 };
 
@@ -42,6 +47,7 @@ struct ConfidenceMap {
 struct MatchResult {
   std::vector<Point2f> keypoints0, keypoints1;
   std::vector<float> scores;  // Coarse confidence of each match.
+  int rotation_deg = 0;       // The searched rotation of the second image that won.
   ConfidenceMap confidence0, confidence1;
 };
 
@@ -70,6 +76,9 @@ class Matcher {
   // Milliseconds per stage of the calls so far (backbone, confidence, transformer,
   // coarse_matching, fpn, fine).
   std::map<std::string, double> StageMilliseconds() const;
+  // By how many MiB each stage raised the process's peak RSS so far (the first call of a
+  // size shows which stage sets the peak).
+  std::map<std::string, double> StagePeakRaiseMegabytes() const;
   std::string Describe() const;  // Config, weights, parameter count.
 
  private:

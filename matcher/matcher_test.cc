@@ -1,5 +1,7 @@
 #include "matcher/matcher.h"
 
+#include "matcher/image_rotation.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
@@ -55,6 +57,54 @@ TEST(Matcher, CachedFeaturesGiveTheSameMatches) {
   const MatchResult x = matcher.Match(*fa, *fb), y = matcher.Match(a, b);
   ASSERT_EQ(x.keypoints0.size(), y.keypoints0.size());
   for (size_t i = 0; i < x.keypoints0.size(); ++i) EXPECT_EQ(x.keypoints1[i].x, y.keypoints1[i].x);
+}
+
+MatcherOptions RotationOptions(std::vector<int> rotations) {
+  MatcherOptions options;
+  options.threshold = 0;
+  options.confidence_maps = true;
+  options.rotations = std::move(rotations);
+  return options;
+}
+
+// Searching 180° on a half-turned second image undoes the turn exactly: the same matches as
+// the unturned pair, with the second keypoints mapped into the turned image.
+TEST(Matcher, RotationSearchMapsKeypointsIntoTheTurnedImage) {
+  const GrayImage a = RandomImage(160, 96, 5), b = RandomImage(160, 96, 6);
+  const MatchResult plain = Matcher(RotationOptions({0})).Match(a, b);
+  const MatchResult turned = Matcher(RotationOptions({180})).Match(a, RotateClockwise(b, 2));
+  EXPECT_EQ(turned.rotation_deg, 180);
+  ASSERT_GT(plain.scores.size(), 0u);
+  ASSERT_EQ(turned.scores.size(), plain.scores.size());
+  for (size_t i = 0; i < plain.scores.size(); ++i) {
+    EXPECT_EQ(turned.keypoints0[i].x, plain.keypoints0[i].x);
+    EXPECT_EQ(turned.keypoints0[i].y, plain.keypoints0[i].y);
+    EXPECT_FLOAT_EQ(turned.keypoints1[i].x, 160 - plain.keypoints1[i].x);
+    EXPECT_FLOAT_EQ(turned.keypoints1[i].y, 96 - plain.keypoints1[i].y);
+    EXPECT_EQ(turned.scores[i], plain.scores[i]);
+  }
+  // The second confidence map is turned back too.
+  EXPECT_EQ(turned.confidence1.values, RotateClockwise(plain.confidence1, 2).values);
+}
+
+// With several angles the one with the most matches wins; a quarter turn of a non-square
+// image also runs (the turned image has its sides swapped).
+TEST(Matcher, RotationSearchKeepsTheAngleWithMostMatches) {
+  const GrayImage a = RandomImage(160, 96, 7), b = RandomImage(128, 96, 8);
+  std::vector<size_t> counts;
+  for (int degrees : {0, 90, 180}) counts.push_back(Matcher(RotationOptions({degrees})).Match(a, b).scores.size());
+  const MatchResult r = Matcher(RotationOptions({0, 90, 180})).Match(a, b);
+  const size_t best = std::max_element(counts.begin(), counts.end()) - counts.begin();
+  EXPECT_EQ(r.scores.size(), counts[best]);
+  EXPECT_EQ(r.rotation_deg, static_cast<int>(90 * best));
+  for (const auto& p : r.keypoints1) {
+    EXPECT_GE(p.x, 0);
+    EXPECT_LE(p.x, 128);
+    EXPECT_GE(p.y, 0);
+    EXPECT_LE(p.y, 96);
+  }
+  EXPECT_THROW(Matcher(RotationOptions({45})), std::invalid_argument);
+  EXPECT_THROW(Matcher(RotationOptions({})), std::invalid_argument);
 }
 
 }  // namespace

@@ -3,23 +3,30 @@
 #include <chrono>
 #include <cmath>
 
+#include "matcher/process_memory.h"
+
 namespace cgmatch {
 
 namespace {
 
 class StageTimer {
  public:
-  explicit StageTimer(StageTimes* times) : times_(times), last_(std::chrono::steady_clock::now()) {}
+  explicit StageTimer(StageTimes* times)
+      : times_(times), last_(std::chrono::steady_clock::now()), last_peak_(times ? PeakRssMegabytes() : 0) {}
   void Lap(const std::string& stage) {
     if (!times_) return;
     const auto now = std::chrono::steady_clock::now();
+    const double peak = PeakRssMegabytes();
     times_->ms[stage] += std::chrono::duration<double, std::milli>(now - last_).count();
+    times_->peak_raise_mb[stage] += peak - last_peak_;
     last_ = now;
+    last_peak_ = peak;
   }
 
  private:
   StageTimes* times_;
   std::chrono::steady_clock::time_point last_;
+  double last_peak_;
 };
 
 torch::Tensor CellCoordinates(const torch::Tensor& cells, int64_t w, double scale) {
@@ -121,7 +128,8 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
     feat_f1 = torch::zeros({0, 100, config_.fine_dim()});
   }
   timer.Lap("fpn");
-  out.fine = MatchFine(feat_f0, feat_f1, out.mkpts0_c, out.mkpts1_c, config_.fine);
+  out.fine = is_training() ? MatchFine(feat_f0, feat_f1, out.mkpts0_c, out.mkpts1_c, config_.fine)
+                           : MatchFineInChunks(feat_f0, feat_f1, out.mkpts0_c, out.mkpts1_c, config_.fine);
   timer.Lap("fine");
   return out;
 }

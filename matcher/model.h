@@ -18,9 +18,11 @@
 
 namespace cgmatch {
 
-// Milliseconds per stage of one forward pass (cgmatch bench).
+// Milliseconds per stage of the forward passes so far (cgmatch bench), and by how many MiB
+// each stage raised the process's peak RSS: the stage that sets the peak is the one to shrink.
 struct StageTimes {
   std::map<std::string, double> ms;
+  std::map<std::string, double> peak_raise_mb;
 };
 
 struct ModelOutput {

@@ -151,6 +151,21 @@ TEST(FineMatching, WindowIndexWrapsLikeTheReference) {
   EXPECT_NEAR(m.expectation[0][1].item<double>(), -shift, 1e-6);
 }
 
+TEST(FineMatching, ChunksGiveTheSameMatches) {
+  torch::manual_seed(6);
+  const int64_t m = 7, c = 16;
+  const torch::Tensor f0 = torch::randn({m, 64, c}), f1 = torch::randn({m, 100, c});
+  const torch::Tensor k0 = torch::rand({m, 2}) * 100, k1 = torch::rand({m, 2}) * 100;
+  FineConfig config;
+  const FineMatches whole = MatchFine(f0, f1, k0, k1, config);
+  const FineMatches chunked = MatchFineInChunks(f0, f1, k0, k1, config, 3);
+  EXPECT_TRUE(torch::equal(chunked.mkpts0_f, whole.mkpts0_f));
+  EXPECT_TRUE(torch::equal(chunked.mkpts1_stage1, whole.mkpts1_stage1));
+  EXPECT_TRUE(torch::allclose(chunked.mkpts1_f, whole.mkpts1_f));
+  EXPECT_TRUE(torch::equal(chunked.idx_r, whole.idx_r));
+  EXPECT_FALSE(chunked.conf_f.defined());
+}
+
 // The windows of the dense reference path (F.interpolate x2, zero padding, crop), written out
 // with torch's own upsampling, against the windows computed without the full-resolution map.
 TEST(FinePreprocess, UpsampledWindowsEqualCropsOfTheDenseUpsampledMap) {
@@ -173,6 +188,32 @@ TEST(FinePreprocess, UpsampledWindowsEqualCropsOfTheDenseUpsampledMap) {
                                      .transpose(0, 1);
       EXPECT_LT((got[m] - want).abs().max().item<double>(), 1e-6) << "window " << m << " size " << size;
     }
+    // Chunks of 3 (a full chunk and a short one) give the same windows.
+    EXPECT_TRUE(torch::equal(CropUpsampledWindows(half, b_ids, cells, 2, size, pad, 3), got));
+  }
+}
+
+// The strip-wise half-resolution level (eval mode) against the dense one, for strip heights
+// that leave a short last strip, a strip of one row and strips narrower than the halo.
+TEST(FinePreprocess, StripsEqualTheDenseMap) {
+  torch::manual_seed(4);
+  BackboneConfig config;
+  config.block_dims = {8, 16, 32};
+  FinePreprocess fpn(config);
+  fpn->eval();
+  torch::NoGradGuard no_grad;
+  // Random BatchNorm statistics so that the folded path is exercised too.
+  for (auto& buffer : fpn->buffers()) {
+    if (buffer.dim() == 1 && buffer.dtype() == torch::kFloat32) buffer.uniform_(0.5, 1.5);
+  }
+  fpn->Fuse();
+  const torch::Tensor c = torch::randn({2, 32, 5, 6}), x2 = torch::randn({2, 16, 10, 12}), x1 = torch::randn({2, 8, 20, 24});
+  const torch::Tensor dense = fpn->forward(c, x2, x1, 0);
+  ASSERT_EQ(dense.sizes(), (std::vector<int64_t>{2, 8, 20, 24}));
+  for (int64_t rows : {1, 3, 7, 8, 19}) {
+    const torch::Tensor strips = fpn->forward(c, x2, x1, rows);
+    ASSERT_EQ(strips.sizes(), dense.sizes());
+    EXPECT_LT((strips - dense).abs().max().item<double>(), 1e-5) << "strip rows " << rows;
   }
 }
 

@@ -1,5 +1,3 @@
-#include <sys/resource.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
@@ -7,6 +5,7 @@
 #include <random>
 #include <sstream>
 
+#include "matcher/process_memory.h"
 #include "plugin/commands.h"
 #include "plugin/image_loading.h"
 #include "plugin/matcher_flags.h"
@@ -36,12 +35,6 @@ GrayImage Resized(const GrayImage& image, int w, int h) {
   return out;
 }
 
-double PeakRssMb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;
-}
-
 void RunBench(const BenchFlags& flags) {
   MatcherOptions options = ResolveMatcherOptions(flags.matcher);
   options.resize_max = 0;  // Time exactly the requested sizes.
@@ -59,11 +52,18 @@ void RunBench(const BenchFlags& flags) {
     const GrayImage a = flags.image0.empty() ? Noise(w, h, 1) : Resized(LoadGrayImage(flags.image0), w, h);
     const GrayImage b = flags.image1.empty() ? Noise(w, h, 2) : Resized(LoadGrayImage(flags.image1), w, h);
     std::map<std::string, std::vector<double>> stages;
+    std::map<std::string, double> raises;  // Peak-RSS raise per stage in the warm-up run.
     size_t matches = 0;
     for (int r = 0; r <= flags.repeats; ++r) {
       const auto before = matcher.StageMilliseconds();
+      const auto raised_before = matcher.StagePeakRaiseMegabytes();
       matches = matcher.Match(a, b).scores.size();
-      if (r == 0) continue;  // Warm-up.
+      if (r == 0) {  // Warm-up: the run in which this size sets its peak.
+        for (const auto& [stage, mb] : matcher.StagePeakRaiseMegabytes()) {
+          raises[stage] = mb - (raised_before.count(stage) ? raised_before.at(stage) : 0.0);
+        }
+        continue;
+      }
       double total = 0;
       for (const auto& [stage, ms] : matcher.StageMilliseconds()) {
         const double d = ms - (before.count(stage) ? before.at(stage) : 0.0);
@@ -80,7 +80,11 @@ void RunBench(const BenchFlags& flags) {
     };
     std::printf("%-9s %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %8zu %8.0fMB\n", size.c_str(), median("backbone"),
                 median("confidence"), median("transformer"), median("coarse_matching"), median("fpn"), median("fine"),
-                median("total"), matches, PeakRssMb());
+                median("total"), matches, PeakRssMegabytes());
+    auto raise = [&](const std::string& stage) { return raises.count(stage) ? raises.at(stage) : 0.0; };
+    std::printf("%-9s %7.0fMB %7.0fMB %7.0fMB %7.0fMB %7.0fMB %7.0fMB  (peak RSS raised by each stage, warm-up run)\n",
+                "", raise("backbone"), raise("confidence"), raise("transformer"), raise("coarse_matching"), raise("fpn"),
+                raise("fine"));
   }
 }
 

@@ -34,7 +34,9 @@ void RunMatchPair(const MatchPairFlags& flags) {
   }
   WriteRawMatchesText(flags.output, {block});
   if (!flags.visualize.empty()) WriteMatchVisualization(flags.visualize, a, b, result);
-  std::printf("%s: %zu matches (%s)\n", flags.output.c_str(), result.scores.size(), matcher.Describe().c_str());
+  std::printf("%s: %zu matches (%s)", flags.output.c_str(), result.scores.size(), matcher.Describe().c_str());
+  if (flags.matcher.rotations.size() > 1) std::printf(", second image best at %d degrees", result.rotation_deg);
+  std::printf("\n");
 }
 
 struct MatchFlags {

@@ -16,7 +16,7 @@ APT_PACKAGES=(
   build-essential cmake pkg-config ccache git python3 python3-numpy python3-torch
   libopencv-dev libtorch-dev libceres-dev libeigen3-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libhdf5-dev
-  libopenblas0-pthread libopenblas-pthread-dev
+  libopenblas0-pthread libopenblas-pthread-dev libopenblas0-openmp
   colmap
   # COLMAP 3.8 build dependencies (shared/docs/colmap_notes.md §2)
   libgoogle-glog-dev libflann-dev liblz4-dev libfreeimage-dev libglew-dev libmetis-dev
@@ -36,10 +36,14 @@ else
   phase "all Debian packages present"
 fi
 
-# Make OpenBLAS the BLAS/LAPACK that libtorch, OpenCV and COLMAP resolve at run time.
+# Make OpenBLAS the BLAS/LAPACK that libtorch, OpenCV and COLMAP resolve at run time, in its
+# OpenMP build: libtorch runs its own ops on libgomp's threads, and a pthread OpenBLAS adds a
+# second pool whose spinning threads fight libgomp's on a 2-core machine (the coarse
+# transformer of eloftr_full at 640x480 took 1060 ms with the pthread build, 365 ms with the
+# OpenMP one; README "Speed and memory").
 arch=$(dpkg-architecture -qDEB_HOST_MULTIARCH 2>/dev/null || echo x86_64-linux-gnu)
-for alt in libblas.so.3 liblapack.so.3; do
-  target=/usr/lib/$arch/openblas-pthread/$alt
+for alt in libblas.so.3 liblapack.so.3 libopenblas.so.0; do
+  target=/usr/lib/$arch/openblas-openmp/$alt
   if [ -e "$target" ]; then
     update-alternatives --set "$alt-$arch" "$target" >/dev/null
   fi
