@@ -12,22 +12,27 @@ int QuarterTurnsOf(int degrees) {
   return ((degrees / 90) % 4 + 4) % 4;
 }
 
-GrayImage RotateClockwise(const GrayImage& image, int quarter_turns) {
-  GrayImage out;
+namespace {
+
+// Any grid with width, height and a row-major buffer `values` (pixels or confidences).
+template <typename Grid, typename Values>
+Grid RotateGrid(const Grid& grid, Values Grid::*values, int quarter_turns) {
+  Grid out;
   const bool swap = quarter_turns % 2 != 0;
-  out.width = swap ? image.height : image.width;
-  out.height = swap ? image.width : image.height;
-  out.pixels = RotatePixelsClockwise(image.pixels, image.width, image.height, quarter_turns);
+  out.width = swap ? grid.height : grid.width;
+  out.height = swap ? grid.width : grid.height;
+  out.*values = RotatePixelsClockwise(grid.*values, grid.width, grid.height, quarter_turns);
   return out;
 }
 
+}  // namespace
+
+GrayImage RotateClockwise(const GrayImage& image, int quarter_turns) {
+  return RotateGrid(image, &GrayImage::pixels, quarter_turns);
+}
+
 ConfidenceMap RotateClockwise(const ConfidenceMap& map, int quarter_turns) {
-  ConfidenceMap out;
-  const bool swap = quarter_turns % 2 != 0;
-  out.width = swap ? map.height : map.width;
-  out.height = swap ? map.width : map.height;
-  out.values = RotatePixelsClockwise(map.values, map.width, map.height, quarter_turns);
-  return out;
+  return RotateGrid(map, &ConfidenceMap::values, quarter_turns);
 }
 
 Point2f UnrotatePoint(const Point2f& p, int quarter_turns, int width, int height) {
