@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "matcher/process_memory.h"
+#include "matcher/training/trainer.h"
 #include "plugin/commands.h"
 #include "plugin/image_loading.h"
 #include "plugin/matcher_flags.h"
@@ -18,6 +19,7 @@ struct BenchFlags {
   std::string image0, image1;
   int repeats = 3;
   MatcherOptions matcher;
+  std::string train_config;
 };
 
 GrayImage Noise(int w, int h, unsigned seed) {
@@ -88,6 +90,47 @@ void RunBench(const BenchFlags& flags) {
   }
 }
 
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Training steps of a config on its own data, by stage (the figure behind the training
+// step target of the tiny model).
+void RunTrainingBench(const BenchFlags& flags) {
+  TrainConfig config = ReadTrainConfig(flags.train_config);
+  config.num_threads = flags.matcher.num_threads;
+  const int warmup = 2;
+  const auto times = TimeTrainingSteps(config, warmup, flags.repeats);
+  std::printf("bench: training steps of %s (%s, %s, %dx%d pairs, rendered fraction %.2f), %d threads, "
+              "median of %d steps after %d\n",
+              flags.train_config.c_str(), config.model.c_str(), config.attention.c_str(), config.data.width,
+              config.data.height, config.rendered_fraction, config.num_threads, flags.repeats, warmup);
+  std::printf("%9s %9s %9s %9s %9s %9s %9s %9s %10s\n", "data*", "superv.", "forward", "loss", "metrics", "backward",
+              "optim.", "step", "peakRSS");
+  auto median = [&](double TrainingStepTimes::*stage) {
+    std::vector<double> v;
+    for (const auto& t : times) v.push_back(t.*stage);
+    return Median(v);
+  };
+  std::vector<double> totals;
+  for (const auto& t : times) totals.push_back(t.Total());
+  std::printf("%9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %8.0fMB\n", median(&TrainingStepTimes::data),
+              median(&TrainingStepTimes::supervision), median(&TrainingStepTimes::forward),
+              median(&TrainingStepTimes::loss), median(&TrainingStepTimes::metrics),
+              median(&TrainingStepTimes::backward), median(&TrainingStepTimes::optimizer), Median(totals),
+              PeakRssMegabytes());
+  std::printf("* data: generating the pair; training does it on a second thread during the previous step\n");
+  std::printf("forward by stage:");
+  for (const auto& [stage, ms] : times.front().forward_stages) {
+    std::vector<double> v;
+    for (const auto& t : times) v.push_back(t.forward_stages.count(stage) ? t.forward_stages.at(stage) : 0.0);
+    std::printf(" %s %.1f", stage.c_str(), Median(v));
+  }
+  std::printf("\n");
+}
+
 }  // namespace
 
 void RegisterBenchCommand(CLI::App& app) {
@@ -97,8 +140,10 @@ void RegisterBenchCommand(CLI::App& app) {
   cmd->add_option("--image0", flags->image0, "Real image instead of noise (resized to each size)");
   cmd->add_option("--image1", flags->image1, "Second real image");
   cmd->add_option("--repeats", flags->repeats, "Timed runs per size")->capture_default_str();
+  cmd->add_option("--train_config", flags->train_config,
+                  "Time training steps of this train config instead (--repeats steps, --num_threads)");
   AddMatcherFlags(cmd, &flags->matcher);
-  cmd->callback([=] { RunBench(*flags); });
+  cmd->callback([=] { flags->train_config.empty() ? RunBench(*flags) : RunTrainingBench(*flags); });
 }
 
 }  // namespace cgmatch

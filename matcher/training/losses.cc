@@ -3,18 +3,16 @@
 namespace cgmatch {
 
 torch::Tensor FocalLoss(const torch::Tensor& probability, const torch::Tensor& labels, double alpha, double gamma) {
+  // Dense: each element weighted by 1/count of its class, so that no boolean indexing
+  // (a nonzero() and a scatter in the backward pass over the whole L x S matrix) is needed.
   const torch::Tensor p = probability.clamp(1e-6, 1 - 1e-6);
-  const torch::Tensor pos = labels > 0.5, neg = ~pos;
-  torch::Tensor loss = torch::zeros({}, p.options());
-  if (pos.any().item<bool>()) {
-    const torch::Tensor pp = p.index({pos});
-    loss = loss + (-alpha * torch::pow(1 - pp, gamma) * torch::log(pp)).mean();
-  }
-  if (neg.any().item<bool>()) {
-    const torch::Tensor pn = p.index({neg});
-    loss = loss + (-(1 - alpha) * torch::pow(pn, gamma) * torch::log(1 - pn)).mean();
-  }
-  return loss;
+  const torch::Tensor pos = labels > 0.5;
+  const int64_t num_pos = pos.sum().item<int64_t>(), num_neg = pos.numel() - num_pos;
+  const torch::Tensor per_pos = -alpha * torch::pow(1 - p, gamma) * torch::log(p);
+  const torch::Tensor per_neg = -(1 - alpha) * torch::pow(p, gamma) * torch::log(1 - p);
+  const torch::Tensor weight = torch::where(pos, torch::full({}, num_pos ? 1.0 / num_pos : 0.0, p.options()),
+                                            torch::full({}, num_neg ? 1.0 / num_neg : 0.0, p.options()));
+  return (weight * torch::where(pos, per_pos, per_neg)).sum();
 }
 
 LossTerms ComputeLosses(const ModelOutput& out, const CoarseSupervision& gt, const torch::Tensor& stage1_targets,

@@ -81,7 +81,24 @@ struct StepResult {
 };
 
 // One pair through the model with its supervision; `train` adds the backward pass.
-StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainConfig& config) {
+// Milliseconds since the previous lap, added to a stage of TrainingStepTimes.
+class LapTimer {
+ public:
+  explicit LapTimer(TrainingStepTimes* times) : times_(times), last_(std::chrono::steady_clock::now()) {}
+  void Lap(double TrainingStepTimes::*stage) {
+    const auto now = std::chrono::steady_clock::now();
+    if (times_) times_->*stage += std::chrono::duration<double, std::milli>(now - last_).count();
+    last_ = now;
+  }
+
+ private:
+  TrainingStepTimes* times_;
+  std::chrono::steady_clock::time_point last_;
+};
+
+StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainConfig& config,
+                   TrainingStepTimes* times = nullptr) {
+  LapTimer timer(times);
   const torch::Tensor image0 = ToTensor(pair.image0), image1 = ToTensor(pair.image1);
   const auto H = ToArray(pair.H), Hinv = ToArray(pair.H.inv());
   PointWarp forward = [&](const torch::Tensor& p) { return WarpByHomography(p, H); };
@@ -102,10 +119,16 @@ StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainCon
   options.keep_conf_matrix = true;
   options.confidence_maps = config.loss.confidence > 0;
   options.forced_matches = &forced;
+  StageTimes stages;
+  if (times) options.times = &stages;
+  timer.Lap(&TrainingStepTimes::supervision);
   const ModelOutput out = model->forward(image0, image1, options);
+  timer.Lap(&TrainingStepTimes::forward);
+  if (times) times->forward_stages = stages.ms;
   const torch::Tensor targets = FineStage1Targets(forward, forced.i_ids, forced.j_ids, w, w);
   StepResult r;
   r.loss = ComputeLosses(out, gt, targets, forward, config.loss);
+  timer.Lap(&TrainingStepTimes::loss);
   {
     // Coarse precision/recall of the mutual nearest neighbours at the config's threshold.
     torch::NoGradGuard no_grad;
@@ -119,10 +142,70 @@ StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainCon
       r.fine_error = err.index({torch::isfinite(err)}).mean().item<double>();
     }
   }
+  timer.Lap(&TrainingStepTimes::metrics);
   return r;
 }
 
+// One optimisation step on `pair`: forward, losses, backward, clipping, AdamW.
+StepResult TrainStep(CgMatchModel& model, torch::optim::AdamW& optimizer, const TrainingPair& pair,
+                     const TrainConfig& config, double lr, TrainingStepTimes* times = nullptr) {
+  model->train();
+  for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+  const StepResult r = RunPair(model, pair, config, times);
+  LapTimer timer(times);
+  optimizer.zero_grad();
+  r.loss.total.backward();
+  timer.Lap(&TrainingStepTimes::backward);
+  torch::nn::utils::clip_grad_norm_(model->parameters(), config.gradient_clip);
+  optimizer.step();
+  timer.Lap(&TrainingStepTimes::optimizer);
+  return r;
+}
+
+std::vector<std::string> Photos(const TrainConfig& config) {
+  std::vector<std::string> photos;
+  for (const auto& dir : config.photo_dirs) {
+    for (const auto& p : ListPhotos(dir)) photos.push_back(p);
+  }
+  return photos;
+}
+
+// The model of `config`, seeded, with its init weights unless it will be resumed.
+CgMatchModel MakeModel(const TrainConfig& config, bool load_init_weights) {
+  MatcherConfig model_config = MatcherConfigByName(config.model);
+  model_config.confidence.mode = AttentionModeFromString(config.attention);
+  torch::manual_seed(config.seed);
+  CgMatchModel model(model_config);
+  if (!config.init_weights.empty() && load_init_weights) LoadWeights(*model, config.init_weights);
+  return model;
+}
+
 }  // namespace
+
+double TrainingStepTimes::Total() const {
+  return supervision + forward + loss + metrics + backward + optimizer;
+}
+
+std::vector<TrainingStepTimes> TimeTrainingSteps(const TrainConfig& config, int warmup, int steps) {
+  config.Check();
+  if (warmup < 0 || steps < 1) throw std::invalid_argument("TimeTrainingSteps: warmup >= 0 and steps >= 1");
+  if (config.num_threads > 0) torch::set_num_threads(config.num_threads);
+  const TrainingData data(Photos(config), config, config.seed);
+  CgMatchModel model = MakeModel(config, true);
+  torch::optim::AdamW optimizer(model->parameters(),
+                                torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
+  std::vector<TrainingStepTimes> times;
+  for (int step = 0; step < warmup + steps; ++step) {
+    torch::manual_seed(config.seed * 1000003ull + static_cast<uint64_t>(step));
+    TrainingStepTimes t;
+    const auto t0 = std::chrono::steady_clock::now();
+    const TrainingPair pair = data.Sample(static_cast<uint64_t>(step));
+    t.data = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    TrainStep(model, optimizer, pair, config, LearningRate(config, step), &t);
+    if (step >= warmup) times.push_back(t);
+  }
+  return times;
+}
 
 void TrainConfig::Check() const {
   MatcherConfigByName(model);
@@ -202,18 +285,10 @@ void Trainer::RequestStop() { g_stop = true; }
 void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& progress, int stop_at) {
   if (config_.num_threads > 0) torch::set_num_threads(config_.num_threads);
   fs::create_directories(output_path_);
-  std::vector<std::string> photos;
-  for (const auto& dir : config_.photo_dirs) {
-    for (const auto& p : ListPhotos(dir)) photos.push_back(p);
-  }
+  const std::vector<std::string> photos = Photos(config_);
   const TrainingData training_data(photos, config_, config_.seed);
   const TrainingData validation(photos, config_, config_.seed + 1000003);
-
-  MatcherConfig model_config = MatcherConfigByName(config_.model);
-  model_config.confidence.mode = AttentionModeFromString(config_.attention);
-  torch::manual_seed(config_.seed);
-  CgMatchModel model(model_config);
-  if (!config_.init_weights.empty() && !resume) LoadWeights(*model, config_.init_weights);
+  CgMatchModel model = MakeModel(config_, !resume);
   torch::optim::AdamW optimizer(model->parameters(),
                                 torch::optim::AdamWOptions(config_.learning_rate).weight_decay(config_.weight_decay));
   const std::string checkpoint = (fs::path(output_path_) / "checkpoint.pt").string();
@@ -266,16 +341,10 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
   for (int step = start; step < config_.steps; ++step) {
     // The data and the fine subset of step k depend on k alone: resuming repeats nothing.
     torch::manual_seed(config_.seed * 1000003ull + static_cast<uint64_t>(step));
-    model->train();
     const double lr = LearningRate(config_, step);
-    for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
     const TrainingPair pair = next.get();
     if (step + 1 < config_.steps) next = prefetch(step + 1);
-    const StepResult r = RunPair(model, pair, config_);
-    optimizer.zero_grad();
-    r.loss.total.backward();
-    torch::nn::utils::clip_grad_norm_(model->parameters(), config_.gradient_clip);
-    optimizer.step();
+    const StepResult r = TrainStep(model, optimizer, pair, config_, lr);
     write(step + 1, "train", lr, r);
     if (progress) progress({step + 1, r.loss.total.item<double>()});
     const bool last = step + 1 == config_.steps;

@@ -3,6 +3,7 @@
 // SIGINT/SIGTERM, exact resume, a CSV log and periodic validation on a fixed set.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,18 @@ struct TrainProgress {
   int step = 0;
   double loss = 0;
 };
+
+// Milliseconds of one training step by stage. `data` (generating the pair) runs on a
+// second thread during training, overlapped with the step; the others are the step.
+struct TrainingStepTimes {
+  double data = 0, supervision = 0, forward = 0, loss = 0, metrics = 0, backward = 0, optimizer = 0;
+  std::map<std::string, double> forward_stages;  // `forward` by model stage (backbone, transformer, ...).
+  double Total() const;       // The step without `data`.
+};
+
+// Runs warmup + steps optimisation steps of `config` from its init weights on its own
+// training pairs (nothing is written) and returns the timed ones: `cgmatch bench --train_config`.
+std::vector<TrainingStepTimes> TimeTrainingSteps(const TrainConfig& config, int warmup, int steps);
 
 class Trainer {
  public:

@@ -77,6 +77,37 @@ TEST(Losses, FocalLossOnHandValuesAndFiniteGradients) {
   EXPECT_NEAR(FocalLoss(p, labels, 0.25, 2).item<double>(), expected, 1e-6);
 }
 
+TEST(Losses, FocalLossAveragesEachClassSeparately) {
+  // Against a plain loop: mean over the positives plus mean over the negatives.
+  torch::manual_seed(3);
+  const torch::Tensor p = torch::rand({37, 23}) * 0.98 + 0.01;
+  const torch::Tensor labels = (torch::rand({37, 23}) < 0.1).to(torch::kFloat32);
+  const double alpha = 0.25, gamma = 2;
+  double pos_sum = 0, neg_sum = 0;
+  int pos_count = 0, neg_count = 0;
+  const auto pa = p.accessor<float, 2>();
+  const auto la = labels.accessor<float, 2>();
+  for (int64_t r = 0; r < 37; ++r) {
+    for (int64_t c = 0; c < 23; ++c) {
+      const double v = pa[r][c];
+      if (la[r][c] > 0.5) {
+        pos_sum += -alpha * std::pow(1 - v, gamma) * std::log(v), ++pos_count;
+      } else {
+        neg_sum += -(1 - alpha) * std::pow(v, gamma) * std::log(1 - v), ++neg_count;
+      }
+    }
+  }
+  ASSERT_GT(pos_count, 0);
+  EXPECT_NEAR(FocalLoss(p, labels, alpha, gamma).item<double>(), pos_sum / pos_count + neg_sum / neg_count, 1e-5);
+  // No positives: the negatives' mean alone.
+  const torch::Tensor none = torch::zeros({37, 23});
+  double all_neg = 0;
+  for (int64_t r = 0; r < 37; ++r) {
+    for (int64_t c = 0; c < 23; ++c) all_neg += -(1 - alpha) * std::pow(pa[r][c], gamma) * std::log(1 - pa[r][c]);
+  }
+  EXPECT_NEAR(FocalLoss(p, none, alpha, gamma).item<double>(), all_neg / (37 * 23), 1e-5);
+}
+
 TEST(Losses, AllTermsFiniteWithFiniteGradients) {
   REQUIRE_PHOTOS();
   const HomographyPairSampler sampler(ListPhotos(Photos()), NoPhotometric(), 1);
