@@ -28,6 +28,7 @@ void TriangulationOptions::Check() const {
 void MapperOptions::Check() const {
   if (min_num_matches < 1) throw std::invalid_argument("min_num_matches must be >= 1");
   if (min_model_size < 2) throw std::invalid_argument("min_model_size must be >= 2");
+  if (abs_pose_min_num_inliers < 4) throw std::invalid_argument("abs_pose_min_num_inliers must be >= 4");
 }
 
 namespace {
@@ -230,10 +231,18 @@ ModelStats MapFromScratch(const std::string& database_path, const std::string& i
   if (db.NumVerifiedPairs() == 0) {
     throw std::runtime_error(database_path + ": no verified pairs (run cgmatch verify first)");
   }
-  colmap::IncrementalMapperOptions mapper;
+  // Through COLMAP's own option parser: the registration options are private members.
+  colmap::OptionManager manager;
+  manager.AddMapperOptions();
+  const std::string abs_pose = std::to_string(options.abs_pose_min_num_inliers);
+  const char* argv[] = {"cgmatch", "--Mapper.abs_pose_min_num_inliers", abs_pose.c_str()};
+  manager.Parse(3, const_cast<char**>(argv));
+  colmap::IncrementalMapperOptions& mapper = *manager.mapper;
   mapper.num_threads = options.num_threads;
   mapper.min_num_matches = options.min_num_matches;
   mapper.min_model_size = options.min_model_size;
+  mapper.ba_refine_focal_length = options.refine_intrinsics;
+  mapper.ba_refine_extra_params = options.refine_intrinsics;
   colmap::ReconstructionManager models;
   colmap::IncrementalMapperController controller(&mapper, image_path, database_path, &models);
   controller.Start();

@@ -55,6 +55,13 @@ struct MapperOptions {
   int num_threads = -1;
   int min_num_matches = 15;
   int min_model_size = 10;  // COLMAP's Mapper.min_model_size: smaller models are discarded.
+  // COLMAP refines focal lengths and distortion in bundle adjustment by default; with known
+  // calibration (the database's cameras hold it) keeping them fixed is what a user wants.
+  bool refine_intrinsics = true;
+  // Image registration needs this many 2D-3D inliers (COLMAP's default 30). Semi-dense
+  // matches quantized into keypoints give shorter tracks than detected features, so a
+  // sparse ring of views may see fewer triangulated points per new image.
+  int abs_pose_min_num_inliers = 30;
   void Check() const;
 };
 

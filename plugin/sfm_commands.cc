@@ -60,6 +60,12 @@ void RegisterSfmCommands(CLI::App& app) {
   map->add_option("--num_threads", map_opts->num_threads, "-1: all cores")->capture_default_str();
   map->add_option("--min_model_size", map_opts->min_model_size, "Models with fewer images are discarded (COLMAP)")
       ->capture_default_str();
+  map->add_option("--refine_intrinsics", map_opts->refine_intrinsics,
+                  "1: bundle adjustment refines focal lengths and distortion (COLMAP's default); 0: keep the database's")
+      ->capture_default_str();
+  map->add_option("--abs_pose_min_num_inliers", map_opts->abs_pose_min_num_inliers,
+                  "2D-3D inliers needed to register an image (COLMAP's default)")
+      ->capture_default_str();
   map->callback([=] { PrintModel(*map_out + " (largest model)", MapFromScratch(*map_db, *map_images, *map_out, *map_opts)); });
 
   auto split_model = std::make_shared<std::string>();

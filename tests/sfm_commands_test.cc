@@ -6,6 +6,7 @@
 #include <regex>
 
 #include "db_io/colmap_database.h"
+#include "localization/reference_model.h"
 #include "localization/sfm.h"
 #include "tests/temple_database.h"
 
@@ -76,6 +77,42 @@ TEST(SfmCommands, MapRegistersEveryImage) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::printf("%s", r.output.c_str());
   EXPECT_NE(r.output.find("16/16 images registered"), std::string::npos) << r.output;
+}
+
+TEST(SfmCommands, MapWithFixedIntrinsicsKeepsTheDatabaseCameras) {
+  CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
+  TempleDatabase t(shared_dir, /*colmap_verify=*/false);
+  ASSERT_EQ(RunCommand(Cgmatch("verify --database_path " + t.db)).exit_code, 0);
+  const std::string out = t.dir.File("sparse");
+  const auto r = RunCommand(Cgmatch("map --database_path " + t.db + " --image_path " + t.images + " --output_path " +
+                                    out + " --refine_intrinsics 0 --abs_pose_min_num_inliers 15"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("16/16 images registered"), std::string::npos) << r.output;
+  std::vector<double> expected;
+  {
+    ColmapDatabase db(t.db, ColmapDatabase::Mode::kOpenExisting);
+    const auto cameras = db.ReadCameras();
+    ASSERT_EQ(cameras.size(), 1u);
+    expected = cameras[0].params;
+  }
+  const ReferenceModel model = ReadReferenceModel(out + "/0");
+  ASSERT_EQ(model.cameras.size(), 1u);
+  ASSERT_EQ(model.cameras[0].params.size(), expected.size());
+  for (size_t k = 0; k < expected.size(); ++k) EXPECT_EQ(model.cameras[0].params[k], expected[k]) << "param " << k;
+  // The default (COLMAP's) refines them: the option is what keeps them.
+  const std::string refined = t.dir.File("refined");
+  ASSERT_EQ(RunCommand(Cgmatch("map --database_path " + t.db + " --image_path " + t.images + " --output_path " +
+                               refined)).exit_code, 0);
+  EXPECT_NE(ReadReferenceModel(refined + "/0").cameras[0].params[0], expected[0]);
+}
+
+TEST(SfmCommands, MapRefusesTooFewRegistrationInliers) {
+  CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
+  TempleDatabase t(shared_dir, /*colmap_verify=*/false);
+  const auto r = RunCommand(Cgmatch("map --database_path " + t.db + " --image_path " + t.images + " --output_path " +
+                                    t.dir.File("sparse") + " --abs_pose_min_num_inliers 3"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("abs_pose_min_num_inliers must be >= 4"), std::string::npos) << r.output;
 }
 
 TEST(SfmCommands, CameraMismatchWithTheReferenceIsAClearError) {
