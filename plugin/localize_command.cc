@@ -25,7 +25,9 @@ struct LocalizeFlags {
 };
 
 // The network reads the query images; their size must be the one the intrinsics describe,
-// or every 2D-3D correspondence would be in the wrong pixel frame.
+// or every 2D-3D correspondence would be in the wrong pixel frame. Checked for all queries
+// before any matching (a bad list fails in seconds, not hours into a run), at the price of
+// decoding each query image once more than the matcher does.
 void CheckQueryImageSizes(const std::vector<QueryWithIntrinsics>& queries, const std::string& image_path) {
   for (const auto& q : queries) {
     const ImageFileInfo info = ReadImageFileInfo(image_path, q.name);
