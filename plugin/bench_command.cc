@@ -20,6 +20,7 @@ struct BenchFlags {
   int repeats = 3;
   MatcherOptions matcher;
   std::string train_config;
+  int pairs_per_step = 0;  // 0: the train config's.
 };
 
 GrayImage Noise(int w, int h, unsigned seed) {
@@ -101,12 +102,16 @@ double Median(std::vector<double> v) {
 void RunTrainingBench(const BenchFlags& flags) {
   TrainConfig config = ReadTrainConfig(flags.train_config);
   config.num_threads = flags.matcher.num_threads;
+  if (flags.pairs_per_step > 0) config.pairs_per_step = flags.pairs_per_step;
   const int warmup = 2;
   const auto times = TimeTrainingSteps(config, warmup, flags.repeats);
-  std::printf("bench: training steps of %s (%s, %s, %dx%d pairs, rendered fraction %.2f), %d threads, "
+  std::printf("bench: training steps of %s (%s, %s, %dx%d pairs, rendered fraction %.2f), %d pairs per step, %s, "
               "median of %d steps after %d\n",
               flags.train_config.c_str(), config.model.c_str(), config.attention.c_str(), config.data.width,
-              config.data.height, config.rendered_fraction, config.num_threads, flags.repeats, warmup);
+              config.data.height, config.rendered_fraction, config.pairs_per_step,
+              config.pairs_per_step > 1 ? "one torch thread per pair"
+                                        : (std::to_string(config.num_threads) + " torch threads").c_str(),
+              flags.repeats, warmup);
   std::printf("%9s %9s %9s %9s %9s %9s %9s %9s %10s\n", "data*", "superv.", "forward", "loss", "metrics", "backward",
               "optim.", "step", "peakRSS");
   auto median = [&](double TrainingStepTimes::*stage) {
@@ -114,14 +119,17 @@ void RunTrainingBench(const BenchFlags& flags) {
     for (const auto& t : times) v.push_back(t.*stage);
     return Median(v);
   };
-  std::vector<double> totals;
-  for (const auto& t : times) totals.push_back(t.Total());
+  std::vector<double> totals, walls;
+  for (const auto& t : times) totals.push_back(t.Total()), walls.push_back(t.step_wall);
   std::printf("%9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %8.0fMB\n", median(&TrainingStepTimes::data),
               median(&TrainingStepTimes::supervision), median(&TrainingStepTimes::forward),
               median(&TrainingStepTimes::loss), median(&TrainingStepTimes::metrics),
               median(&TrainingStepTimes::backward), median(&TrainingStepTimes::optimizer), Median(totals),
               PeakRssMegabytes());
   std::printf("* data: generating the pair; training does it on a second thread during the previous step\n");
+  std::printf("whole step %.1f ms for %d pairs: %.1f ms per pair%s\n", Median(walls), config.pairs_per_step,
+              Median(walls) / config.pairs_per_step,
+              config.pairs_per_step > 1 ? " (the stage columns are one pair's, the pairs run side by side)" : "");
   std::printf("forward by stage:");
   for (const auto& [stage, ms] : times.front().forward_stages) {
     std::vector<double> v;
@@ -142,6 +150,7 @@ void RegisterBenchCommand(CLI::App& app) {
   cmd->add_option("--repeats", flags->repeats, "Timed runs per size")->capture_default_str();
   cmd->add_option("--train_config", flags->train_config,
                   "Time training steps of this train config instead (--repeats steps, --num_threads)");
+  cmd->add_option("--pairs_per_step", flags->pairs_per_step, "With --train_config: pairs per step (0: the config's)");
   AddMatcherFlags(cmd, &flags->matcher);
   cmd->callback([=] { flags->train_config.empty() ? RunBench(*flags) : RunTrainingBench(*flags); });
 }

@@ -18,6 +18,10 @@ int main(int argc, char** argv) {
   if (!keep_default || std::string(keep_default) != "1") {
     mallopt(M_MMAP_MAX, 0);
     mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    // One arena: a thread's own arena grows in heaps of at most 64 MB, so without mmap the
+    // training replicas' threads (`pairs_per_step` > 1) kept re-faulting fresh memory
+    // (step 997 -> 744 ms for two pairs, measured with `cgmatch bench --train_config`).
+    mallopt(M_ARENA_MAX, 1);
   }
   CLI::App app{"cgmatch: semi-dense matching into COLMAP databases and hloc files"};
   app.require_subcommand(1);

@@ -48,6 +48,10 @@ struct TrainConfig {
   int validate_every = 500;
   int validation_pairs = 16;
   int num_threads = 0;          // Torch threads; 0: torch's default.
+  // Pairs per optimisation step. Above 1, each pair runs on its own replica of the model and
+  // its own thread with one torch thread (data parallelism: on 2 cores two single-threaded
+  // pairs beat one pair on two threads); the gradients are averaged in a fixed order.
+  int pairs_per_step = 1;
   unsigned seed = 0;
   void Check() const;
 };

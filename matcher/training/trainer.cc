@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <thread>
+#include <ATen/CPUGeneratorImpl.h>
 #include <nlohmann/json.hpp>
 
 #include "matcher/training/homography_pairs.h"
@@ -96,7 +98,9 @@ class LapTimer {
   std::chrono::steady_clock::time_point last_;
 };
 
-StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainConfig& config,
+// `seed` draws the refined subset of ground-truth matches (a generator of its own, so that
+// pairs can run on several threads).
+StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainConfig& config, uint64_t seed,
                    TrainingStepTimes* times = nullptr) {
   LapTimer timer(times);
   const torch::Tensor image0 = ToTensor(pair.image0), image1 = ToTensor(pair.image1);
@@ -110,7 +114,8 @@ StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainCon
   const int64_t h = pair.image0.rows / 8, w = pair.image0.cols / 8;
   const CoarseSupervision gt = CoarseGroundTruth(forward, backward, h, w, h, w);
   CoarseMatches forced;
-  torch::Tensor order = torch::randperm(gt.i_ids.size(0), torch::TensorOptions().dtype(torch::kLong))
+  at::Generator generator = at::make_generator<at::CPUGeneratorImpl>(seed);
+  torch::Tensor order = torch::randperm(gt.i_ids.size(0), generator, torch::TensorOptions().dtype(torch::kLong))
                             .slice(0, 0, config.max_fine_matches);
   forced.i_ids = gt.i_ids.index({order});
   forced.j_ids = gt.j_ids.index({order});
@@ -146,16 +151,117 @@ StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainCon
   return r;
 }
 
-// One optimisation step on `pair`: forward, losses, backward, clipping, AdamW.
-StepResult TrainStep(CgMatchModel& model, torch::optim::AdamW& optimizer, const TrainingPair& pair,
-                     const TrainConfig& config, double lr, TrainingStepTimes* times = nullptr) {
+// The seed of pair `index` (its subset of refined matches); index = step * pairs_per_step + j.
+uint64_t PairSeed(const TrainConfig& config, uint64_t index) { return config.seed * 1000003ull + index; }
+
+// Copies the master's parameters and buffers into a replica (before each parallel step).
+void CopyState(CgMatchModel& from, CgMatchModel& to) {
+  torch::NoGradGuard no_grad;
+  const auto p = from->parameters(), q = to->parameters();
+  for (size_t i = 0; i < p.size(); ++i) q[i].copy_(p[i]);
+  const auto b = from->buffers(), c = to->buffers();
+  for (size_t i = 0; i < b.size(); ++i) c[i].copy_(b[i]);
+}
+
+// Forward + backward of each pair on its own replica and thread; the master receives the
+// mean gradient and the mean BatchNorm statistics (the order of the sums is fixed, so a
+// resumed run stays bit-identical).
+std::vector<StepResult> RunPairsInParallel(CgMatchModel& master, std::vector<CgMatchModel>& replicas,
+                                           const std::vector<TrainingPair>& pairs, const TrainConfig& config,
+                                           uint64_t first_index, TrainingStepTimes* times) {
+  const size_t k = pairs.size();
+  std::vector<StepResult> results(k);
+  std::vector<std::exception_ptr> errors(k);
+  std::vector<std::thread> threads;
+  for (size_t j = 0; j < k; ++j) {
+    CopyState(master, replicas[j]);
+    threads.emplace_back([&, j] {
+      try {
+        torch::set_num_threads(1);
+        replicas[j]->train();
+        replicas[j]->zero_grad();
+        TrainingStepTimes own;
+        results[j] = RunPair(replicas[j], pairs[j], config, PairSeed(config, first_index + j), &own);
+        LapTimer timer(&own);
+        results[j].loss.total.backward();
+        timer.Lap(&TrainingStepTimes::backward);
+        if (j == 0 && times) {  // The stages of one pair (they run side by side).
+          times->supervision += own.supervision, times->forward += own.forward, times->loss += own.loss;
+          times->metrics += own.metrics, times->backward += own.backward;
+          times->forward_stages = own.forward_stages;
+        }
+      } catch (...) {
+        errors[j] = std::current_exception();
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (const auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  torch::NoGradGuard no_grad;
+  const auto params = master->parameters();
+  for (size_t i = 0; i < params.size(); ++i) {
+    torch::Tensor sum;
+    for (size_t j = 0; j < k; ++j) {
+      const torch::Tensor g = replicas[j]->parameters()[i].grad();
+      if (g.defined()) sum = sum.defined() ? sum + g : g.clone();
+    }
+    if (sum.defined()) params[i].mutable_grad() = sum / static_cast<double>(k);
+    else params[i].mutable_grad() = torch::Tensor();
+  }
+  const auto buffers = master->buffers();
+  for (size_t i = 0; i < buffers.size(); ++i) {
+    if (!buffers[i].is_floating_point()) {  // num_batches_tracked: the same in every replica.
+      buffers[i].copy_(replicas[0]->buffers()[i]);
+      continue;
+    }
+    torch::Tensor sum = replicas[0]->buffers()[i].clone();
+    for (size_t j = 1; j < k; ++j) sum += replicas[j]->buffers()[i];
+    buffers[i].copy_(sum / static_cast<double>(k));
+  }
+  return results;
+}
+
+// The mean of the pairs' losses and metrics (what the log shows for a step).
+StepResult Mean(const std::vector<StepResult>& results) {
+  if (results.size() == 1) return results[0];
+  StepResult m;
+  const double k = static_cast<double>(results.size());
+  auto mean = [&](torch::Tensor LossTerms::*term) {
+    double sum = 0;
+    for (const auto& r : results) sum += (r.loss.*term).item<double>();
+    return torch::tensor(sum / k);
+  };
+  m.loss.total = mean(&LossTerms::total);
+  m.loss.coarse = mean(&LossTerms::coarse);
+  m.loss.fine = mean(&LossTerms::fine);
+  m.loss.subpixel = mean(&LossTerms::subpixel);
+  m.loss.confidence = mean(&LossTerms::confidence);
+  for (const auto& r : results) {
+    m.precision += r.precision / k, m.recall += r.recall / k, m.fine_error += r.fine_error / k;
+  }
+  return m;
+}
+
+// One optimisation step on `pairs` (pair j has index first_index + j): forward, losses,
+// backward, clipping, AdamW. One pair runs on the master itself with config.num_threads.
+StepResult TrainStep(CgMatchModel& model, std::vector<CgMatchModel>& replicas, torch::optim::AdamW& optimizer,
+                     const std::vector<TrainingPair>& pairs, const TrainConfig& config, uint64_t first_index,
+                     double lr, TrainingStepTimes* times = nullptr) {
   model->train();
   for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-  const StepResult r = RunPair(model, pair, config, times);
+  StepResult r;
+  if (pairs.size() == 1) {
+    r = RunPair(model, pairs[0], config, PairSeed(config, first_index), times);
+    LapTimer timer(times);
+    optimizer.zero_grad();
+    r.loss.total.backward();
+    timer.Lap(&TrainingStepTimes::backward);
+  } else {
+    r = Mean(RunPairsInParallel(model, replicas, pairs, config, first_index, times));
+  }
   LapTimer timer(times);
-  optimizer.zero_grad();
-  r.loss.total.backward();
-  timer.Lap(&TrainingStepTimes::backward);
   torch::nn::utils::clip_grad_norm_(model->parameters(), config.gradient_clip);
   optimizer.step();
   timer.Lap(&TrainingStepTimes::optimizer);
@@ -186,22 +292,48 @@ double TrainingStepTimes::Total() const {
   return supervision + forward + loss + metrics + backward + optimizer;
 }
 
+namespace {
+
+// Replicas for the pairs of a parallel step (none for one pair per step).
+std::vector<CgMatchModel> MakeReplicas(const TrainConfig& config) {
+  std::vector<CgMatchModel> replicas;
+  if (config.pairs_per_step == 1) return replicas;
+  for (int j = 0; j < config.pairs_per_step; ++j) replicas.push_back(MakeModel(config, false));
+  return replicas;
+}
+
+std::vector<TrainingPair> SamplePairs(const TrainingData& data, const TrainConfig& config, int step) {
+  std::vector<TrainingPair> pairs;
+  for (int j = 0; j < config.pairs_per_step; ++j) {
+    pairs.push_back(data.Sample(static_cast<uint64_t>(step) * config.pairs_per_step + j));
+  }
+  return pairs;
+}
+
+uint64_t FirstIndex(const TrainConfig& config, int step) {
+  return static_cast<uint64_t>(step) * static_cast<uint64_t>(config.pairs_per_step);
+}
+
+}  // namespace
+
 std::vector<TrainingStepTimes> TimeTrainingSteps(const TrainConfig& config, int warmup, int steps) {
   config.Check();
   if (warmup < 0 || steps < 1) throw std::invalid_argument("TimeTrainingSteps: warmup >= 0 and steps >= 1");
   if (config.num_threads > 0) torch::set_num_threads(config.num_threads);
   const TrainingData data(Photos(config), config, config.seed);
   CgMatchModel model = MakeModel(config, true);
+  std::vector<CgMatchModel> replicas = MakeReplicas(config);
   torch::optim::AdamW optimizer(model->parameters(),
                                 torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
   std::vector<TrainingStepTimes> times;
   for (int step = 0; step < warmup + steps; ++step) {
-    torch::manual_seed(config.seed * 1000003ull + static_cast<uint64_t>(step));
     TrainingStepTimes t;
-    const auto t0 = std::chrono::steady_clock::now();
-    const TrainingPair pair = data.Sample(static_cast<uint64_t>(step));
+    auto t0 = std::chrono::steady_clock::now();
+    const std::vector<TrainingPair> pairs = SamplePairs(data, config, step);
     t.data = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    TrainStep(model, optimizer, pair, config, LearningRate(config, step), &t);
+    t0 = std::chrono::steady_clock::now();
+    TrainStep(model, replicas, optimizer, pairs, config, FirstIndex(config, step), LearningRate(config, step), &t);
+    t.step_wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (step >= warmup) times.push_back(t);
   }
   return times;
@@ -218,6 +350,7 @@ void TrainConfig::Check() const {
   if (!(rendered_fraction >= 0 && rendered_fraction <= 1)) {
     throw std::invalid_argument("train config: rendered_fraction must be in [0, 1]");
   }
+  if (pairs_per_step < 1 || pairs_per_step > 16) throw std::invalid_argument("train config: pairs_per_step must be in [1, 16]");
   if (!(learning_rate > 0) || weight_decay < 0 || !(gradient_clip > 0) || max_fine_matches < 1) {
     throw std::invalid_argument("train config: learning_rate, gradient_clip, max_fine_matches must be > 0");
   }
@@ -249,6 +382,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
   Take(j, "validate_every", &c.validate_every, path);
   Take(j, "validation_pairs", &c.validation_pairs, path);
   Take(j, "num_threads", &c.num_threads, path);
+  Take(j, "pairs_per_step", &c.pairs_per_step, path);
   Take(j, "seed", &c.seed, path);
   if (j.contains("loss")) {
     nlohmann::json l = j["loss"];
@@ -331,20 +465,20 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
         << seconds() << '\n';
     log.flush();
   };
-  // The next step's pair is generated on a second thread while the network trains on
-  // this one (pairs depend on their index alone, so the order of work changes nothing).
+  // The next step's pairs are generated on a second thread while the network trains on
+  // these (pairs depend on their index alone, so the order of work changes nothing).
   auto prefetch = [&](int step) {
-    return std::async(std::launch::async, [&training_data, step] { return training_data.Sample(static_cast<uint64_t>(step)); });
+    return std::async(std::launch::async, [this, &training_data, step] { return SamplePairs(training_data, config_, step); });
   };
-  std::future<TrainingPair> next;
+  std::vector<CgMatchModel> replicas = MakeReplicas(config_);
+  std::future<std::vector<TrainingPair>> next;
   if (start < config_.steps) next = prefetch(start);
   for (int step = start; step < config_.steps; ++step) {
     // The data and the fine subset of step k depend on k alone: resuming repeats nothing.
-    torch::manual_seed(config_.seed * 1000003ull + static_cast<uint64_t>(step));
     const double lr = LearningRate(config_, step);
-    const TrainingPair pair = next.get();
+    const std::vector<TrainingPair> pairs = next.get();
     if (step + 1 < config_.steps) next = prefetch(step + 1);
-    const StepResult r = TrainStep(model, optimizer, pair, config_, lr);
+    const StepResult r = TrainStep(model, replicas, optimizer, pairs, config_, FirstIndex(config_, step), lr);
     write(step + 1, "train", lr, r);
     if (progress) progress({step + 1, r.loss.total.item<double>()});
     const bool last = step + 1 == config_.steps;
@@ -352,8 +486,7 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
       torch::NoGradGuard no_grad;
       model->eval();
       for (int k = 0; k < config_.validation_pairs; ++k) {
-        torch::manual_seed(static_cast<uint64_t>(k));
-        write(step + 1, "val", lr, RunPair(model, validation.Sample(static_cast<uint64_t>(k)), config_));
+        write(step + 1, "val", lr, RunPair(model, validation.Sample(static_cast<uint64_t>(k)), config_, k));
       }
     }
     const bool stop = g_stop || step + 1 == stop_at;

@@ -23,7 +23,8 @@ struct TrainProgress {
 struct TrainingStepTimes {
   double data = 0, supervision = 0, forward = 0, loss = 0, metrics = 0, backward = 0, optimizer = 0;
   std::map<std::string, double> forward_stages;  // `forward` by model stage (backbone, transformer, ...).
-  double Total() const;       // The step without `data`.
+  double step_wall = 0;  // The whole step (all its pairs), measured by TimeTrainingSteps.
+  double Total() const;  // The stages above without `data` (one pair's, when pairs run side by side).
 };
 
 // Runs warmup + steps optimisation steps of `config` from its init weights on its own

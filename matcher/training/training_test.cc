@@ -168,6 +168,8 @@ TEST(Trainer, RefusesMalformedConfigs) {
   EXPECT_NE(error("{\"steps\": \"ten\"}").find("key 'steps' has the wrong type"), std::string::npos);
   EXPECT_NE(error("{\"loss\": {\"beta\": 1}}").find("unknown key 'beta' in 'loss'"), std::string::npos);
   EXPECT_NE(error("{steps: 1").find("not valid JSON"), std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"pairs_per_step\": 0}").find("pairs_per_step must be in [1, 16]"),
+            std::string::npos);
   EXPECT_NE(error("{\"steps\": 5}").find("photo_dirs is empty"), std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"rendered_fraction\": 1.5}").find("rendered_fraction must be in [0, 1]"),
             std::string::npos);
@@ -189,6 +191,33 @@ TEST(Trainer, ResumeGivesBitIdenticalParametersAndTheLossFalls) {
   const auto b = ReadSafetensors((root / "b" / "final.safetensors").string());
   ASSERT_EQ(a.tensors.size(), b.tensors.size());
   for (const auto& [name, tensor] : a.tensors) EXPECT_EQ(tensor.data, b.tensors.at(name).data) << name;
+  std::filesystem::remove_all(root);
+}
+
+TEST(Trainer, TwoPairsPerStepOnTwoThreadsResumeBitIdentically) {
+  // Replicas on threads: any race in the gradient or BatchNorm averaging would show here.
+  REQUIRE_PHOTOS();
+  const auto root = std::filesystem::temp_directory_path() / "cgmatch_train_test_pairs";
+  std::filesystem::remove_all(root);
+  std::filesystem::create_directories(root);
+  const TrainConfig config =
+      ReadTrainConfig(WriteConfig(root.string(), ", \"rendered_fraction\": 0.5, \"pairs_per_step\": 2"));
+  ASSERT_EQ(config.pairs_per_step, 2);
+  Trainer(config, (root / "a").string()).Run(false);
+  Trainer(config, (root / "b").string()).Run(false, {}, 3);
+  Trainer(config, (root / "b").string()).Run(true);
+  const auto a = ReadSafetensors((root / "a" / "final.safetensors").string());
+  const auto b = ReadSafetensors((root / "b" / "final.safetensors").string());
+  ASSERT_EQ(a.tensors.size(), b.tensors.size());
+  for (const auto& [name, tensor] : a.tensors) EXPECT_EQ(tensor.data, b.tensors.at(name).data) << name;
+  // And it is not the one-pair run: each step saw two pairs.
+  TrainConfig single = config;
+  single.pairs_per_step = 1;
+  Trainer(single, (root / "c").string()).Run(false);
+  const auto c = ReadSafetensors((root / "c" / "final.safetensors").string());
+  bool differs = false;
+  for (const auto& [name, tensor] : a.tensors) differs = differs || tensor.data != c.tensors.at(name).data;
+  EXPECT_TRUE(differs);
   std::filesystem::remove_all(root);
 }
 
