@@ -200,24 +200,25 @@ std::vector<StepResult> RunPairsInParallel(CgMatchModel& master, std::vector<CgM
     if (e) std::rethrow_exception(e);
   }
   torch::NoGradGuard no_grad;
+  std::vector<std::vector<torch::Tensor>> replica_params, replica_buffers;
+  for (auto& r : replicas) replica_params.push_back(r->parameters()), replica_buffers.push_back(r->buffers());
   const auto params = master->parameters();
   for (size_t i = 0; i < params.size(); ++i) {
     torch::Tensor sum;
     for (size_t j = 0; j < k; ++j) {
-      const torch::Tensor g = replicas[j]->parameters()[i].grad();
+      const torch::Tensor g = replica_params[j][i].grad();
       if (g.defined()) sum = sum.defined() ? sum + g : g.clone();
     }
-    if (sum.defined()) params[i].mutable_grad() = sum / static_cast<double>(k);
-    else params[i].mutable_grad() = torch::Tensor();
+    params[i].mutable_grad() = sum.defined() ? sum / static_cast<double>(k) : torch::Tensor();
   }
   const auto buffers = master->buffers();
   for (size_t i = 0; i < buffers.size(); ++i) {
     if (!buffers[i].is_floating_point()) {  // num_batches_tracked: the same in every replica.
-      buffers[i].copy_(replicas[0]->buffers()[i]);
+      buffers[i].copy_(replica_buffers[0][i]);
       continue;
     }
-    torch::Tensor sum = replicas[0]->buffers()[i].clone();
-    for (size_t j = 1; j < k; ++j) sum += replicas[j]->buffers()[i];
+    torch::Tensor sum = replica_buffers[0][i].clone();
+    for (size_t j = 1; j < k; ++j) sum += replica_buffers[j][i];
     buffers[i].copy_(sum / static_cast<double>(k));
   }
   return results;
