@@ -38,6 +38,12 @@ GrayImage Resized(const GrayImage& image, int w, int h) {
   return out;
 }
 
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
 void RunBench(const BenchFlags& flags) {
   MatcherOptions options = ResolveMatcherOptions(flags.matcher);
   options.resize_max = 0;  // Time exactly the requested sizes.
@@ -75,12 +81,7 @@ void RunBench(const BenchFlags& flags) {
       }
       stages["total"].push_back(total);
     }
-    auto median = [&](const std::string& stage) {
-      auto v = stages[stage];
-      if (v.empty()) return 0.0;
-      std::sort(v.begin(), v.end());
-      return v[v.size() / 2];
-    };
+    auto median = [&](const std::string& stage) { return Median(stages[stage]); };
     std::printf("%-9s %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %8zu %8.0fMB\n", size.c_str(), median("backbone"),
                 median("confidence"), median("transformer"), median("coarse_matching"), median("fpn"), median("fine"),
                 median("total"), matches, PeakRssMegabytes());
@@ -89,12 +90,6 @@ void RunBench(const BenchFlags& flags) {
                 "", raise("backbone"), raise("confidence"), raise("transformer"), raise("coarse_matching"), raise("fpn"),
                 raise("fine"));
   }
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
 }
 
 // Training steps of a config on its own data, by stage (the figure behind the training

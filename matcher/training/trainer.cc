@@ -82,7 +82,6 @@ struct StepResult {
   double precision = 0, recall = 0, fine_error = 0;
 };
 
-// One pair through the model with its supervision; `train` adds the backward pass.
 // Milliseconds since the previous lap, added to a stage of TrainingStepTimes.
 class LapTimer {
  public:
@@ -98,6 +97,7 @@ class LapTimer {
   std::chrono::steady_clock::time_point last_;
 };
 
+// One pair through the model with its supervision; TrainStep adds the backward pass.
 // `seed` draws the refined subset of ground-truth matches (a generator of its own, so that
 // pairs can run on several threads).
 StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainConfig& config, uint64_t seed,
@@ -180,16 +180,11 @@ std::vector<StepResult> RunPairsInParallel(CgMatchModel& master, std::vector<CgM
         torch::set_num_threads(1);
         replicas[j]->train();
         replicas[j]->zero_grad();
-        TrainingStepTimes own;
-        results[j] = RunPair(replicas[j], pairs[j], config, PairSeed(config, first_index + j), &own);
-        LapTimer timer(&own);
+        TrainingStepTimes* own = j == 0 ? times : nullptr;  // One pair's stages (they run side by side).
+        results[j] = RunPair(replicas[j], pairs[j], config, PairSeed(config, first_index + j), own);
+        LapTimer timer(own);
         results[j].loss.total.backward();
         timer.Lap(&TrainingStepTimes::backward);
-        if (j == 0 && times) {  // The stages of one pair (they run side by side).
-          times->supervision += own.supervision, times->forward += own.forward, times->loss += own.loss;
-          times->metrics += own.metrics, times->backward += own.backward;
-          times->forward_stages = own.forward_stages;
-        }
       } catch (...) {
         errors[j] = std::current_exception();
       }
@@ -287,14 +282,6 @@ CgMatchModel MakeModel(const TrainConfig& config, bool load_init_weights) {
   return model;
 }
 
-}  // namespace
-
-double TrainingStepTimes::Total() const {
-  return supervision + forward + loss + metrics + backward + optimizer;
-}
-
-namespace {
-
 // Replicas for the pairs of a parallel step (none for one pair per step).
 std::vector<CgMatchModel> MakeReplicas(const TrainConfig& config) {
   std::vector<CgMatchModel> replicas;
@@ -303,19 +290,27 @@ std::vector<CgMatchModel> MakeReplicas(const TrainConfig& config) {
   return replicas;
 }
 
-std::vector<TrainingPair> SamplePairs(const TrainingData& data, const TrainConfig& config, int step) {
-  std::vector<TrainingPair> pairs;
-  for (int j = 0; j < config.pairs_per_step; ++j) {
-    pairs.push_back(data.Sample(static_cast<uint64_t>(step) * config.pairs_per_step + j));
-  }
-  return pairs;
+torch::optim::AdamW MakeOptimizer(CgMatchModel& model, const TrainConfig& config) {
+  return torch::optim::AdamW(model->parameters(),
+                             torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
 }
 
+// The index of the first pair of `step`; its pairs are FirstIndex .. FirstIndex + pairs_per_step - 1.
 uint64_t FirstIndex(const TrainConfig& config, int step) {
   return static_cast<uint64_t>(step) * static_cast<uint64_t>(config.pairs_per_step);
 }
 
+std::vector<TrainingPair> SamplePairs(const TrainingData& data, const TrainConfig& config, int step) {
+  std::vector<TrainingPair> pairs;
+  for (int j = 0; j < config.pairs_per_step; ++j) pairs.push_back(data.Sample(FirstIndex(config, step) + j));
+  return pairs;
+}
+
 }  // namespace
+
+double TrainingStepTimes::Total() const {
+  return supervision + forward + loss + metrics + backward + optimizer;
+}
 
 std::vector<TrainingStepTimes> TimeTrainingSteps(const TrainConfig& config, int warmup, int steps) {
   config.Check();
@@ -324,8 +319,7 @@ std::vector<TrainingStepTimes> TimeTrainingSteps(const TrainConfig& config, int 
   const TrainingData data(Photos(config), config, config.seed);
   CgMatchModel model = MakeModel(config, true);
   std::vector<CgMatchModel> replicas = MakeReplicas(config);
-  torch::optim::AdamW optimizer(model->parameters(),
-                                torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
+  torch::optim::AdamW optimizer = MakeOptimizer(model, config);
   std::vector<TrainingStepTimes> times;
   for (int step = 0; step < warmup + steps; ++step) {
     TrainingStepTimes t;
@@ -424,8 +418,7 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
   const TrainingData training_data(photos, config_, config_.seed);
   const TrainingData validation(photos, config_, config_.seed + 1000003);
   CgMatchModel model = MakeModel(config_, !resume);
-  torch::optim::AdamW optimizer(model->parameters(),
-                                torch::optim::AdamWOptions(config_.learning_rate).weight_decay(config_.weight_decay));
+  torch::optim::AdamW optimizer = MakeOptimizer(model, config_);
   const std::string checkpoint = (fs::path(output_path_) / "checkpoint.pt").string();
   int start = 0;
   if (resume) {
