@@ -43,6 +43,9 @@ void MatcherConfig::Check() const {
   for (int n : backbone.num_blocks) {
     if (n < 1) throw std::invalid_argument(name + ": every backbone layer needs a block");
   }
+  for (int d : fine.fpn_dims) {
+    if (d != 0 && d < 8) throw std::invalid_argument(name + ": FPN dims must be 0 (ELoFTR's) or >= 8");
+  }
   if (d_model() % coarse.nhead != 0) throw std::invalid_argument(name + ": d_model must divide into the heads");
   if (d_model() % 4 != 0) throw std::invalid_argument(name + ": RoPE needs d_model divisible by 4");
   if (coarse.agg_size0 < 1 || coarse.agg_size1 < 1) throw std::invalid_argument(name + ": aggregation sizes >= 1");
@@ -71,6 +74,11 @@ MatcherConfig MatcherConfigByName(const std::string& name) {
     config.coarse.nhead = 4;
     config.coarse.num_layer_pairs = 2;
     config.confidence.mode = AttentionMode::kCga;
+  } else if (name == "cgmatch_tiny_lite") {
+    // cgmatch_tiny with a quarter of the fine FPN's multiply-adds (README: training step).
+    config = MatcherConfigByName("cgmatch_tiny");
+    config.name = name;
+    config.fine.fpn_dims = {64, 32};
   } else {
     std::string known;
     for (const auto& n : MatcherConfigNames()) known += (known.empty() ? "" : ", ") + n;
@@ -80,6 +88,6 @@ MatcherConfig MatcherConfigByName(const std::string& name) {
   return config;
 }
 
-std::vector<std::string> MatcherConfigNames() { return {"eloftr_full", "eloftr_opt", "cgmatch_full", "cgmatch_tiny"}; }
+std::vector<std::string> MatcherConfigNames() { return {"eloftr_full", "eloftr_opt", "cgmatch_full", "cgmatch_tiny", "cgmatch_tiny_lite"}; }
 
 }  // namespace cgmatch

@@ -58,6 +58,9 @@ struct FineConfig {
   int window = 8;                        // Stage-1 window (must be even).
   double local_regress_temperature = 10;  // Stage-2 3x3 softmax temperature.
   int local_regress_slicedim = 8;        // Last channels used by stage 2.
+  // Channels of the fine FPN's 1/4 and 1/2 levels; 0 keeps ELoFTR's (block dims at 1/8 and
+  // 1/4). Its convolutions at these resolutions are most of a small model's training cost.
+  std::array<int, 2> fpn_dims{0, 0};
 };
 
 struct MatcherConfig {
@@ -69,6 +72,8 @@ struct MatcherConfig {
   FineConfig fine;
   int d_model() const { return backbone.block_dims[2]; }
   int fine_dim() const { return backbone.block_dims[0]; }
+  int fpn_dim_quarter() const { return fine.fpn_dims[0] > 0 ? fine.fpn_dims[0] : backbone.block_dims[2]; }
+  int fpn_dim_half() const { return fine.fpn_dims[1] > 0 ? fine.fpn_dims[1] : backbone.block_dims[1]; }
   void Check() const;
 };
 

@@ -41,13 +41,14 @@ void FoldIntoConv(torch::nn::Sequential& seq) {
 
 }  // namespace
 
-FinePreprocessImpl::FinePreprocessImpl(const BackboneConfig& config) {
-  const auto& d = config.block_dims;
-  layer3_outconv = register_module("layer3_outconv", Conv(d[2], d[2], 1));
-  layer2_outconv = register_module("layer2_outconv", Conv(d[1], d[2], 1));
-  layer2_outconv2 = register_module("layer2_outconv2", OutConv2(d[2], d[1]));
-  layer1_outconv = register_module("layer1_outconv", Conv(d[0], d[1], 1));
-  layer1_outconv2 = register_module("layer1_outconv2", OutConv2(d[1], d[0]));
+FinePreprocessImpl::FinePreprocessImpl(const MatcherConfig& config) {
+  const auto& d = config.backbone.block_dims;
+  const int quarter = config.fpn_dim_quarter(), half = config.fpn_dim_half();
+  layer3_outconv = register_module("layer3_outconv", Conv(d[2], quarter, 1));
+  layer2_outconv = register_module("layer2_outconv", Conv(d[1], quarter, 1));
+  layer2_outconv2 = register_module("layer2_outconv2", OutConv2(quarter, half));
+  layer1_outconv = register_module("layer1_outconv", Conv(d[0], half, 1));
+  layer1_outconv2 = register_module("layer1_outconv2", OutConv2(half, d[0]));
 }
 
 namespace {

@@ -11,7 +11,7 @@ namespace cgmatch {
 
 class FinePreprocessImpl : public torch::nn::Module {
  public:
-  explicit FinePreprocessImpl(const BackboneConfig& config);
+  explicit FinePreprocessImpl(const MatcherConfig& config);
   // feat_c: transformer output / sqrt(C) as [N, C, H/8, W/8]; x2, x1 from the backbone.
   // Returns the fine map at half resolution [N, d0, H/2, W/2]: the reference's last step, a
   // bilinear x2 upsampling to full resolution, is applied only at the pixels of the fine

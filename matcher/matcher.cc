@@ -13,7 +13,7 @@ namespace cgmatch {
 namespace F = torch::nn::functional;
 
 void MatcherOptions::Check() const {
-  MatcherConfigByName(config);
+  if (!config.empty()) MatcherConfigByName(config);
   if (resize_max < 0 || (resize_max > 0 && resize_max < 32)) throw std::invalid_argument("resize_max must be 0 or >= 32");
   if (num_threads < 0) throw std::invalid_argument("num_threads must be >= 0");
   if (rotations.empty()) throw std::invalid_argument("rotations must name at least one angle");
@@ -93,19 +93,30 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
     }
   }
   if (options.num_threads > 0) torch::set_num_threads(options.num_threads);
-  impl_->config = MatcherConfigByName(options.config);
-  if (options.threshold >= 0) impl_->config.coarse_matching.threshold = options.threshold;
-  if (options.max_matches >= 0) impl_->config.coarse_matching.max_matches = options.max_matches;
   // Without weights the model is randomly initialised from a fixed seed, so that runs
   // (and a resumed run) see the same network.
   SafetensorsFile weights;
+  std::string config_name = options.config;
   if (!options.weights.empty()) {
     weights = ReadSafetensors(options.weights);
+    const auto trained_for = weights.metadata.find("config");
+    if (trained_for != weights.metadata.end()) {
+      if (config_name.empty()) config_name = trained_for->second;
+      if (config_name != trained_for->second) {
+        throw std::invalid_argument(options.weights + ": trained for config '" + trained_for->second + "', not '" +
+                                    config_name + "' (leave --config out to use the weights' own)");
+      }
+    }
+  } else {
+    torch::manual_seed(0);
+  }
+  impl_->config = MatcherConfigByName(config_name.empty() ? "cgmatch_tiny" : config_name);
+  if (options.threshold >= 0) impl_->config.coarse_matching.threshold = options.threshold;
+  if (options.max_matches >= 0) impl_->config.coarse_matching.max_matches = options.max_matches;
+  if (!options.weights.empty()) {
     // Weights trained with another attention mode (the ablations) say so in their metadata.
     const auto it = weights.metadata.find("attention");
     if (it != weights.metadata.end()) impl_->config.confidence.mode = AttentionModeFromString(it->second);
-  } else {
-    torch::manual_seed(0);
   }
   impl_->model = CgMatchModel(impl_->config);
   if (!options.weights.empty()) LoadWeights(*impl_->model, weights, options.weights);

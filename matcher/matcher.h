@@ -23,7 +23,9 @@ struct Point2f {
 };
 
 struct MatcherOptions {
-  std::string config = "cgmatch_tiny";  // See MatcherConfigNames().
+  // See MatcherConfigNames(). Empty: the config named in the weights' metadata (weights
+  // trained by cgmatch record it), else cgmatch_tiny.
+  std::string config;
   std::string weights;                  // safetensors file; empty: random initialisation.
   int resize_max = 1024;                // Longest side fed to the network (hloc's default); 0: no limit.
   int num_threads = 0;                  // Torch intra-op threads; 0: torch's default.

@@ -1,9 +1,12 @@
 #include "matcher/matcher.h"
 
 #include "matcher/image_rotation.h"
+#include "matcher/model.h"
+#include "matcher/weights.h"
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <random>
 
 namespace cgmatch {
@@ -45,6 +48,25 @@ TEST(Matcher, RandomWeightsRunEndToEndOnOddSizes) {
   EXPECT_EQ(r.confidence0.values.size(), 24u * 16u);
   EXPECT_GT(matcher.StageMilliseconds().count("transformer"), 0u);
   EXPECT_THROW(matcher.Extract(GrayImage{10, 10, {}}), std::invalid_argument);
+}
+
+TEST(Matcher, ConfigComesFromTheWeightsUnlessNamedOtherwise) {
+  const std::string path = (std::filesystem::temp_directory_path() / "cgmatch_config_meta_test.safetensors").string();
+  CgMatchModel lite(MatcherConfigByName("cgmatch_tiny_lite"));
+  SaveWeights(*lite, path, {{"config", "cgmatch_tiny_lite"}});
+  MatcherOptions options;
+  options.weights = path;
+  // The lite model's shapes load only into its own config: constructing is the check.
+  EXPECT_EQ(Matcher(options).Match(RandomImage(96, 64, 1), RandomImage(96, 64, 2)).confidence0.width, 12);
+  options.config = "cgmatch_tiny";
+  try {
+    Matcher wrong(options);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("trained for config 'cgmatch_tiny_lite', not 'cgmatch_tiny'"), std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove(path);
 }
 
 TEST(Matcher, CachedFeaturesGiveTheSameMatches) {

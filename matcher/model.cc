@@ -40,7 +40,7 @@ CgMatchModelImpl::CgMatchModelImpl(const MatcherConfig& config) : config_(config
   backbone = register_module("backbone", RepVGGBackbone(config_.backbone));
   confidence = register_module("confidence", ConfidenceEstimator(config_.d_model(), config_.confidence));
   loftr_coarse = register_module("loftr_coarse", CoarseTransformer(config_.d_model(), config_.coarse, config_.confidence));
-  fine_preprocess = register_module("fine_preprocess", FinePreprocess(config_.backbone));
+  fine_preprocess = register_module("fine_preprocess", FinePreprocess(config_));
 }
 
 void CgMatchModelImpl::Fuse() {
@@ -128,8 +128,11 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
     feat_f1 = torch::zeros({0, 100, config_.fine_dim()});
   }
   timer.Lap("fpn");
-  out.fine = is_training() ? MatchFine(feat_f0, feat_f1, out.mkpts0_c, out.mkpts1_c, config_.fine)
-                           : MatchFineInChunks(feat_f0, feat_f1, out.mkpts0_c, out.mkpts1_c, config_.fine);
+  // Supervision (training, and validation in eval mode) needs the stage-1 matrix conf_f,
+  // which the chunked inference path does not keep.
+  const bool supervised = is_training() || options.keep_conf_matrix;
+  out.fine = supervised ? MatchFine(feat_f0, feat_f1, out.mkpts0_c, out.mkpts1_c, config_.fine)
+                        : MatchFineInChunks(feat_f0, feat_f1, out.mkpts0_c, out.mkpts1_c, config_.fine);
   timer.Lap("fine");
   return out;
 }

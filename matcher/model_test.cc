@@ -196,24 +196,30 @@ TEST(FinePreprocess, UpsampledWindowsEqualCropsOfTheDenseUpsampledMap) {
 // The strip-wise half-resolution level (eval mode) against the dense one, for strip heights
 // that leave a short last strip, a strip of one row and strips narrower than the halo.
 TEST(FinePreprocess, StripsEqualTheDenseMap) {
-  torch::manual_seed(4);
-  BackboneConfig config;
-  config.block_dims = {8, 16, 32};
-  FinePreprocess fpn(config);
-  fpn->eval();
-  torch::NoGradGuard no_grad;
-  // Random BatchNorm statistics so that the folded path is exercised too.
-  for (auto& buffer : fpn->buffers()) {
-    if (buffer.dim() == 1 && buffer.dtype() == torch::kFloat32) buffer.uniform_(0.5, 1.5);
-  }
-  fpn->Fuse();
-  const torch::Tensor c = torch::randn({2, 32, 5, 6}), x2 = torch::randn({2, 16, 10, 12}), x1 = torch::randn({2, 8, 20, 24});
-  const torch::Tensor dense = fpn->forward(c, x2, x1, 0);
-  ASSERT_EQ(dense.sizes(), (std::vector<int64_t>{2, 8, 20, 24}));
-  for (int64_t rows : {1, 3, 7, 8, 19}) {
-    const torch::Tensor strips = fpn->forward(c, x2, x1, rows);
-    ASSERT_EQ(strips.sizes(), dense.sizes());
-    EXPECT_LT((strips - dense).abs().max().item<double>(), 1e-5) << "strip rows " << rows;
+  // ELoFTR's FPN widths, and narrower ones (cgmatch_tiny_lite's kind).
+  for (const std::array<int, 2> fpn_dims : {std::array<int, 2>{0, 0}, std::array<int, 2>{16, 8}}) {
+    torch::manual_seed(4);
+    MatcherConfig config;
+    config.backbone.block_dims = {8, 16, 32};
+    config.fine.fpn_dims = fpn_dims;
+    FinePreprocess fpn(config);
+    fpn->eval();
+    torch::NoGradGuard no_grad;
+    // Random BatchNorm statistics so that the folded path is exercised too.
+    for (auto& buffer : fpn->buffers()) {
+      if (buffer.dim() == 1 && buffer.dtype() == torch::kFloat32) buffer.uniform_(0.5, 1.5);
+    }
+    EXPECT_EQ(fpn->named_parameters()["layer2_outconv2.0.weight"].size(0), config.fpn_dim_quarter());
+    fpn->Fuse();
+    const torch::Tensor c = torch::randn({2, 32, 5, 6}), x2 = torch::randn({2, 16, 10, 12});
+    const torch::Tensor x1 = torch::randn({2, 8, 20, 24});
+    const torch::Tensor dense = fpn->forward(c, x2, x1, 0);
+    ASSERT_EQ(dense.sizes(), (std::vector<int64_t>{2, 8, 20, 24}));
+    for (int64_t rows : {1, 3, 7, 8, 19}) {
+      const torch::Tensor strips = fpn->forward(c, x2, x1, rows);
+      ASSERT_EQ(strips.sizes(), dense.sizes());
+      EXPECT_LT((strips - dense).abs().max().item<double>(), 1e-5) << "strip rows " << rows;
+    }
   }
 }
 
@@ -319,6 +325,28 @@ TEST(Weights, SaveLoadRoundTripAndClearErrors) {
   EXPECT_EQ(LoadWeights(*b, file, "w").kept_initial, (std::vector<std::string>{"loftr_coarse.layers.0.cga_eta"}));
   file.tensors.erase("fine_preprocess.layer3_outconv.weight");
   EXPECT_THROW(LoadWeights(*b, file, "w"), SafetensorsError);
+  std::filesystem::remove(path);
+}
+
+TEST(Weights, KeepInitialPrefixesLoadTheRestIntoAResizedModule) {
+  // cgmatch_tiny weights into cgmatch_tiny_lite (narrower FPN): the FPN keeps its random
+  // initialisation, every other tensor is the file's; without the prefix the shapes are refused.
+  const std::string path = (std::filesystem::temp_directory_path() / "cgmatch_keep_initial_test.safetensors").string();
+  torch::manual_seed(1);
+  CgMatchModel tiny(MatcherConfigByName("cgmatch_tiny"));
+  SaveWeights(*tiny, path);
+  torch::manual_seed(2);
+  CgMatchModel lite(MatcherConfigByName("cgmatch_tiny_lite"));
+  const torch::Tensor fpn_before = lite->named_parameters()["fine_preprocess.layer1_outconv.weight"].clone();
+  EXPECT_THROW(LoadWeights(*lite, path), SafetensorsError);
+  const LoadReport report = LoadWeights(*lite, ReadSafetensors(path), path, false, {"fine_preprocess."});
+  EXPECT_FALSE(report.kept_initial.empty());
+  for (const auto& name : report.kept_initial) EXPECT_EQ(name.rfind("fine_preprocess.", 0), 0u) << name;
+  EXPECT_TRUE(torch::equal(lite->named_parameters()["fine_preprocess.layer1_outconv.weight"], fpn_before));
+  for (const auto& item : lite->named_parameters()) {
+    if (item.key().rfind("fine_preprocess.", 0) == 0) continue;
+    EXPECT_TRUE(torch::equal(item.value(), tiny->named_parameters()[item.key()])) << item.key();
+  }
   std::filesystem::remove(path);
 }
 

@@ -1,5 +1,6 @@
 #include "matcher/weights.h"
 
+#include <algorithm>
 #include <cstring>
 #include <set>
 
@@ -65,11 +66,19 @@ RawTensor FromTorch(const torch::Tensor& tensor) {
 }
 
 LoadReport LoadWeights(torch::nn::Module& module, const SafetensorsFile& file, const std::string& source,
-                       bool allow_unused) {
+                       bool allow_unused, const std::vector<std::string>& keep_initial) {
   torch::NoGradGuard no_grad;
   LoadReport report;
   std::set<std::string> used;
+  auto skipped = [&](const std::string& name) {
+    return std::any_of(keep_initial.begin(), keep_initial.end(),
+                       [&](const std::string& prefix) { return name.rfind(prefix, 0) == 0; });
+  };
   auto load = [&](const std::string& name, torch::Tensor& target) {
+    if (skipped(name)) {
+      report.kept_initial.push_back(name);
+      return;
+    }
     const auto it = file.tensors.find(name);
     if (it == file.tensors.end()) {
       if (IsCgmatchAddition(name)) {
@@ -96,7 +105,7 @@ LoadReport LoadWeights(torch::nn::Module& module, const SafetensorsFile& file, c
   for (auto& item : module.named_parameters()) load(item.key(), item.value());
   for (auto& item : module.named_buffers()) load(item.key(), item.value());
   for (const auto& [name, tensor] : file.tensors) {
-    if (used.count(name)) continue;
+    if (used.count(name) || skipped(name)) continue;
     if (!allow_unused) throw SafetensorsError(source + ": tensor '" + name + "' is not part of this model");
     report.unused.push_back(name);
   }

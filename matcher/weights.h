@@ -22,9 +22,11 @@ struct LoadReport {
 };
 
 // Throws SafetensorsError naming the tensor on a missing tensor, a shape or dtype mismatch,
-// or (unless allow_unused) a tensor the model does not have.
+// or (unless allow_unused) a tensor the model does not have. Model tensors whose names start
+// with one of `keep_initial` are not loaded (a module resized since the file was written);
+// the file's tensors under those prefixes are ignored.
 LoadReport LoadWeights(torch::nn::Module& module, const SafetensorsFile& file, const std::string& source,
-                       bool allow_unused = false);
+                       bool allow_unused = false, const std::vector<std::string>& keep_initial = {});
 LoadReport LoadWeights(torch::nn::Module& module, const std::string& path, bool allow_unused = false);
 
 void SaveWeights(const torch::nn::Module& module, const std::string& path,

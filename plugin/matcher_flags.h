@@ -17,8 +17,9 @@ inline std::string DefaultWeights() {
 }
 
 inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
-  cmd->add_option("--config", options->config, "eloftr_full, eloftr_opt, cgmatch_full or cgmatch_tiny")
-      ->capture_default_str();
+  cmd->add_option("--config", options->config,
+                  "eloftr_full, eloftr_opt, cgmatch_full, cgmatch_tiny or cgmatch_tiny_lite (default: the one the "
+                  "weights were trained for, else cgmatch_tiny)");
   cmd->add_option("--weights", options->weights, "safetensors weights (default: weights/cgmatch_tiny.safetensors)");
   cmd->add_option("--resize_max", options->resize_max, "Longest side fed to the network (0: no limit)")
       ->capture_default_str();
@@ -34,10 +35,12 @@ inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
 
 // Fills in the default weights; random weights only for configs without shipped ones.
 inline MatcherOptions ResolveMatcherOptions(MatcherOptions options) {
-  if (options.weights.empty() && options.config == "cgmatch_tiny") options.weights = DefaultWeights();
+  if (options.weights.empty() && (options.config.empty() || options.config == "cgmatch_tiny")) {
+    options.weights = DefaultWeights();
+  }
   if (options.weights.empty()) {
     std::fprintf(stderr, "cgmatch: warning: no --weights: %s runs with random weights (matches are meaningless)\n",
-                 options.config.c_str());
+                 options.config.empty() ? "cgmatch_tiny" : options.config.c_str());
   }
   return options;
 }

@@ -2,17 +2,49 @@
 
 namespace cgmatch {
 
+namespace {
+
+// The focal loss with its gradient computed in the forward pass. Written with autograd, the
+// ~10 element-wise operations over the whole L x S matrix each keep a buffer and run their own
+// backward (measured: the loss's backward was the largest part of a tiny-model training step);
+// here the backward is one multiplication. Every element is first treated as a negative; the
+// few positives are then overwritten by index.
+class FocalLossFunction : public torch::autograd::Function<FocalLossFunction> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& probability,
+                               const torch::Tensor& labels, double alpha, double gamma) {
+    constexpr double kEps = 1e-6;
+    const torch::Tensor flat = probability.reshape(-1);
+    const torch::Tensor positives = (labels.reshape(-1) > 0.5).nonzero().reshape(-1);
+    const int64_t num_pos = positives.size(0), num_neg = flat.numel() - num_pos;
+    const double w_pos = num_pos ? 1.0 / num_pos : 0.0, w_neg = num_neg ? 1.0 / num_neg : 0.0;
+    // Negatives: l = -(1-a) p^g log(1-p), dl/dp = -(1-a) (g p^(g-1) log(1-p) - p^g / (1-p)).
+    const torch::Tensor p = flat.clamp(kEps, 1 - kEps);
+    const torch::Tensor log_q = torch::log1p(-p), p_g1 = torch::pow(p, gamma - 1), p_g = p_g1 * p;
+    const torch::Tensor neg_loss = p_g * log_q;
+    torch::Tensor grad = (gamma * p_g1 * log_q - p_g / (1 - p)).mul_(-(1 - alpha) * w_neg);
+    // Positives: l = -a (1-p)^g log p, dl/dp = -a (-g (1-p)^(g-1) log p + (1-p)^g / p).
+    const torch::Tensor pp = p.index({positives}), q = 1 - pp, log_p = torch::log(pp), q_g1 = torch::pow(q, gamma - 1);
+    const torch::Tensor pos_loss = q_g1 * q * log_p;
+    grad.index_put_({positives}, (-gamma * q_g1 * log_p + q_g1 * q / pp) * (-alpha * w_pos));
+    // clamp passes no gradient outside its range.
+    grad.mul_(((flat >= kEps) & (flat <= 1 - kEps)).to(grad.scalar_type()));
+    ctx->save_for_backward({grad.view(probability.sizes())});
+    const torch::Tensor neg_sum = neg_loss.sum() - neg_loss.index({positives}).sum();
+    return -(1 - alpha) * w_neg * neg_sum - alpha * w_pos * pos_loss.sum();
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad_output) {
+    const torch::Tensor grad = ctx->get_saved_variables()[0];
+    return {grad * grad_output[0], torch::Tensor(), torch::Tensor(), torch::Tensor()};
+  }
+};
+
+}  // namespace
+
 torch::Tensor FocalLoss(const torch::Tensor& probability, const torch::Tensor& labels, double alpha, double gamma) {
-  // Dense: each element weighted by 1/count of its class, so that no boolean indexing
-  // (a nonzero() and a scatter in the backward pass over the whole L x S matrix) is needed.
-  const torch::Tensor p = probability.clamp(1e-6, 1 - 1e-6);
-  const torch::Tensor pos = labels > 0.5;
-  const int64_t num_pos = pos.sum().item<int64_t>(), num_neg = pos.numel() - num_pos;
-  const torch::Tensor per_pos = -alpha * torch::pow(1 - p, gamma) * torch::log(p);
-  const torch::Tensor per_neg = -(1 - alpha) * torch::pow(p, gamma) * torch::log(1 - p);
-  const torch::Tensor weight = torch::where(pos, torch::full({}, num_pos ? 1.0 / num_pos : 0.0, p.options()),
-                                            torch::full({}, num_neg ? 1.0 / num_neg : 0.0, p.options()));
-  return (weight * torch::where(pos, per_pos, per_neg)).sum();
+  return FocalLossFunction::apply(probability, labels.detach(), alpha, gamma);
 }
 
 LossTerms ComputeLosses(const ModelOutput& out, const CoarseSupervision& gt, const torch::Tensor& stage1_targets,

@@ -35,6 +35,7 @@ struct TrainConfig {
   std::string attention = "cga";        // eloftr, bias, value, cga (overrides the model's).
   std::vector<std::string> photo_dirs;  // Folders of training photos.
   std::string init_weights;             // Start from these weights (safetensors) instead of random.
+  std::vector<std::string> init_skip;   // Name prefixes left at random init (modules resized since).
   double rendered_fraction = 0;         // Share of steps on rendered 3D scenes; the rest are homographies.
   HomographyPairOptions data;
   LossWeights loss;

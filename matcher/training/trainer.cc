@@ -278,7 +278,9 @@ CgMatchModel MakeModel(const TrainConfig& config, bool load_init_weights) {
   model_config.confidence.mode = AttentionModeFromString(config.attention);
   torch::manual_seed(config.seed);
   CgMatchModel model(model_config);
-  if (!config.init_weights.empty() && load_init_weights) LoadWeights(*model, config.init_weights);
+  if (!config.init_weights.empty() && load_init_weights) {
+    LoadWeights(*model, ReadSafetensors(config.init_weights), config.init_weights, false, config.init_skip);
+  }
   return model;
 }
 
@@ -339,6 +341,7 @@ void TrainConfig::Check() const {
   AttentionModeFromString(attention);
   data.Check();
   if (photo_dirs.empty()) throw std::invalid_argument("train config: photo_dirs is empty");
+  if (!init_skip.empty() && init_weights.empty()) throw std::invalid_argument("train config: init_skip needs init_weights");
   if (steps < 1 || warmup_steps < 0 || checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
     throw std::invalid_argument("train config: steps, checkpoint_every, validate_every must be >= 1");
   }
@@ -366,6 +369,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
   Take(j, "attention", &c.attention, path);
   Take(j, "photo_dirs", &c.photo_dirs, path);
   Take(j, "init_weights", &c.init_weights, path);
+  Take(j, "init_skip", &c.init_skip, path);
   Take(j, "rendered_fraction", &c.rendered_fraction, path);
   Take(j, "steps", &c.steps, path);
   Take(j, "learning_rate", &c.learning_rate, path);

@@ -108,6 +108,30 @@ TEST(Losses, FocalLossAveragesEachClassSeparately) {
   EXPECT_NEAR(FocalLoss(p, none, alpha, gamma).item<double>(), all_neg / (37 * 23), 1e-5);
 }
 
+TEST(Losses, FocalLossGradientEqualsAutogradOfTheFormula) {
+  // The hand-written backward against autograd through the plain formula, with elements at
+  // and beyond the clamp limits (no gradient there) among both classes.
+  torch::manual_seed(4);
+  const double alpha = 0.25, gamma = 2;
+  torch::Tensor base = torch::rand({29, 31}) * 0.98 + 0.01;
+  base[0][0] = 0, base[0][1] = 1, base[1][0] = 0, base[1][1] = 1;
+  const torch::Tensor labels = (torch::rand({29, 31}) < 0.1).to(torch::kFloat32);
+  labels[0][0] = 1, labels[0][1] = 1, labels[1][0] = 0, labels[1][1] = 0;
+  const torch::Tensor mine = base.clone().requires_grad_(true), plain = base.clone().requires_grad_(true);
+  const torch::Tensor loss = FocalLoss(mine, labels, alpha, gamma);
+  const torch::Tensor p = plain.clamp(1e-6, 1 - 1e-6), pos = labels > 0.5;
+  const double n_pos = pos.sum().item<double>(), n_neg = pos.numel() - n_pos;
+  const torch::Tensor per = torch::where(pos, -alpha * torch::pow(1 - p, gamma) * torch::log(p) / n_pos,
+                                         -(1 - alpha) * torch::pow(p, gamma) * torch::log(1 - p) / n_neg);
+  const torch::Tensor reference = per.sum();
+  EXPECT_NEAR(loss.item<double>(), reference.item<double>(), 1e-6);
+  (3 * loss).backward();
+  (3 * reference).backward();
+  EXPECT_TRUE(torch::allclose(mine.grad(), plain.grad(), 1e-4, 1e-6)) << (mine.grad() - plain.grad()).abs().max();
+  EXPECT_GT(mine.grad().abs().max().item<double>(), 0);
+  EXPECT_EQ(mine.grad()[0][0].item<double>(), 0);  // Beyond the clamp.
+}
+
 TEST(Losses, AllTermsFiniteWithFiniteGradients) {
   REQUIRE_PHOTOS();
   const HomographyPairSampler sampler(ListPhotos(Photos()), NoPhotometric(), 1);
@@ -136,12 +160,20 @@ TEST(Losses, AllTermsFiniteWithFiniteGradients) {
     EXPECT_TRUE(std::isfinite(t->item<double>()));
   }
   EXPECT_GT(loss.confidence.item<double>(), 0);
+  EXPECT_GT(loss.fine.item<double>(), 0);
   loss.total.backward();
   for (const auto& p : model->named_parameters()) {
     if (p.value().grad().defined()) {
       EXPECT_TRUE(torch::isfinite(p.value().grad()).all().item<bool>()) << p.key();
     }
   }
+  // Validation runs the same pair in eval mode: every term must still be there.
+  torch::NoGradGuard no_grad;
+  model->eval();
+  const ModelOutput val = model->forward(tensor(pair.image0), tensor(pair.image1), options);
+  const LossTerms v = ComputeLosses(val, gt, FineStage1Targets(fwd, gt.i_ids, gt.j_ids, 16, 16), fwd, LossWeights{});
+  EXPECT_GT(v.fine.item<double>(), 0);
+  EXPECT_GT(v.subpixel.item<double>() + v.coarse.item<double>(), 0);
 }
 
 std::string WriteConfig(const std::string& dir, const std::string& extra) {
@@ -171,6 +203,8 @@ TEST(Trainer, RefusesMalformedConfigs) {
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"pairs_per_step\": 0}").find("pairs_per_step must be in [1, 16]"),
             std::string::npos);
   EXPECT_NE(error("{\"steps\": 5}").find("photo_dirs is empty"), std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"init_skip\": [\"fine_preprocess.\"]}").find("init_skip needs init_weights"),
+            std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"rendered_fraction\": 1.5}").find("rendered_fraction must be in [0, 1]"),
             std::string::npos);
   std::filesystem::remove_all(dir);
