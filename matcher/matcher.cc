@@ -99,8 +99,12 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
   std::string config_name = options.config;
   if (!options.weights.empty()) {
     weights = ReadSafetensors(options.weights);
+    // Files written by cgmatch name their config; other files may use the key otherwise
+    // (the parity tensors say "full"), so only a known config name counts.
     const auto trained_for = weights.metadata.find("config");
-    if (trained_for != weights.metadata.end()) {
+    const auto names = MatcherConfigNames();
+    if (trained_for != weights.metadata.end() &&
+        std::find(names.begin(), names.end(), trained_for->second) != names.end()) {
       if (config_name.empty()) config_name = trained_for->second;
       if (config_name != trained_for->second) {
         throw std::invalid_argument(options.weights + ": trained for config '" + trained_for->second + "', not '" +

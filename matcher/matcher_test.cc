@@ -66,6 +66,11 @@ TEST(Matcher, ConfigComesFromTheWeightsUnlessNamedOtherwise) {
     EXPECT_NE(std::string(e.what()).find("trained for config 'cgmatch_tiny_lite', not 'cgmatch_tiny'"), std::string::npos)
         << e.what();
   }
+  // A "config" that names no cgmatch config (the parity tensors say "full") is not ours.
+  CgMatchModel tiny(MatcherConfigByName("cgmatch_tiny"));
+  SaveWeights(*tiny, path, {{"config", "full"}});
+  options.config.clear();
+  EXPECT_EQ(Matcher(options).Match(RandomImage(96, 64, 1), RandomImage(96, 64, 2)).confidence0.width, 12);
   std::filesystem::remove(path);
 }
 

@@ -63,6 +63,22 @@ TEST(Examples, FountainHeldOutViewsAreLocalizedWithTheShippedWeights) {
   EXPECT_LT(Number(r.output, R"(100\.0%\s+([0-9.]+)m)"), 0.05) << r.output;
 }
 
+TEST(Examples, LiteWeightsRunWithTheConfigTheirMetadataNames) {
+  CGMATCH_REQUIRE_SHARED("homography/oxford_graf");
+  const std::string lite = std::string(CGMATCH_SOURCE_DIR) + "/weights/cgmatch_tiny_lite.safetensors";
+  if (!std::filesystem::exists(lite)) GTEST_SKIP() << lite << " is missing";
+  const auto r = RunCommand(Cgmatch("evaluate homography --dataset " + shared_dir + " --weights " + lite));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("cgmatch_tiny_lite ("), std::string::npos) << r.output;
+  // Measured: MMA@3 0.362 (README model card).
+  EXPECT_GT(Number(r.output, R"(MMA@3 ([0-9.]+))"), 0.33) << r.output;
+  const auto wrong = RunCommand(Cgmatch("evaluate homography --dataset " + shared_dir + " --weights " + lite +
+                                        " --config cgmatch_tiny"));
+  EXPECT_EQ(wrong.exit_code, 1);
+  EXPECT_NE(wrong.output.find("trained for config 'cgmatch_tiny_lite', not 'cgmatch_tiny'"), std::string::npos)
+      << wrong.output;
+}
+
 TEST(Examples, PairEvaluationPrintsAucAndWritesAPlot) {
   CGMATCH_REQUIRE_SHARED("multiview/strecha_fountain-P11");
   TempDir dir;
