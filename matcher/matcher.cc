@@ -117,11 +117,9 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
   impl_->config = MatcherConfigByName(config_name.empty() ? "cgmatch_tiny" : config_name);
   if (options.threshold >= 0) impl_->config.coarse_matching.threshold = options.threshold;
   if (options.max_matches >= 0) impl_->config.coarse_matching.max_matches = options.max_matches;
-  if (!options.weights.empty()) {
-    // Weights trained with another attention mode (the ablations) say so in their metadata.
-    const auto it = weights.metadata.find("attention");
-    if (it != weights.metadata.end()) impl_->config.confidence.mode = AttentionModeFromString(it->second);
-  }
+  // Weights trained with another attention mode (the ablations) say so in their metadata.
+  const auto it = weights.metadata.find("attention");
+  if (it != weights.metadata.end()) impl_->config.confidence.mode = AttentionModeFromString(it->second);
   impl_->model = CgMatchModel(impl_->config);
   if (!options.weights.empty()) LoadWeights(*impl_->model, weights, options.weights);
   impl_->model->eval();
