@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 
+#include "matcher/config.h"
 #include "matcher/matcher.h"
 
 namespace cgmatch {
@@ -17,9 +18,10 @@ inline std::string DefaultWeights() {
 }
 
 inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
+  std::string names;
+  for (const auto& name : MatcherConfigNames()) names += (names.empty() ? "" : ", ") + name;
   cmd->add_option("--config", options->config,
-                  "eloftr_full, eloftr_opt, cgmatch_full, cgmatch_tiny or cgmatch_tiny_lite (default: the one the "
-                  "weights were trained for, else cgmatch_tiny)");
+                  "One of " + names + " (default: the one the weights were trained for, else cgmatch_tiny)");
   cmd->add_option("--weights", options->weights, "safetensors weights (default: weights/cgmatch_tiny.safetensors)");
   cmd->add_option("--resize_max", options->resize_max, "Longest side fed to the network (0: no limit)")
       ->capture_default_str();
