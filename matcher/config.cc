@@ -26,6 +26,14 @@ std::string ToString(AttentionMode mode) {
   return "?";
 }
 
+bool CentredSubpixelWindowFromString(const std::string& name) {
+  if (name == "eloftr") return false;
+  if (name == "centred") return true;
+  throw std::invalid_argument("unknown subpixel window '" + name + "' (eloftr, centred)");
+}
+
+std::string SubpixelWindowName(bool centred) { return centred ? "centred" : "eloftr"; }
+
 ConfidenceVariant ConfidenceVariantFromString(const std::string& name) {
   if (name == "global_mean") return ConfidenceVariant::kGlobalMean;
   if (name == "sigmoid") return ConfidenceVariant::kSigmoid;

@@ -21,6 +21,9 @@ enum class ConfidenceVariant {
   kLearned,     // sigmoid(a * max + b) with learned a, b (a 1x1 conv on the map).
 };
 
+// "eloftr" (the official patch position) or "centred": FineConfig::centred_subpixel_window.
+bool CentredSubpixelWindowFromString(const std::string& name);
+std::string SubpixelWindowName(bool centred);
 AttentionMode AttentionModeFromString(const std::string& name);
 ConfidenceVariant ConfidenceVariantFromString(const std::string& name);
 std::string ToString(AttentionMode mode);
@@ -58,6 +61,13 @@ struct FineConfig {
   int window = 8;                        // Stage-1 window (must be even).
   double local_regress_temperature = 10;  // Stage-2 3x3 softmax temperature.
   int local_regress_slicedim = 8;        // Last channels used by stage 2.
+  // ELoFTR gathers the stage-2 3x3 patch one pixel up-left of the stage-1 pixel (eloftr_spec.md
+  // §7), in training too. Its correlation peaks at the true match, i.e. at the patch's corner,
+  // so the expectation cannot express offsets below zero and training shrinks the stage-2
+  // features instead: trained here, the model's sub-pixel offsets stayed within ±0.1 px
+  // (README: sub-pixel refinement). Centred puts the patch on the stage-1 pixel. Off for
+  // official checkpoints; weights trained with it say so in their metadata.
+  bool centred_subpixel_window = false;
   // Channels of the fine FPN's 1/4 and 1/2 levels; 0 keeps ELoFTR's (block dims at 1/8 and
   // 1/4). Its convolutions at these resolutions are most of a small model's training cost.
   std::array<int, 2> fpn_dims{0, 0};

@@ -34,14 +34,16 @@ FineMatches MatchFine(const torch::Tensor& feat_f0, const torch::Tensor& feat_f1
   out.mkpts0_f = mkpts0_c + offset(out.idx_l);
   out.mkpts1_stage1 = mkpts1_c + offset(out.idx_r);
 
-  // Stage 2: 3x3 patch of the stage-2 similarity, at padded indices built from the inner
-  // index without the +1 shift; -1 wraps to the far border as the reference's indexing.
+  // Stage 2: 3x3 patch of the stage-2 similarity. ELoFTR builds its padded indices from the
+  // inner index without the +1 shift (-1 wraps to the far border, as the reference's
+  // indexing); centred adds it, so the patch is the stage-1 pixel and its 8 neighbours.
   const torch::Tensor b0 = feat_f0.slice(2, c - slice, c);
   const torch::Tensor b1 = feat_f1.slice(2, c - slice, c) / std::sqrt(static_cast<double>(slice));
   const torch::Tensor rows = torch::arange(m, opts.dtype(torch::kLong));
   const torch::Tensor q = b0.index({rows, out.idx_l});                            // [M, slice]
   const torch::Tensor sim2 = torch::bmm(b1, q.unsqueeze(2)).squeeze(2).view({m, wp, wp});  // [M, 10, 10]
-  const torch::Tensor xr = out.idx_r.remainder(w), yr = out.idx_r.div(w, "floor");
+  const int64_t shift = config.centred_subpixel_window ? 1 : 0;
+  const torch::Tensor xr = out.idx_r.remainder(w) + shift, yr = out.idx_r.div(w, "floor") + shift;
   const torch::Tensor d = torch::arange(-1, 2, opts.dtype(torch::kLong));
   const torch::Tensor py = (yr.view({-1, 1, 1}) + d.view({1, 3, 1})).add(wp).remainder(wp);
   const torch::Tensor px = (xr.view({-1, 1, 1}) + d.view({1, 1, 3})).add(wp).remainder(wp);

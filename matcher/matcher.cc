@@ -120,6 +120,11 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
   // Weights trained with another attention mode (the ablations) say so in their metadata.
   const auto it = weights.metadata.find("attention");
   if (it != weights.metadata.end()) impl_->config.confidence.mode = AttentionModeFromString(it->second);
+  // So does the stage-2 patch position; files without the key use ELoFTR's.
+  const auto window = weights.metadata.find("subpixel_window");
+  if (window != weights.metadata.end()) {
+    impl_->config.fine.centred_subpixel_window = CentredSubpixelWindowFromString(window->second);
+  }
   impl_->model = CgMatchModel(impl_->config);
   if (!options.weights.empty()) LoadWeights(*impl_->model, weights, options.weights);
   impl_->model->eval();
@@ -236,7 +241,8 @@ std::string Matcher::Describe() const {
   int64_t params = 0;
   for (const auto& p : impl_->model->parameters()) params += p.numel();
   return impl_->config.name + " (" + (impl_->options.weights.empty() ? "random weights, seed 0" : impl_->options.weights) +
-         ", " + std::to_string(params) + " parameters in inference form)";
+         ", " + std::to_string(params) + " parameters in inference form" +
+         (impl_->config.fine.centred_subpixel_window ? ", centred sub-pixel window" : "") + ")";
 }
 
 }  // namespace cgmatch

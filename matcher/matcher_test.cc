@@ -74,6 +74,37 @@ TEST(Matcher, ConfigComesFromTheWeightsUnlessNamedOtherwise) {
   std::filesystem::remove(path);
 }
 
+// The stage-2 patch position is the weights' (metadata "subpixel_window"); without the key,
+// ELoFTR's. It moves the sub-pixel offsets only: stage-1 keypoints stay.
+TEST(Matcher, SubpixelWindowComesFromTheWeights) {
+  const std::string path = (std::filesystem::temp_directory_path() / "cgmatch_window_meta_test.safetensors").string();
+  torch::manual_seed(11);
+  CgMatchModel tiny(MatcherConfigByName("cgmatch_tiny"));
+  MatcherOptions options;
+  options.weights = path;
+  options.threshold = 0;
+  const GrayImage a = RandomImage(128, 96, 5), b = RandomImage(128, 96, 6);
+  SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}});
+  const Matcher plain(options);
+  const MatchResult x = plain.Match(a, b);
+  EXPECT_EQ(plain.Describe().find("centred"), std::string::npos);
+  SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel_window", "centred"}});
+  const Matcher centred(options);
+  const MatchResult y = centred.Match(a, b);
+  EXPECT_NE(centred.Describe().find("centred sub-pixel window"), std::string::npos) << centred.Describe();
+  ASSERT_EQ(x.keypoints0.size(), y.keypoints0.size());
+  ASSERT_GT(x.keypoints0.size(), 0u);
+  int moved = 0;
+  for (size_t i = 0; i < x.keypoints0.size(); ++i) {
+    EXPECT_EQ(x.keypoints0[i].x, y.keypoints0[i].x);
+    moved += x.keypoints1[i].x != y.keypoints1[i].x || x.keypoints1[i].y != y.keypoints1[i].y;
+  }
+  EXPECT_GT(moved, 0);
+  SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel_window", "sideways"}});
+  EXPECT_THROW(Matcher{options}, std::invalid_argument);
+  std::filesystem::remove(path);
+}
+
 TEST(Matcher, CachedFeaturesGiveTheSameMatches) {
   MatcherOptions options;
   options.threshold = 0;

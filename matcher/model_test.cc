@@ -151,6 +151,38 @@ TEST(FineMatching, WindowIndexWrapsLikeTheReference) {
   EXPECT_NEAR(m.expectation[0][1].item<double>(), -shift, 1e-6);
 }
 
+// The centred patch is the stage-1 pixel and its 8 neighbours: a similarity peak on the
+// stage-1 pixel itself gives no offset (ELoFTR's patch, one pixel up-left, puts that peak on
+// its corner and answers +shift on both axes), and mass on the right neighbour moves right.
+TEST(FineMatching, CentredWindowIsCentredOnTheStage1Pixel) {
+  FineConfig config;
+  config.centred_subpixel_window = true;
+  const int64_t c = 64;
+  torch::Tensor f0 = torch::zeros({1, 64, c}), f1 = torch::zeros({1, 100, c});
+  // Stage 1: window0 pixel (x 3, y 2) matches padded window1 pixel (x 6, y 5) = inner (5, 4).
+  f0[0][2 * 8 + 3][0] = 10;
+  f1[0][5 * 10 + 6][0] = 10;
+  f0[0][2 * 8 + 3][c - 8] = 1;
+  f1[0][5 * 10 + 6][c - 8] = 10 * std::sqrt(8.0);
+  const torch::Tensor kp = torch::zeros({1, 2});
+  const double shift = (std::exp(1.0) - 1) / (std::exp(1.0) + 8);
+  FineMatches m = MatchFine(f0, f1, kp, kp, config);
+  EXPECT_EQ(m.idx_r[0].item<int64_t>(), 4 * 8 + 5);
+  EXPECT_NEAR(m.expectation[0][0].item<double>(), 0, 1e-6);
+  EXPECT_NEAR(m.expectation[0][1].item<double>(), 0, 1e-6);
+  config.centred_subpixel_window = false;
+  m = MatchFine(f0, f1, kp, kp, config);
+  EXPECT_NEAR(m.expectation[0][0].item<double>(), shift, 1e-6);
+  EXPECT_NEAR(m.expectation[0][1].item<double>(), shift, 1e-6);
+  // Centred, the peak on the right neighbour (padded x 7) is one column right.
+  config.centred_subpixel_window = true;
+  f1[0][5 * 10 + 6][c - 8] = 0;
+  f1[0][5 * 10 + 7][c - 8] = 10 * std::sqrt(8.0);
+  m = MatchFine(f0, f1, kp, kp, config);
+  EXPECT_NEAR(m.expectation[0][0].item<double>(), shift, 1e-6);
+  EXPECT_NEAR(m.expectation[0][1].item<double>(), 0, 1e-6);
+}
+
 TEST(FineMatching, ChunksGiveTheSameMatches) {
   torch::manual_seed(6);
   const int64_t m = 7, c = 16;

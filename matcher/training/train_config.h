@@ -33,6 +33,7 @@ struct LossWeights {
 struct TrainConfig {
   std::string model = "cgmatch_tiny";   // MatcherConfigByName.
   std::string attention = "cga";        // eloftr, bias, value, cga (overrides the model's).
+  std::string subpixel_window = "eloftr";  // eloftr or centred (FineConfig::centred_subpixel_window).
   std::vector<std::string> photo_dirs;  // Folders of training photos.
   std::string init_weights;             // Start from these weights (safetensors) instead of random.
   std::vector<std::string> init_skip;   // Name prefixes left at random init (modules resized since).

@@ -272,10 +272,19 @@ std::vector<std::string> Photos(const TrainConfig& config) {
   return photos;
 }
 
+// What a weights file must say for `cgmatch match` to rebuild the trained model.
+std::map<std::string, std::string> WeightsMetadata(const TrainConfig& config, int64_t step) {
+  return {{"config", config.model},
+          {"attention", config.attention},
+          {"subpixel_window", config.subpixel_window},
+          {"steps", std::to_string(step)}};
+}
+
 // The model of `config`, seeded, with its init weights unless it will be resumed.
 CgMatchModel MakeModel(const TrainConfig& config, bool load_init_weights) {
   MatcherConfig model_config = MatcherConfigByName(config.model);
   model_config.confidence.mode = AttentionModeFromString(config.attention);
+  model_config.fine.centred_subpixel_window = CentredSubpixelWindowFromString(config.subpixel_window);
   torch::manual_seed(config.seed);
   CgMatchModel model(model_config);
   if (!config.init_weights.empty() && load_init_weights) {
@@ -339,6 +348,7 @@ std::vector<TrainingStepTimes> TimeTrainingSteps(const TrainConfig& config, int 
 void TrainConfig::Check() const {
   MatcherConfigByName(model);
   AttentionModeFromString(attention);
+  CentredSubpixelWindowFromString(subpixel_window);
   data.Check();
   if (photo_dirs.empty()) throw std::invalid_argument("train config: photo_dirs is empty");
   if (!init_skip.empty() && init_weights.empty()) throw std::invalid_argument("train config: init_skip needs init_weights");
@@ -367,6 +377,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
   TrainConfig c;
   Take(j, "model", &c.model, path);
   Take(j, "attention", &c.attention, path);
+  Take(j, "subpixel_window", &c.subpixel_window, path);
   Take(j, "photo_dirs", &c.photo_dirs, path);
   Take(j, "init_weights", &c.init_weights, path);
   Take(j, "init_skip", &c.init_skip, path);
@@ -448,7 +459,7 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
     fs::rename(checkpoint + ".tmp", checkpoint);  // Never a half-written checkpoint.
     // The weights alone, loadable by `cgmatch match --weights` while training goes on.
     SaveWeights(*model, (fs::path(output_path_) / "latest.safetensors").string(),
-                {{"config", config_.model}, {"attention", config_.attention}, {"steps", std::to_string(step)}});
+                WeightsMetadata(config_, step));
   };
   const std::string log_path = (fs::path(output_path_) / "log.csv").string();
   const bool new_log = !resume || !fs::exists(log_path);
@@ -495,7 +506,7 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
     }
   }
   SaveWeights(*model, (fs::path(output_path_) / "final.safetensors").string(),
-              {{"config", config_.model}, {"attention", config_.attention}, {"steps", std::to_string(config_.steps)}});
+              WeightsMetadata(config_, config_.steps));
 }
 
 }  // namespace cgmatch

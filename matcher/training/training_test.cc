@@ -205,6 +205,8 @@ TEST(Trainer, RefusesMalformedConfigs) {
   EXPECT_NE(error("{\"steps\": 5}").find("photo_dirs is empty"), std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"init_skip\": [\"fine_preprocess.\"]}").find("init_skip needs init_weights"),
             std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"subpixel_window\": \"sideways\"}").find("unknown subpixel window 'sideways'"),
+            std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"rendered_fraction\": 1.5}").find("rendered_fraction must be in [0, 1]"),
             std::string::npos);
   std::filesystem::remove_all(dir);
@@ -225,6 +227,7 @@ TEST(Trainer, ResumeGivesBitIdenticalParametersAndTheLossFalls) {
   const auto b = ReadSafetensors((root / "b" / "final.safetensors").string());
   ASSERT_EQ(a.tensors.size(), b.tensors.size());
   for (const auto& [name, tensor] : a.tensors) EXPECT_EQ(tensor.data, b.tensors.at(name).data) << name;
+  EXPECT_EQ(a.metadata.at("subpixel_window"), "eloftr");
   std::filesystem::remove_all(root);
 }
 
@@ -235,7 +238,8 @@ TEST(Trainer, TwoPairsPerStepOnTwoThreadsResumeBitIdentically) {
   std::filesystem::remove_all(root);
   std::filesystem::create_directories(root);
   const TrainConfig config =
-      ReadTrainConfig(WriteConfig(root.string(), ", \"rendered_fraction\": 0.5, \"pairs_per_step\": 2"));
+      ReadTrainConfig(WriteConfig(root.string(), ", \"rendered_fraction\": 0.5, \"pairs_per_step\": 2, "
+                                                 "\"subpixel_window\": \"centred\""));
   ASSERT_EQ(config.pairs_per_step, 2);
   Trainer(config, (root / "a").string()).Run(false);
   Trainer(config, (root / "b").string()).Run(false, {}, 3);
@@ -244,6 +248,7 @@ TEST(Trainer, TwoPairsPerStepOnTwoThreadsResumeBitIdentically) {
   const auto b = ReadSafetensors((root / "b" / "final.safetensors").string());
   ASSERT_EQ(a.tensors.size(), b.tensors.size());
   for (const auto& [name, tensor] : a.tensors) EXPECT_EQ(tensor.data, b.tensors.at(name).data) << name;
+  EXPECT_EQ(a.metadata.at("subpixel_window"), "centred");
   // And it is not the one-pair run: each step saw two pairs.
   TrainConfig single = config;
   single.pairs_per_step = 1;
