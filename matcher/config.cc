@@ -34,6 +34,12 @@ bool CentredSubpixelWindowFromString(const std::string& name) {
 
 std::string SubpixelWindowName(bool centred) { return centred ? "centred" : "eloftr"; }
 
+bool QuadraticSubpixelFromString(const std::string& name) {
+  if (name == "expectation") return false;
+  if (name == "quadratic") return true;
+  throw std::invalid_argument("unknown subpixel method '" + name + "' (expectation, quadratic)");
+}
+
 ConfidenceVariant ConfidenceVariantFromString(const std::string& name) {
   if (name == "global_mean") return ConfidenceVariant::kGlobalMean;
   if (name == "sigmoid") return ConfidenceVariant::kSigmoid;

@@ -24,6 +24,8 @@ enum class ConfidenceVariant {
 // "eloftr" (the official patch position) or "centred": FineConfig::centred_subpixel_window.
 bool CentredSubpixelWindowFromString(const std::string& name);
 std::string SubpixelWindowName(bool centred);
+// "expectation" or "quadratic": FineConfig::quadratic_subpixel.
+bool QuadraticSubpixelFromString(const std::string& name);
 AttentionMode AttentionModeFromString(const std::string& name);
 ConfidenceVariant ConfidenceVariantFromString(const std::string& name);
 std::string ToString(AttentionMode mode);
@@ -68,6 +70,11 @@ struct FineConfig {
   // (README: sub-pixel refinement). Centred puts the patch on the stage-1 pixel. Off for
   // official checkpoints; weights trained with it say so in their metadata.
   bool centred_subpixel_window = false;
+  // Where the sub-pixel offset comes from: ELoFTR's stage-2 expectation, or a parabola through
+  // the stage-1 similarity at the stage-1 pixel and its 4 neighbours, per axis (the classic
+  // correlation-peak fit; it needs no trained stage-2 features). Inference only: training
+  // supervises the expectation either way.
+  bool quadratic_subpixel = false;
   // Channels of the fine FPN's 1/4 and 1/2 levels; 0 keeps ELoFTR's (block dims at 1/8 and
   // 1/4). Its convolutions at these resolutions are most of a small model's training cost.
   std::array<int, 2> fpn_dims{0, 0};

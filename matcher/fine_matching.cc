@@ -4,6 +4,29 @@
 
 namespace cgmatch {
 
+namespace {
+
+// Per axis, the vertex of the parabola through the stage-1 similarity (the logits of its
+// softmax over window1) at the stage-1 pixel and its two neighbours: (l - r) / (2 (l - 2c + r)),
+// within half a pixel; 0 where the three values are not a peak. Inner pixels 0..7 are padded
+// 1..8, so the neighbours always exist.
+torch::Tensor QuadraticPeakOffset(const torch::Tensor& sim, const torch::Tensor& idx_l, const torch::Tensor& idx_r,
+                                  int64_t w) {
+  const int64_t m = sim.size(0), wp = w + 2;
+  const torch::Tensor rows = torch::arange(m, idx_l.options());
+  const torch::Tensor s = sim.index({rows, idx_l}).view({m, wp, wp});
+  const torch::Tensor cy = idx_r.div(w, "floor") + 1, cx = idx_r.remainder(w) + 1;
+  auto at = [&](const torch::Tensor& y, const torch::Tensor& x) { return s.index({rows, y, x}); };
+  const torch::Tensor centre = at(cy, cx);
+  auto vertex = [&](const torch::Tensor& l, const torch::Tensor& r) {
+    const torch::Tensor curvature = l - 2 * centre + r;
+    return torch::where(curvature < 0, (l - r) / (2 * curvature), torch::zeros_like(curvature)).clamp(-0.5, 0.5);
+  };
+  return torch::stack({vertex(at(cy, cx - 1), at(cy, cx + 1)), vertex(at(cy - 1, cx), at(cy + 1, cx))}, 1);
+}
+
+}  // namespace
+
 FineMatches MatchFine(const torch::Tensor& feat_f0, const torch::Tensor& feat_f1, const torch::Tensor& mkpts0_c,
                       const torch::Tensor& mkpts1_c, const FineConfig& config) {
   const int64_t m = feat_f0.size(0), c = feat_f0.size(2), w = config.window, slice = config.local_regress_slicedim;
@@ -53,7 +76,8 @@ FineMatches MatchFine(const torch::Tensor& feat_f0, const torch::Tensor& feat_f1
   const torch::Tensor ex = (p.sum(1) * grid.view({1, 3})).sum(1);
   const torch::Tensor ey = (p.sum(2) * grid.view({1, 3})).sum(1);
   out.expectation = torch::stack({ex, ey}, 1);
-  out.mkpts1_f = out.mkpts1_stage1 + out.expectation;
+  out.mkpts1_f = out.mkpts1_stage1 + (config.quadratic_subpixel ? QuadraticPeakOffset(sim, out.idx_l, out.idx_r, w)
+                                                                 : out.expectation);
   return out;
 }
 

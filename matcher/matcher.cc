@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 
 #include "matcher/image_rotation.h"
 #include "matcher/model.h"
@@ -18,6 +19,7 @@ void MatcherOptions::Check() const {
   if (num_threads < 0) throw std::invalid_argument("num_threads must be >= 0");
   if (rotations.empty()) throw std::invalid_argument("rotations must name at least one angle");
   for (int degrees : rotations) QuarterTurnsOf(degrees);
+  if (!subpixel.empty()) QuadraticSubpixelFromString(subpixel);
 }
 
 namespace {
@@ -124,6 +126,22 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
   const auto window = weights.metadata.find("subpixel_window");
   if (window != weights.metadata.end()) {
     impl_->config.fine.centred_subpixel_window = CentredSubpixelWindowFromString(window->second);
+  }
+  const auto subpixel = weights.metadata.find("subpixel");
+  if (!options.subpixel.empty()) {
+    impl_->config.fine.quadratic_subpixel = QuadraticSubpixelFromString(options.subpixel);
+  } else if (subpixel != weights.metadata.end()) {
+    impl_->config.fine.quadratic_subpixel = QuadraticSubpixelFromString(subpixel->second);
+  }
+  const auto temperature = weights.metadata.find("subpixel_temperature");
+  if (temperature != weights.metadata.end()) {
+    char* end = nullptr;
+    const double t = std::strtod(temperature->second.c_str(), &end);
+    if (end == temperature->second.c_str() || *end != '\0' || !(t > 0)) {
+      throw std::invalid_argument(options.weights + ": metadata subpixel_temperature '" + temperature->second +
+                                  "' is not a positive number");
+    }
+    impl_->config.fine.local_regress_temperature = t;
   }
   impl_->model = CgMatchModel(impl_->config);
   if (!options.weights.empty()) LoadWeights(*impl_->model, weights, options.weights);
@@ -242,7 +260,8 @@ std::string Matcher::Describe() const {
   for (const auto& p : impl_->model->parameters()) params += p.numel();
   return impl_->config.name + " (" + (impl_->options.weights.empty() ? "random weights, seed 0" : impl_->options.weights) +
          ", " + std::to_string(params) + " parameters in inference form" +
-         (impl_->config.fine.centred_subpixel_window ? ", centred sub-pixel window" : "") + ")";
+         (impl_->config.fine.centred_subpixel_window ? ", centred sub-pixel window" : "") +
+         (impl_->config.fine.quadratic_subpixel ? ", quadratic sub-pixel fit" : "") + ")";
 }
 
 }  // namespace cgmatch

@@ -37,6 +37,10 @@ struct MatcherOptions {
   // collections with upside-down or sideways views need {0, 180} or {0, 90, 180, 270}; each
   // extra angle costs one more backbone pass per image and one more match per pair.
   std::vector<int> rotations = {0};
+  // Sub-pixel offsets: "expectation" (ELoFTR's stage 2) or "quadratic" (a parabola through the
+  // stage-1 similarity; FineConfig::quadratic_subpixel). Empty: the weights' metadata
+  // "subpixel", else expectation.
+  std::string subpixel;
   void Check() const;
 };
 

@@ -100,7 +100,24 @@ TEST(Matcher, SubpixelWindowComesFromTheWeights) {
     moved += x.keypoints1[i].x != y.keypoints1[i].x || x.keypoints1[i].y != y.keypoints1[i].y;
   }
   EXPECT_GT(moved, 0);
+  // The stage-2 temperature too (same stage-1 matches, other offsets).
+  SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel_window", "centred"}, {"subpixel_temperature", "1"}});
+  const MatchResult z = Matcher(options).Match(a, b);
+  ASSERT_EQ(z.keypoints0.size(), y.keypoints0.size());
+  int sharper = 0;
+  for (size_t i = 0; i < y.keypoints1.size(); ++i) sharper += z.keypoints1[i].x != y.keypoints1[i].x;
+  EXPECT_GT(sharper, 0);
+  // The sub-pixel method: the metadata's unless the options name one.
+  SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel", "quadratic"}});
+  EXPECT_NE(Matcher(options).Describe().find("quadratic sub-pixel fit"), std::string::npos);
+  options.subpixel = "expectation";
+  EXPECT_EQ(Matcher(options).Describe().find("quadratic"), std::string::npos);
+  options.subpixel = "cubic";
+  EXPECT_THROW(options.Check(), std::invalid_argument);
+  options.subpixel.clear();
   SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel_window", "sideways"}});
+  EXPECT_THROW(Matcher{options}, std::invalid_argument);
+  SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel_temperature", "warm"}});
   EXPECT_THROW(Matcher{options}, std::invalid_argument);
   std::filesystem::remove(path);
 }

@@ -183,6 +183,31 @@ TEST(FineMatching, CentredWindowIsCentredOnTheStage1Pixel) {
   EXPECT_NEAR(m.expectation[0][1].item<double>(), 0, 1e-6);
 }
 
+// A paraboloid 10 - (x - 0.3)^2 - (y + 0.2)^2 of stage-1 similarity around the stage-1 pixel:
+// the quadratic fit lands on its vertex; the expectation (stage-2 features all zero) stays 0.
+TEST(FineMatching, QuadraticFitFindsTheVertexOfTheStage1Similarity) {
+  FineConfig config;
+  config.quadratic_subpixel = true;
+  const int64_t c = 64;
+  torch::Tensor f0 = torch::zeros({1, 64, c}), f1 = torch::zeros({1, 100, c});
+  f0[0][2 * 8 + 3][0] = 8;  // Both sides are divided by sqrt(64) = 8: similarity = f1 value.
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      f1[0][(5 + dy) * 10 + 6 + dx][0] = 8 * (10 - std::pow(dx - 0.3, 2) - std::pow(dy + 0.2, 2));
+    }
+  }
+  const torch::Tensor kp = torch::zeros({1, 2});
+  const FineMatches m = MatchFine(f0, f1, kp, kp, config);
+  EXPECT_EQ(m.idx_l[0].item<int64_t>(), 2 * 8 + 3);
+  EXPECT_EQ(m.idx_r[0].item<int64_t>(), 4 * 8 + 5);
+  EXPECT_NEAR((m.mkpts1_f - m.mkpts1_stage1)[0][0].item<double>(), 0.3, 1e-5);
+  EXPECT_NEAR((m.mkpts1_f - m.mkpts1_stage1)[0][1].item<double>(), -0.2, 1e-5);
+  EXPECT_NEAR(m.expectation.abs().max().item<double>(), 0, 1e-6);
+  // Without the flag the offset is the expectation.
+  config.quadratic_subpixel = false;
+  EXPECT_TRUE(torch::equal(MatchFine(f0, f1, kp, kp, config).mkpts1_f, m.mkpts1_stage1));
+}
+
 TEST(FineMatching, ChunksGiveTheSameMatches) {
   torch::manual_seed(6);
   const int64_t m = 7, c = 16;

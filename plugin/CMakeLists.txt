@@ -7,6 +7,7 @@ add_executable(cgmatch
   database_commands.cc
   demo_command.cc
   evaluate_command.cc
+  evaluate_warps_command.cc
   example_command.cc
   export_hloc_command.cc
   image_loading.cc

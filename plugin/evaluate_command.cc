@@ -213,6 +213,7 @@ void RegisterEvaluateCommands(CLI::App& app) {
   homography->add_option("--plot", flags->plot, "PNG of the MMA curve");
   AddMatcherFlags(homography, &flags->matcher);
   homography->callback([=] { EvaluateHomography(*flags); });
+  RegisterEvaluateWarpsCommand(evaluate);
 
   auto pairs_flags = std::make_shared<PairsFlags>();
   auto* pairs = evaluate->add_subcommand(

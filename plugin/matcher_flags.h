@@ -28,6 +28,10 @@ inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
   cmd->add_option("--num_threads", options->num_threads, "Torch threads (0: torch's default)")->capture_default_str();
   cmd->add_option("--match_threshold", options->threshold, "Coarse threshold (< 0: the config's)");
   cmd->add_option("--max_num_matches", options->max_matches, "Cap on coarse matches (< 0: the config's)");
+  cmd->add_option("--subpixel", options->subpixel,
+                  "Sub-pixel offsets: expectation (ELoFTR's stage 2) or quadratic (parabola through the stage-1 "
+                  "similarity; default: the weights' metadata, else expectation)")
+      ->check(CLI::IsMember({"expectation", "quadratic"}));
   cmd->add_option("--rotations", options->rotations,
                   "Clockwise rotations of the second image tried per pair (multiples of 90, e.g. 0,180 for "
                   "upside-down views); the one with the most matches wins")

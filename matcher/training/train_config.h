@@ -34,6 +34,9 @@ struct TrainConfig {
   std::string model = "cgmatch_tiny";   // MatcherConfigByName.
   std::string attention = "cga";        // eloftr, bias, value, cga (overrides the model's).
   std::string subpixel_window = "eloftr";  // eloftr or centred (FineConfig::centred_subpixel_window).
+  // Stage-2 softmax temperature; 0: the model config's (ELoFTR's 10). Lower makes a model
+  // whose stage-2 features are still small (one trained with ELoFTR's window) learn faster.
+  double subpixel_temperature = 0;
   std::vector<std::string> photo_dirs;  // Folders of training photos.
   std::string init_weights;             // Start from these weights (safetensors) instead of random.
   std::vector<std::string> init_skip;   // Name prefixes left at random init (modules resized since).

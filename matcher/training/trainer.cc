@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <sstream>
 #include <thread>
 #include <ATen/CPUGeneratorImpl.h>
 #include <nlohmann/json.hpp>
@@ -274,10 +275,16 @@ std::vector<std::string> Photos(const TrainConfig& config) {
 
 // What a weights file must say for `cgmatch match` to rebuild the trained model.
 std::map<std::string, std::string> WeightsMetadata(const TrainConfig& config, int64_t step) {
-  return {{"config", config.model},
-          {"attention", config.attention},
-          {"subpixel_window", config.subpixel_window},
-          {"steps", std::to_string(step)}};
+  std::map<std::string, std::string> metadata{{"config", config.model},
+                                              {"attention", config.attention},
+                                              {"subpixel_window", config.subpixel_window},
+                                              {"steps", std::to_string(step)}};
+  if (config.subpixel_temperature > 0) {
+    std::ostringstream t;
+    t << config.subpixel_temperature;
+    metadata["subpixel_temperature"] = t.str();
+  }
+  return metadata;
 }
 
 // The model of `config`, seeded, with its init weights unless it will be resumed.
@@ -285,6 +292,7 @@ CgMatchModel MakeModel(const TrainConfig& config, bool load_init_weights) {
   MatcherConfig model_config = MatcherConfigByName(config.model);
   model_config.confidence.mode = AttentionModeFromString(config.attention);
   model_config.fine.centred_subpixel_window = CentredSubpixelWindowFromString(config.subpixel_window);
+  if (config.subpixel_temperature > 0) model_config.fine.local_regress_temperature = config.subpixel_temperature;
   torch::manual_seed(config.seed);
   CgMatchModel model(model_config);
   if (!config.init_weights.empty() && load_init_weights) {
@@ -349,6 +357,7 @@ void TrainConfig::Check() const {
   MatcherConfigByName(model);
   AttentionModeFromString(attention);
   CentredSubpixelWindowFromString(subpixel_window);
+  if (!(subpixel_temperature >= 0)) throw std::invalid_argument("train config: subpixel_temperature must be >= 0");
   data.Check();
   if (photo_dirs.empty()) throw std::invalid_argument("train config: photo_dirs is empty");
   if (!init_skip.empty() && init_weights.empty()) throw std::invalid_argument("train config: init_skip needs init_weights");
@@ -378,6 +387,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
   Take(j, "model", &c.model, path);
   Take(j, "attention", &c.attention, path);
   Take(j, "subpixel_window", &c.subpixel_window, path);
+  Take(j, "subpixel_temperature", &c.subpixel_temperature, path);
   Take(j, "photo_dirs", &c.photo_dirs, path);
   Take(j, "init_weights", &c.init_weights, path);
   Take(j, "init_skip", &c.init_skip, path);

@@ -228,6 +228,7 @@ TEST(Trainer, ResumeGivesBitIdenticalParametersAndTheLossFalls) {
   ASSERT_EQ(a.tensors.size(), b.tensors.size());
   for (const auto& [name, tensor] : a.tensors) EXPECT_EQ(tensor.data, b.tensors.at(name).data) << name;
   EXPECT_EQ(a.metadata.at("subpixel_window"), "eloftr");
+  EXPECT_EQ(a.metadata.count("subpixel_temperature"), 0u);
   std::filesystem::remove_all(root);
 }
 
@@ -239,7 +240,7 @@ TEST(Trainer, TwoPairsPerStepOnTwoThreadsResumeBitIdentically) {
   std::filesystem::create_directories(root);
   const TrainConfig config =
       ReadTrainConfig(WriteConfig(root.string(), ", \"rendered_fraction\": 0.5, \"pairs_per_step\": 2, "
-                                                 "\"subpixel_window\": \"centred\""));
+                                                 "\"subpixel_window\": \"centred\", \"subpixel_temperature\": 2"));
   ASSERT_EQ(config.pairs_per_step, 2);
   Trainer(config, (root / "a").string()).Run(false);
   Trainer(config, (root / "b").string()).Run(false, {}, 3);
@@ -249,6 +250,7 @@ TEST(Trainer, TwoPairsPerStepOnTwoThreadsResumeBitIdentically) {
   ASSERT_EQ(a.tensors.size(), b.tensors.size());
   for (const auto& [name, tensor] : a.tensors) EXPECT_EQ(tensor.data, b.tensors.at(name).data) << name;
   EXPECT_EQ(a.metadata.at("subpixel_window"), "centred");
+  EXPECT_EQ(a.metadata.at("subpixel_temperature"), "2");
   // And it is not the one-pair run: each step saw two pairs.
   TrainConfig single = config;
   single.pairs_per_step = 1;
