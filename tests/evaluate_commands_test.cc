@@ -79,6 +79,34 @@ TEST(Examples, LiteWeightsRunWithTheConfigTheirMetadataNames) {
       << wrong.output;
 }
 
+// Known affine warps of graf's first image. Measured with the shipped weights: mean MMA@0.5
+// 0.379 with ELoFTR's expectation (stage-2 offsets within ~0.03 px of the pixel grid), 0.605
+// with the quadratic fit; SIFT 0.909 (README "Sub-pixel refinement").
+TEST(Examples, WarpEvaluationMeasuresSubpixelAccuracy) {
+  CGMATCH_REQUIRE_SHARED("homography/oxford_graf");
+  const std::string image = shared_dir + "/img1.png";
+  const auto expectation = RunCommand(Cgmatch("evaluate warps --image " + image + " --subpixel expectation"));
+  ASSERT_EQ(expectation.exit_code, 0) << expectation.output;
+  const auto quadratic = RunCommand(Cgmatch("evaluate warps --image " + image + " --subpixel quadratic"));
+  ASSERT_EQ(quadratic.exit_code, 0) << quadratic.output;
+  EXPECT_NE(quadratic.output.find("quadratic sub-pixel fit"), std::string::npos) << quadratic.output;
+  for (const char* row : {"shift 3.25,1.75", "shift 0.5,0.5", "rotate 15", "scale 0.8 rotate 10"}) {
+    EXPECT_NE(expectation.output.find(row), std::string::npos) << row;
+  }
+  const double e = Number(expectation.output, R"(mean MMA@0.5 ([0-9.]+))");
+  const double q = Number(quadratic.output, R"(mean MMA@0.5 ([0-9.]+))");
+  EXPECT_GT(e, 0.3) << expectation.output;
+  EXPECT_GT(q, e + 0.1) << quadratic.output;
+  // The half-pixel shift: on the grid, every match is ~0.7 px off; the fit moves them.
+  EXPECT_GT(Number(quadratic.output, R"(shift 0\.5,0\.5\s+\d+\s+[0-9.]+\s+([0-9.]+))"), 0.5) << quadratic.output;
+  const auto sift = RunCommand(Cgmatch("evaluate warps --image " + image + " --method sift"));
+  ASSERT_EQ(sift.exit_code, 0) << sift.output;
+  EXPECT_GT(Number(sift.output, R"(mean MMA@0.5 ([0-9.]+))"), 0.8) << sift.output;
+  const auto missing = RunCommand(Cgmatch("evaluate warps --image " + shared_dir + "/no_such.png"));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.output.find("no_such.png: cannot read the image"), std::string::npos) << missing.output;
+}
+
 TEST(Examples, PairEvaluationPrintsAucAndWritesAPlot) {
   CGMATCH_REQUIRE_SHARED("multiview/strecha_fountain-P11");
   TempDir dir;
