@@ -32,8 +32,6 @@ bool CentredSubpixelWindowFromString(const std::string& name) {
   throw std::invalid_argument("unknown subpixel window '" + name + "' (eloftr, centred)");
 }
 
-std::string SubpixelWindowName(bool centred) { return centred ? "centred" : "eloftr"; }
-
 bool QuadraticSubpixelFromString(const std::string& name) {
   if (name == "expectation") return false;
   if (name == "quadratic") return true;

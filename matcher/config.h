@@ -23,7 +23,6 @@ enum class ConfidenceVariant {
 
 // "eloftr" (the official patch position) or "centred": FineConfig::centred_subpixel_window.
 bool CentredSubpixelWindowFromString(const std::string& name);
-std::string SubpixelWindowName(bool centred);
 // "expectation" or "quadratic": FineConfig::quadratic_subpixel.
 bool QuadraticSubpixelFromString(const std::string& name);
 AttentionMode AttentionModeFromString(const std::string& name);

@@ -11,6 +11,7 @@
 #include "localization/relative_pose_evaluation.h"
 #include "plugin/commands.h"
 #include "plugin/curve_plot.h"
+#include "plugin/evaluation_methods.h"
 #include "plugin/image_loading.h"
 #include "plugin/matcher_flags.h"
 #include "plugin/network_match_source.h"
@@ -24,16 +25,6 @@ struct HomographyFlags {
   std::string plot;
   MatcherOptions matcher;
 };
-
-std::string MethodName(const std::unique_ptr<Matcher>& matcher) {
-  return matcher ? matcher->Describe() : "OpenCV SIFT + ratio 0.8";
-}
-
-std::unique_ptr<Matcher> MatcherForMethod(const std::string& method, const MatcherOptions& options) {
-  if (method == "cgmatch") return std::make_unique<Matcher>(ResolveMatcherOptions(options));
-  if (method != "sift") throw std::invalid_argument("--method must be cgmatch or sift");
-  return nullptr;
-}
 
 void EvaluateHomography(const HomographyFlags& flags) {
   namespace fs = std::filesystem;
@@ -49,17 +40,8 @@ void EvaluateHomography(const HomographyFlags& flags) {
   for (int k = 2; fs::exists(root / ("img" + std::to_string(k) + ".png")); ++k) {
     const std::string other = (root / ("img" + std::to_string(k) + ".png")).string();
     const Matrix3 H = ReadOxfordHomography((root / ("H1to" + std::to_string(k) + "p")).string());
-    std::vector<PointMatch> matches;
-    if (matcher) {
-      const MatchResult r = matcher->Match(reference, LoadGrayImage(other));
-      for (size_t i = 0; i < r.scores.size(); ++i) {
-        // COLMAP coordinates -> 0-based pixel centres of the Oxford homographies.
-        matches.push_back({r.keypoints0[i].x - 0.5, r.keypoints0[i].y - 0.5, r.keypoints1[i].x - 0.5,
-                           r.keypoints1[i].y - 0.5});
-      }
-    } else {
-      matches = SiftMatches((root / "img1.png").string(), other);
-    }
+    const std::vector<PointMatch> matches = matcher ? NetworkMatchesZeroBased(*matcher, reference, LoadGrayImage(other))
+                                                    : SiftMatches((root / "img1.png").string(), other);
     const auto r = EvaluateHomographyPair(matches, H, reference.width, reference.height, options);
     std::printf("1-%-4d %8zu %7.3f %7.3f %7.3f %7.3f %12.2f\n", k, r.num_matches, r.mma[0], r.mma[2], r.mma[4], r.mma[9],
                 r.corner_error);

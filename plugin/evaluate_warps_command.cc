@@ -13,6 +13,7 @@
 
 #include "localization/homography_evaluation.h"
 #include "plugin/commands.h"
+#include "plugin/evaluation_methods.h"
 #include "plugin/image_loading.h"
 #include "plugin/matcher_flags.h"
 
@@ -50,15 +51,15 @@ void EvaluateWarps(const WarpsFlags& flags) {
   const fs::path dir = flags.keep.empty() ? fs::temp_directory_path() / ("cgmatch_warps_" + std::to_string(::getpid()))
                                           : fs::path(flags.keep);
   fs::create_directories(dir);
-  const std::unique_ptr<Matcher> matcher =
-      flags.method == "cgmatch" ? std::make_unique<Matcher>(ResolveMatcherOptions(flags.matcher)) : nullptr;
-  if (!matcher && flags.method != "sift") throw std::invalid_argument("--method must be cgmatch or sift");
+  const std::unique_ptr<Matcher> matcher = MatcherForMethod(flags.method, flags.matcher);
+  // SIFT reads files; the network gets the same 8-bit grey pixels, loaded once.
   const std::string reference_path = (dir / "reference.png").string();
   cv::imwrite(reference_path, reference);
+  const GrayImage reference_gray = LoadGrayImage(reference_path);
   HomographyEvalOptions options;
   options.mma_thresholds = {0.25, 0.5, 1, 2};
   std::printf("%s on warps of %s (%dx%d)\n%-20s %8s %9s %8s %8s %8s %10s\n",
-              matcher ? matcher->Describe().c_str() : "OpenCV SIFT + ratio 0.8", flags.image.c_str(), reference.cols,
+              MethodName(matcher).c_str(), flags.image.c_str(), reference.cols,
               reference.rows, "warp", "matches", "MMA@0.25", "MMA@0.5", "MMA@1", "MMA@2", "off grid");
   double mean_half = 0;
   for (const Warp& w : kWarps) {
@@ -68,16 +69,9 @@ void EvaluateWarps(const WarpsFlags& flags) {
     cv::warpAffine(reference, warped, M, reference.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
     const std::string warped_path = (dir / (std::string("warp") + std::to_string(&w - kWarps) + ".png")).string();
     cv::imwrite(warped_path, warped);
-    std::vector<PointMatch> matches;
-    if (matcher) {
-      const MatchResult r = matcher->Match(LoadGrayImage(reference_path), LoadGrayImage(warped_path));
-      for (size_t i = 0; i < r.scores.size(); ++i) {
-        matches.push_back({r.keypoints0[i].x - 0.5, r.keypoints0[i].y - 0.5, r.keypoints1[i].x - 0.5,
-                           r.keypoints1[i].y - 0.5});
-      }
-    } else {
-      matches = SiftMatches(reference_path, warped_path);
-    }
+    const std::vector<PointMatch> matches = matcher
+                                                ? NetworkMatchesZeroBased(*matcher, reference_gray, LoadGrayImage(warped_path))
+                                                : SiftMatches(reference_path, warped_path);
     // The network's stage 1 puts keypoints on whole COLMAP pixels; how far stage 2 moves
     // them off that grid (median over x and y) says whether it refines at all.
     std::vector<double> off;
