@@ -14,6 +14,7 @@
 #include "matcher/training/homography_pairs.h"
 #include "matcher/training/losses.h"
 #include "matcher/training/rendered_pairs.h"
+#include "matcher/training/subpixel_only.h"
 #include "matcher/weights.h"
 
 namespace cgmatch {
@@ -164,6 +165,18 @@ void CopyState(CgMatchModel& from, CgMatchModel& to) {
   for (size_t i = 0; i < b.size(); ++i) c[i].copy_(b[i]);
 }
 
+// With train_only subpixel a pair without fine matches has a loss that no trainable
+// parameter reaches (its gradient is zero, so there is nothing to do).
+void BackwardIfTrainable(const torch::Tensor& loss) {
+  if (loss.requires_grad()) loss.backward();
+}
+
+// train() for a step; with train_only subpixel the BatchNorms keep their loaded statistics.
+void SetTrainingMode(CgMatchModel& model, const TrainConfig& config) {
+  model->train();
+  if (config.train_only == "subpixel") FreezeBatchNormStatistics(*model);
+}
+
 // Forward + backward of each pair on its own replica and thread; the master receives the
 // mean gradient and the mean BatchNorm statistics (the order of the sums is fixed, so a
 // resumed run stays bit-identical).
@@ -179,12 +192,12 @@ std::vector<StepResult> RunPairsInParallel(CgMatchModel& master, std::vector<CgM
     threads.emplace_back([&, j] {
       try {
         torch::set_num_threads(1);
-        replicas[j]->train();
+        SetTrainingMode(replicas[j], config);
         replicas[j]->zero_grad();
         TrainingStepTimes* own = j == 0 ? times : nullptr;  // One pair's stages (they run side by side).
         results[j] = RunPair(replicas[j], pairs[j], config, PairSeed(config, first_index + j), own);
         LapTimer timer(own);
-        results[j].loss.total.backward();
+        BackwardIfTrainable(results[j].loss.total);
         timer.Lap(&TrainingStepTimes::backward);
       } catch (...) {
         errors[j] = std::current_exception();
@@ -246,19 +259,20 @@ StepResult Mean(const std::vector<StepResult>& results) {
 StepResult TrainStep(CgMatchModel& model, std::vector<CgMatchModel>& replicas, torch::optim::AdamW& optimizer,
                      const std::vector<TrainingPair>& pairs, const TrainConfig& config, uint64_t first_index,
                      double lr, TrainingStepTimes* times = nullptr) {
-  model->train();
+  SetTrainingMode(model, config);
   for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
   StepResult r;
   if (pairs.size() == 1) {
     r = RunPair(model, pairs[0], config, PairSeed(config, first_index), times);
     LapTimer timer(times);
     optimizer.zero_grad();
-    r.loss.total.backward();
+    BackwardIfTrainable(r.loss.total);
     timer.Lap(&TrainingStepTimes::backward);
   } else {
     r = Mean(RunPairsInParallel(model, replicas, pairs, config, first_index, times));
   }
   LapTimer timer(times);
+  if (config.train_only == "subpixel") MaskStage1RowsOfTheGradient(model, model->config().fine.local_regress_slicedim);
   torch::nn::utils::clip_grad_norm_(model->parameters(), config.gradient_clip);
   optimizer.step();
   timer.Lap(&TrainingStepTimes::optimizer);
@@ -295,9 +309,14 @@ CgMatchModel MakeModel(const TrainConfig& config, bool load_init_weights) {
   if (config.subpixel_temperature > 0) model_config.fine.local_regress_temperature = config.subpixel_temperature;
   torch::manual_seed(config.seed);
   CgMatchModel model(model_config);
+  const int64_t slice = model_config.fine.local_regress_slicedim;
   if (!config.init_weights.empty() && load_init_weights) {
+    torch::Tensor fresh;
+    if (config.subpixel_init == "random") fresh = SubpixelRows(model, slice);
     LoadWeights(*model, ReadSafetensors(config.init_weights), config.init_weights, false, config.init_skip);
+    if (config.subpixel_init == "random") SetSubpixelRows(model, fresh, slice);
   }
+  if (config.train_only == "subpixel") RestrictGradientsToSubpixel(model);
   return model;
 }
 
@@ -361,6 +380,19 @@ void TrainConfig::Check() const {
   data.Check();
   if (photo_dirs.empty()) throw std::invalid_argument("train config: photo_dirs is empty");
   if (!init_skip.empty() && init_weights.empty()) throw std::invalid_argument("train config: init_skip needs init_weights");
+  if (train_only != "all" && train_only != "subpixel") {
+    throw std::invalid_argument("train config: train_only must be all or subpixel, not '" + train_only + "'");
+  }
+  if (train_only == "subpixel" && (init_weights.empty() || weight_decay != 0)) {
+    // Decay would shrink the frozen stage-1 rows of the same tensor.
+    throw std::invalid_argument("train config: train_only subpixel needs init_weights and weight_decay 0");
+  }
+  if (subpixel_init != "loaded" && subpixel_init != "random") {
+    throw std::invalid_argument("train config: subpixel_init must be loaded or random, not '" + subpixel_init + "'");
+  }
+  if (subpixel_init == "random" && train_only != "subpixel") {
+    throw std::invalid_argument("train config: subpixel_init random needs train_only subpixel");
+  }
   if (steps < 1 || warmup_steps < 0 || checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
     throw std::invalid_argument("train config: steps, checkpoint_every, validate_every must be >= 1");
   }
@@ -391,6 +423,8 @@ TrainConfig ReadTrainConfig(const std::string& path) {
   Take(j, "photo_dirs", &c.photo_dirs, path);
   Take(j, "init_weights", &c.init_weights, path);
   Take(j, "init_skip", &c.init_skip, path);
+  Take(j, "train_only", &c.train_only, path);
+  Take(j, "subpixel_init", &c.subpixel_init, path);
   Take(j, "rendered_fraction", &c.rendered_fraction, path);
   Take(j, "steps", &c.steps, path);
   Take(j, "learning_rate", &c.learning_rate, path);

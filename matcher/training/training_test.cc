@@ -6,6 +6,7 @@
 
 #include "matcher/training/homography_pairs.h"
 #include "matcher/training/losses.h"
+#include "matcher/training/subpixel_only.h"
 #include "matcher/training/trainer.h"
 #include "matcher/weights.h"
 
@@ -207,6 +208,14 @@ TEST(Trainer, RefusesMalformedConfigs) {
             std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"subpixel_window\": \"sideways\"}").find("unknown subpixel window 'sideways'"),
             std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"train_only\": \"coarse\"}").find("train_only must be all or subpixel"),
+            std::string::npos);
+  // AdamW's decay would move the frozen rows of the shared tensor.
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"init_weights\": \"w\", \"train_only\": \"subpixel\"}")
+                .find("train_only subpixel needs init_weights and weight_decay 0"),
+            std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"subpixel_init\": \"random\"}").find("subpixel_init random needs train_only subpixel"),
+            std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"rendered_fraction\": 1.5}").find("rendered_fraction must be in [0, 1]"),
             std::string::npos);
   std::filesystem::remove_all(dir);
@@ -259,6 +268,54 @@ TEST(Trainer, TwoPairsPerStepOnTwoThreadsResumeBitIdentically) {
   bool differs = false;
   for (const auto& [name, tensor] : a.tensors) differs = differs || tensor.data != c.tensors.at(name).data;
   EXPECT_TRUE(differs);
+  std::filesystem::remove_all(root);
+}
+
+TEST(Trainer, SubpixelOnlyTrainsTheStage2RowsAndNothingElse) {
+  REQUIRE_PHOTOS();
+  const auto root = std::filesystem::temp_directory_path() / "cgmatch_train_test_subpixel";
+  std::filesystem::remove_all(root);
+  std::filesystem::create_directories(root);
+  const std::string init = (root / "init.safetensors").string();
+  {
+    torch::manual_seed(11);
+    CgMatchModel model(MatcherConfigByName("cgmatch_tiny"));
+    SaveWeights(*model, init, {{"config", "cgmatch_tiny"}});
+  }
+  // Two pairs per step: the replicas' path, where BatchNorm statistics are averaged, too.
+  const std::string common = ", \"init_weights\": \"" + init + "\", \"train_only\": \"subpixel\", " +
+                             "\"weight_decay\": 0, \"subpixel_window\": \"centred\", \"pairs_per_step\": 2, " +
+                             "\"rendered_fraction\": 0.5";
+  const TrainConfig loaded = ReadTrainConfig(WriteConfig(root.string(), common));
+  Trainer(loaded, (root / "loaded").string()).Run(false);
+  TrainConfig random = loaded;
+  random.subpixel_init = "random";
+  Trainer(random, (root / "random").string()).Run(false);
+
+  const auto before = ReadSafetensors(init);
+  const auto after = ReadSafetensors((root / "loaded" / "final.safetensors").string());
+  const auto restarted = ReadSafetensors((root / "random" / "final.safetensors").string());
+  // Bytes of rows [a, b) of a tensor whose first dimension is the output channel.
+  auto rows = [](const RawTensor& t, int64_t a, int64_t b) {
+    const size_t row = t.data.size() / static_cast<size_t>(t.shape[0]);
+    return std::vector<uint8_t>(t.data.begin() + a * row, t.data.begin() + b * row);
+  };
+  const int64_t c = 32, slice = MatcherConfigByName("cgmatch_tiny").fine.local_regress_slicedim;
+  ASSERT_EQ(before.tensors.size(), after.tensors.size());
+  for (const auto& [name, tensor] : before.tensors) {
+    for (const auto* trained : {&after, &restarted}) {
+      const RawTensor& t = trained->tensors.at(name);
+      if (name == kSubpixelWeight) {
+        ASSERT_EQ(t.shape[0], c) << name;
+        EXPECT_EQ(rows(t, 0, c - slice), rows(tensor, 0, c - slice)) << name << ": stage-1 rows moved";
+        EXPECT_NE(rows(t, c - slice, c), rows(tensor, c - slice, c)) << name << ": stage-2 rows did not learn";
+      } else {
+        EXPECT_EQ(t.data, tensor.data) << name << " (parameters and BatchNorm statistics stay as loaded)";
+      }
+    }
+  }
+  // The random restart did not start from the loaded rows.
+  EXPECT_NE(rows(restarted.tensors.at(kSubpixelWeight), c - slice, c), rows(after.tensors.at(kSubpixelWeight), c - slice, c));
   std::filesystem::remove_all(root);
 }
 

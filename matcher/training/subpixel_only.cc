@@ -1,0 +1,46 @@
+#include "matcher/training/subpixel_only.h"
+
+#include <stdexcept>
+
+namespace cgmatch {
+
+namespace {
+
+torch::Tensor Parameter(CgMatchModel& model, const std::string& name) {
+  const auto params = model->named_parameters();
+  const torch::Tensor* p = params.find(name);
+  if (p == nullptr) throw std::invalid_argument("train_only subpixel: the model has no parameter " + name);
+  return *p;
+}
+
+}  // namespace
+
+void RestrictGradientsToSubpixel(CgMatchModel& model) {
+  Parameter(model, kSubpixelWeight);
+  for (auto& item : model->named_parameters()) item.value().set_requires_grad(item.key() == kSubpixelWeight);
+}
+
+void FreezeBatchNormStatistics(torch::nn::Module& model) {
+  for (const auto& m : model.modules()) {
+    if (m->as<torch::nn::BatchNorm2dImpl>() != nullptr) m->eval();
+  }
+}
+
+void MaskStage1RowsOfTheGradient(CgMatchModel& model, int64_t slice) {
+  torch::NoGradGuard no_grad;
+  torch::Tensor p = Parameter(model, kSubpixelWeight);
+  if (p.grad().defined()) p.mutable_grad().slice(0, 0, p.size(0) - slice).zero_();
+}
+
+torch::Tensor SubpixelRows(CgMatchModel& model, int64_t slice) {
+  const torch::Tensor p = Parameter(model, kSubpixelWeight);
+  return p.slice(0, p.size(0) - slice, p.size(0)).detach().clone();
+}
+
+void SetSubpixelRows(CgMatchModel& model, const torch::Tensor& rows, int64_t slice) {
+  torch::NoGradGuard no_grad;
+  torch::Tensor p = Parameter(model, kSubpixelWeight);
+  p.slice(0, p.size(0) - slice, p.size(0)).copy_(rows);
+}
+
+}  // namespace cgmatch
