@@ -36,7 +36,7 @@ add_library(cgmatch_training STATIC
   training/losses.cc
   training/rendered_pairs.cc
   training/scene_renderer.cc
-  training/subpixel_only.cc
+  training/partial_training.cc
   training/supervision.cc
   training/trainer.cc
 )

@@ -40,10 +40,11 @@ struct TrainConfig {
   std::vector<std::string> photo_dirs;  // Folders of training photos.
   std::string init_weights;             // Start from these weights (safetensors) instead of random.
   std::vector<std::string> init_skip;   // Name prefixes left at random init (modules resized since).
-  // What learns: "all", or "subpixel" — the stage-2 features alone, with everything else and
-  // the BatchNorm statistics frozen (matcher/training/subpixel_only.h; needs init_weights and
-  // weight_decay 0). subpixel_init "random" restarts those features from a fresh init instead
-  // of the loaded (possibly collapsed) ones.
+  // What learns: "all"; "fine", the fine FPN alone; or "subpixel", the stage-2 features alone
+  // (weight_decay 0) — everything else and the BatchNorm statistics frozen
+  // (matcher/training/partial_training.h; both need init_weights). subpixel_init "random"
+  // restarts the stage-2 features from a fresh init, "stage1" from copies of stage-1 channels,
+  // instead of the loaded (possibly collapsed) ones.
   std::string train_only = "all";
   std::string subpixel_init = "loaded";
   double rendered_fraction = 0;         // Share of steps on rendered 3D scenes; the rest are homographies.

@@ -14,7 +14,7 @@
 #include "matcher/training/homography_pairs.h"
 #include "matcher/training/losses.h"
 #include "matcher/training/rendered_pairs.h"
-#include "matcher/training/subpixel_only.h"
+#include "matcher/training/partial_training.h"
 #include "matcher/weights.h"
 
 namespace cgmatch {
@@ -165,16 +165,16 @@ void CopyState(CgMatchModel& from, CgMatchModel& to) {
   for (size_t i = 0; i < b.size(); ++i) c[i].copy_(b[i]);
 }
 
-// With train_only subpixel a pair without fine matches has a loss that no trainable
+// With train_only fine or subpixel a pair without fine matches has a loss that no trainable
 // parameter reaches (its gradient is zero, so there is nothing to do).
 void BackwardIfTrainable(const torch::Tensor& loss) {
   if (loss.requires_grad()) loss.backward();
 }
 
-// train() for a step; with train_only subpixel the BatchNorms keep their loaded statistics.
+// train() for a step; with train_only fine or subpixel the BatchNorms keep their loaded statistics.
 void SetTrainingMode(CgMatchModel& model, const TrainConfig& config) {
   model->train();
-  if (config.train_only == "subpixel") FreezeBatchNormStatistics(*model);
+  if (config.train_only != "all") FreezeBatchNormStatistics(*model);
 }
 
 // Forward + backward of each pair on its own replica and thread; the master receives the
@@ -315,8 +315,10 @@ CgMatchModel MakeModel(const TrainConfig& config, bool load_init_weights) {
     if (config.subpixel_init == "random") fresh = SubpixelRows(model, slice);
     LoadWeights(*model, ReadSafetensors(config.init_weights), config.init_weights, false, config.init_skip);
     if (config.subpixel_init == "random") SetSubpixelRows(model, fresh, slice);
+    if (config.subpixel_init == "stage1") CopyStage1RowsIntoSubpixel(model, slice);
   }
   if (config.train_only == "subpixel") RestrictGradientsToSubpixel(model);
+  if (config.train_only == "fine") RestrictGradientsToPrefix(model, "fine_preprocess.");
   return model;
 }
 
@@ -380,18 +382,21 @@ void TrainConfig::Check() const {
   data.Check();
   if (photo_dirs.empty()) throw std::invalid_argument("train config: photo_dirs is empty");
   if (!init_skip.empty() && init_weights.empty()) throw std::invalid_argument("train config: init_skip needs init_weights");
-  if (train_only != "all" && train_only != "subpixel") {
-    throw std::invalid_argument("train config: train_only must be all or subpixel, not '" + train_only + "'");
+  if (train_only != "all" && train_only != "fine" && train_only != "subpixel") {
+    throw std::invalid_argument("train config: train_only must be all, fine or subpixel, not '" + train_only + "'");
   }
-  if (train_only == "subpixel" && (init_weights.empty() || weight_decay != 0)) {
+  if (train_only != "all" && init_weights.empty()) {
+    throw std::invalid_argument("train config: train_only " + train_only + " needs init_weights");
+  }
+  if (train_only == "subpixel" && weight_decay != 0) {
     // Decay would shrink the frozen stage-1 rows of the same tensor.
-    throw std::invalid_argument("train config: train_only subpixel needs init_weights and weight_decay 0");
+    throw std::invalid_argument("train config: train_only subpixel needs weight_decay 0");
   }
-  if (subpixel_init != "loaded" && subpixel_init != "random") {
-    throw std::invalid_argument("train config: subpixel_init must be loaded or random, not '" + subpixel_init + "'");
+  if (subpixel_init != "loaded" && subpixel_init != "random" && subpixel_init != "stage1") {
+    throw std::invalid_argument("train config: subpixel_init must be loaded, random or stage1, not '" + subpixel_init + "'");
   }
-  if (subpixel_init == "random" && train_only != "subpixel") {
-    throw std::invalid_argument("train config: subpixel_init random needs train_only subpixel");
+  if (subpixel_init != "loaded" && (train_only == "all" || init_weights.empty())) {
+    throw std::invalid_argument("train config: subpixel_init " + subpixel_init + " needs train_only fine or subpixel");
   }
   if (steps < 1 || warmup_steps < 0 || checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
     throw std::invalid_argument("train config: steps, checkpoint_every, validate_every must be >= 1");

@@ -6,7 +6,7 @@
 
 #include "matcher/training/homography_pairs.h"
 #include "matcher/training/losses.h"
-#include "matcher/training/subpixel_only.h"
+#include "matcher/training/partial_training.h"
 #include "matcher/training/trainer.h"
 #include "matcher/weights.h"
 
@@ -208,13 +208,13 @@ TEST(Trainer, RefusesMalformedConfigs) {
             std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"subpixel_window\": \"sideways\"}").find("unknown subpixel window 'sideways'"),
             std::string::npos);
-  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"train_only\": \"coarse\"}").find("train_only must be all or subpixel"),
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"train_only\": \"coarse\"}").find("train_only must be all, fine or subpixel"),
             std::string::npos);
   // AdamW's decay would move the frozen rows of the shared tensor.
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"init_weights\": \"w\", \"train_only\": \"subpixel\"}")
-                .find("train_only subpixel needs init_weights and weight_decay 0"),
+                .find("train_only subpixel needs weight_decay 0"),
             std::string::npos);
-  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"subpixel_init\": \"random\"}").find("subpixel_init random needs train_only subpixel"),
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"subpixel_init\": \"random\"}").find("subpixel_init random needs train_only fine or subpixel"),
             std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"rendered_fraction\": 1.5}").find("rendered_fraction must be in [0, 1]"),
             std::string::npos);
@@ -271,7 +271,7 @@ TEST(Trainer, TwoPairsPerStepOnTwoThreadsResumeBitIdentically) {
   std::filesystem::remove_all(root);
 }
 
-TEST(Trainer, SubpixelOnlyTrainsTheStage2RowsAndNothingElse) {
+TEST(Trainer, TrainOnlySubpixelOrFineMovesNothingElse) {
   REQUIRE_PHOTOS();
   const auto root = std::filesystem::temp_directory_path() / "cgmatch_train_test_subpixel";
   std::filesystem::remove_all(root);
@@ -291,6 +291,11 @@ TEST(Trainer, SubpixelOnlyTrainsTheStage2RowsAndNothingElse) {
   TrainConfig random = loaded;
   random.subpixel_init = "random";
   Trainer(random, (root / "random").string()).Run(false);
+  TrainConfig copied = loaded;
+  copied.subpixel_init = "stage1";
+  copied.steps = 1;
+  copied.learning_rate = 1e-9;  // One step that barely moves: the init itself, within 1e-6.
+  Trainer(copied, (root / "copied").string()).Run(false);
 
   const auto before = ReadSafetensors(init);
   const auto after = ReadSafetensors((root / "loaded" / "final.safetensors").string());
@@ -316,6 +321,30 @@ TEST(Trainer, SubpixelOnlyTrainsTheStage2RowsAndNothingElse) {
   }
   // The random restart did not start from the loaded rows.
   EXPECT_NE(rows(restarted.tensors.at(kSubpixelWeight), c - slice, c), rows(after.tensors.at(kSubpixelWeight), c - slice, c));
+  // stage1: the stage-2 rows start as copies of the first stage-1 rows.
+  const auto copied_file = ReadSafetensors((root / "copied" / "final.safetensors").string());
+  const RawTensor& w = copied_file.tensors.at(kSubpixelWeight);
+  const torch::Tensor t = torch::from_blob(const_cast<uint8_t*>(w.data.data()), {c, static_cast<int64_t>(w.data.size()) / c / 4},
+                                           torch::kFloat32);
+  EXPECT_LT((t.slice(0, c - slice, c) - t.slice(0, 0, slice)).abs().max().item<double>(), 1e-6);
+  EXPECT_GT(t.slice(0, 0, slice).abs().max().item<double>(), 0.01);
+
+  // train_only fine: the fine FPN learns, nothing outside it moves (BatchNorm statistics included).
+  TrainConfig fine = loaded;
+  fine.train_only = "fine";
+  fine.weight_decay = 0.01;
+  Trainer(fine, (root / "fine").string()).Run(false);
+  const auto fine_file = ReadSafetensors((root / "fine" / "final.safetensors").string());
+  int moved_inside = 0;
+  for (const auto& [name, tensor] : before.tensors) {
+    const bool inside = name.rfind("fine_preprocess.", 0) == 0;
+    const bool moved = fine_file.tensors.at(name).data != tensor.data;
+    if (!inside || name.find("running_") != std::string::npos) {
+      EXPECT_FALSE(moved) << name;
+    }
+    moved_inside += inside && moved;
+  }
+  EXPECT_GE(moved_inside, 5);
   std::filesystem::remove_all(root);
 }
 
