@@ -5,8 +5,10 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
+#include <random>
 #include <stdexcept>
 
 #include "localization/colmap_conversions.h"
@@ -103,6 +105,15 @@ RelativePoseResult EvaluateRelativePose(const std::vector<PointMatch>& matches, 
   if (!matches.empty()) result.precision = static_cast<double>(num_correct) / static_cast<double>(matches.size());
   if (matches.size() < 5) return result;
 
+  if (options.ransac_order_seed != 0) {
+    std::vector<size_t> order(points0.size());
+    std::iota(order.begin(), order.end(), size_t{0});
+    std::shuffle(order.begin(), order.end(), std::mt19937(options.ransac_order_seed));
+    std::vector<cv::Point2d> shuffled0, shuffled1;
+    for (size_t k : order) shuffled0.push_back(points0[k]), shuffled1.push_back(points1[k]);
+    points0.swap(shuffled0);
+    points1.swap(shuffled1);
+  }
   const double mean_focal = 0.5 * (camera0.MeanFocalLength() + camera1.MeanFocalLength());
   cv::Mat inlier_mask;
   const cv::Mat E = cv::findEssentialMat(points0, points1, cv::Mat::eye(3, 3, CV_64F), cv::RANSAC,

@@ -38,6 +38,11 @@ struct RelativePoseEvalOptions {
   double ransac_confidence = 0.99999;
   double epipolar_threshold = 5e-4;     // Squared symmetric epipolar distance, normalized coordinates.
   std::vector<double> auc_thresholds{5, 10, 20};  // Degrees.
+  // 0: RANSAC sees the matches in the given order. Otherwise they are shuffled with this seed
+  // first: OpenCV's RANSAC draws its samples from a fixed generator and keeps the best minimal
+  // sample without refinement, so the order alone decides the estimate; several seeds measure
+  // the protocol's own spread.
+  unsigned ransac_order_seed = 0;
   void Check() const;
 };
 

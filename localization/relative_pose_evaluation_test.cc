@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <random>
+#include <set>
 
 #include "db_io/testing.h"
 #include "localization/synthetic_scene.h"
@@ -70,6 +71,24 @@ TEST(RelativePoseEvaluation, OutliersLowerPrecisionButNotThePose) {
   std::vector<PointMatch> swapped;
   for (const auto& m : SceneMatches(ring.images[2], ring.images[3], 300, 0, 0)) swapped.push_back({m.x1, m.y1, m.x0, m.y0});
   EXPECT_LT(EvaluateRelativePose(swapped, ring.images[3], ring.images[2], {}).PoseError(), 1e-3);
+}
+
+TEST(RelativePoseEvaluation, RansacOrderSeedChangesOnlyWhichSamplesAreDrawn) {
+  Ring ring;
+  const auto matches = SceneMatches(ring.images[2], ring.images[3], 300, 100, 0.3);
+  std::set<double> errors;
+  for (unsigned seed : {0u, 1u, 2u, 3u, 4u}) {
+    RelativePoseEvalOptions options;
+    options.ransac_order_seed = seed;
+    const auto r = EvaluateRelativePose(matches, ring.images[2], ring.images[3], options);
+    EXPECT_EQ(r.num_matches, 400u);
+    EXPECT_NEAR(r.precision, 0.75, 0.02);  // Per match: the order cannot change it.
+    EXPECT_LT(r.PoseError(), 3.0) << seed;
+    errors.insert(r.PoseError());
+    // The same seed draws the same samples.
+    EXPECT_EQ(EvaluateRelativePose(matches, ring.images[2], ring.images[3], options).PoseError(), r.PoseError());
+  }
+  EXPECT_GE(errors.size(), 3u);  // No refinement: each order's best minimal sample has its own error.
 }
 
 TEST(RelativePoseEvaluation, TooFewMatchesIsAnInfiniteError) {

@@ -63,5 +63,6 @@ target_link_libraries(matcher_tests PRIVATE cgmatch_training GTest::gtest_main)
 target_compile_definitions(matcher_tests PRIVATE CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}")
 target_precompile_headers(matcher_tests REUSE_FROM cgmatch_matcher)
 target_compile_definitions(matcher_tests PRIVATE
-  CGMATCH_DEFAULT_SHARED_PARITY="${CMAKE_SOURCE_DIR}/../shared/parity")
+  CGMATCH_DEFAULT_SHARED_PARITY="${CMAKE_SOURCE_DIR}/../shared/parity"
+  CGMATCH_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")
 gtest_discover_tests(matcher_tests PROPERTIES LABELS "unit;torch" DISCOVERY_TIMEOUT 120)

@@ -39,6 +39,7 @@ FineMatches MatchFine(const torch::Tensor& feat_f0, const torch::Tensor& feat_f1
     out.conf_f = torch::zeros({0, w * w, wp * wp}, opts);
     out.expectation = torch::zeros({0, 2}, opts);
     out.idx_l = out.idx_r = torch::zeros({0}, opts.dtype(torch::kLong));
+    out.fine_confidence = torch::zeros({0}, opts);
     return out;
   }
   // The divisor is sqrt(C) over the first C - slice channels (not sqrt(C - slice)), as the reference.
@@ -48,6 +49,7 @@ FineMatches MatchFine(const torch::Tensor& feat_f0, const torch::Tensor& feat_f1
   out.conf_f = torch::softmax(sim, 1) * torch::softmax(sim, 2);
   const torch::Tensor inner = out.conf_f.view({m, w * w, wp, wp}).slice(2, 1, wp - 1).slice(3, 1, wp - 1).reshape({m, -1});
   const torch::Tensor idx = inner.argmax(1);  // First maximum over 64 x 64.
+  out.fine_confidence = inner.gather(1, idx.unsqueeze(1)).squeeze(1);
   out.idx_l = idx.div(w * w, "floor");
   out.idx_r = idx.remainder(w * w);
   const double half = (w - 1) / 2.0;
@@ -89,7 +91,7 @@ FineMatches MatchFineInChunks(const torch::Tensor& feat_f0, const torch::Tensor&
     out.conf_f = torch::Tensor();
     return out;
   }
-  std::vector<torch::Tensor> p0, p1s, p1, ex, il, ir;
+  std::vector<torch::Tensor> p0, p1s, p1, ex, il, ir, fc;
   for (int64_t i = 0; i < m; i += chunk) {
     const int64_t end = std::min(m, i + chunk);
     const FineMatches part = MatchFine(feat_f0.slice(0, i, end), feat_f1.slice(0, i, end), mkpts0_c.slice(0, i, end),
@@ -100,6 +102,7 @@ FineMatches MatchFineInChunks(const torch::Tensor& feat_f0, const torch::Tensor&
     ex.push_back(part.expectation);
     il.push_back(part.idx_l);
     ir.push_back(part.idx_r);
+    fc.push_back(part.fine_confidence);
   }
   FineMatches out;
   out.mkpts0_f = torch::cat(p0);
@@ -108,6 +111,7 @@ FineMatches MatchFineInChunks(const torch::Tensor& feat_f0, const torch::Tensor&
   out.expectation = torch::cat(ex);
   out.idx_l = torch::cat(il);
   out.idx_r = torch::cat(ir);
+  out.fine_confidence = torch::cat(fc);
   return out;
 }
 

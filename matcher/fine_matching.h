@@ -14,6 +14,9 @@ struct FineMatches {
   torch::Tensor conf_f;      // [M, 64, 100] stage-1 dual-softmax (training: focal loss L_f).
   torch::Tensor expectation; // [M, 2] stage-2 offset in pixels (training: L2 loss L_s).
   torch::Tensor idx_l, idx_r;  // [M] stage-1 window pixels (image0 8x8, image1 inner 8x8).
+  // [M] the stage-1 dual-softmax at the chosen pixel pair: how unambiguous the stage-1 peak
+  // is, which predicts the fine error (MatcherOptions::min_fine_confidence).
+  torch::Tensor fine_confidence;
 };
 
 // feat_f0 [M, 64, C], feat_f1 [M, 100, C] (window pixel major, channel minor); mkpts*_c

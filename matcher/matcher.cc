@@ -20,6 +20,7 @@ void MatcherOptions::Check() const {
   if (rotations.empty()) throw std::invalid_argument("rotations must name at least one angle");
   for (int degrees : rotations) QuarterTurnsOf(degrees);
   if (!subpixel.empty()) QuadraticSubpixelFromString(subpixel);
+  if (!(min_fine_confidence >= 0 && min_fine_confidence < 1)) throw std::invalid_argument("min_fine_confidence must be in [0, 1)");
 }
 
 namespace {
@@ -208,10 +209,11 @@ MatchResult Matcher::Impl::MatchViews(const FeatureView& a, const FeatureView& b
   const float sx0 = static_cast<float>(a.width) / a.net_width, sy0 = static_cast<float>(a.height) / a.net_height;
   const float sx1 = static_cast<float>(b.width) / b.net_width, sy1 = static_cast<float>(b.height) / b.net_height;
   const torch::Tensor t0 = out.fine.mkpts0_f.contiguous(), t1 = out.fine.mkpts1_f.contiguous();
-  const torch::Tensor tc = out.coarse.mconf.contiguous();
+  const torch::Tensor tc = out.coarse.mconf.contiguous(), tf = out.fine.fine_confidence.contiguous();
   const auto k0 = t0.accessor<float, 2>(), k1 = t1.accessor<float, 2>();
-  const auto conf = tc.accessor<float, 1>();
+  const auto conf = tc.accessor<float, 1>(), fine_conf = tf.accessor<float, 1>();
   for (int64_t i = 0; i < m; ++i) {
+    if (fine_conf[i] < options.min_fine_confidence) continue;
     Point2f p0{(k0[i][0] + 0.5f) * sx0, (k0[i][1] + 0.5f) * sy0};
     Point2f p1{(k1[i][0] + 0.5f) * sx1, (k1[i][1] + 0.5f) * sy1};
     // Points of the outermost window pixels can fall half a pixel outside the image.

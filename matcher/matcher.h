@@ -41,6 +41,9 @@ struct MatcherOptions {
   // stage-1 similarity; FineConfig::quadratic_subpixel). Empty: the weights' metadata
   // "subpixel", else expectation.
   std::string subpixel;
+  // Drops matches whose stage-1 peak (FineMatches::fine_confidence, in [0, 1]) is below this:
+  // an ambiguous peak is often the wrong pixel. 0 keeps every match, as ELoFTR does.
+  double min_fine_confidence = 0;
   void Check() const;
 };
 

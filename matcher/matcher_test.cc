@@ -6,8 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <random>
+#include <set>
 
 namespace cgmatch {
 namespace {
@@ -119,7 +122,49 @@ TEST(Matcher, SubpixelWindowComesFromTheWeights) {
   EXPECT_THROW(Matcher{options}, std::invalid_argument);
   SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel_temperature", "warm"}});
   EXPECT_THROW(Matcher{options}, std::invalid_argument);
-  std::filesystem::remove(path);
+}
+
+// A smooth texture shifted by (dx, dy): the trained weights find many matches in it, with
+// stage-1 peaks of many heights.
+GrayImage Texture(int w, int h, double dx, double dy) {
+  GrayImage image{w, h, std::vector<uint8_t>(static_cast<size_t>(w) * h)};
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const double u = x + dx, v = y + dy;
+      const double t = std::sin(u * 0.21) * std::cos(v * 0.17) + 0.6 * std::sin((u + 2 * v) * 0.09) +
+                       0.4 * std::cos(u * v * 0.0013);
+      image.pixels[static_cast<size_t>(y) * w + x] = static_cast<uint8_t>(std::clamp(128 + 60 * t, 0.0, 255.0));
+    }
+  }
+  return image;
+}
+
+TEST(Matcher, MinFineConfidenceKeepsASubsetOfTheMatches) {
+  MatcherOptions options;
+  options.weights = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
+  const GrayImage a = Texture(256, 192, 0, 0), b = Texture(256, 192, 2.3, 1.1);
+  const MatchResult all = Matcher(options).Match(a, b);
+  ASSERT_GT(all.keypoints0.size(), 10u);
+  std::set<std::array<float, 4>> full;
+  for (size_t i = 0; i < all.keypoints0.size(); ++i) {
+    full.insert({all.keypoints0[i].x, all.keypoints0[i].y, all.keypoints1[i].x, all.keypoints1[i].y});
+  }
+  size_t previous = all.keypoints0.size();
+  bool dropped_some = false;
+  for (double t : {0.01, 0.05, 0.1, 0.2, 0.4}) {
+    options.min_fine_confidence = t;
+    const MatchResult kept = Matcher(options).Match(a, b);
+    EXPECT_LE(kept.keypoints0.size(), previous) << t;
+    dropped_some = dropped_some || (kept.keypoints0.size() < all.keypoints0.size() && !kept.keypoints0.empty());
+    for (size_t i = 0; i < kept.keypoints0.size(); ++i) {
+      EXPECT_EQ(full.count({kept.keypoints0[i].x, kept.keypoints0[i].y, kept.keypoints1[i].x, kept.keypoints1[i].y}), 1u);
+    }
+    std::printf("min_fine_confidence %g: %zu of %zu\n", t, kept.keypoints0.size(), all.keypoints0.size());
+    previous = kept.keypoints0.size();
+  }
+  EXPECT_TRUE(dropped_some);
+  options.min_fine_confidence = 1;
+  EXPECT_THROW(Matcher{options}, std::invalid_argument);
 }
 
 TEST(Matcher, CachedFeaturesGiveTheSameMatches) {

@@ -220,7 +220,15 @@ TEST(FineMatching, ChunksGiveTheSameMatches) {
   EXPECT_TRUE(torch::equal(chunked.mkpts1_stage1, whole.mkpts1_stage1));
   EXPECT_TRUE(torch::allclose(chunked.mkpts1_f, whole.mkpts1_f));
   EXPECT_TRUE(torch::equal(chunked.idx_r, whole.idx_r));
+  EXPECT_TRUE(torch::equal(chunked.fine_confidence, whole.fine_confidence));
   EXPECT_FALSE(chunked.conf_f.defined());
+  // The fine confidence is the stage-1 dual-softmax at the chosen pair, its largest value.
+  const torch::Tensor inner = whole.conf_f.view({m, 64, 10, 10}).slice(2, 1, 9).slice(3, 1, 9).reshape({m, 64, 64});
+  for (int64_t i = 0; i < m; ++i) {
+    const float chosen = inner[i][whole.idx_l[i].item<int64_t>()][whole.idx_r[i].item<int64_t>()].item<float>();
+    EXPECT_EQ(whole.fine_confidence[i].item<float>(), chosen);
+    EXPECT_EQ(chosen, inner[i].max().item<float>());
+  }
 }
 
 // The windows of the dense reference path (F.interpolate x2, zero padding, crop), written out

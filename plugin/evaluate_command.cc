@@ -64,6 +64,7 @@ void EvaluateHomography(const HomographyFlags& flags) {
 struct PairsFlags {
   std::string model_path, image_path, pairs_path, method = "cgmatch", plot;
   double max_view_angle = 45;
+  int ransac_repeats = 1;
   RelativePoseEvalOptions options;
   MatcherOptions matcher;
 };
@@ -100,7 +101,10 @@ void EvaluatePairs(const PairsFlags& flags) {
   if (matcher) source = std::make_unique<NetworkMatchSource>(*matcher, flags.image_path, size_t{4} << 30);
   std::printf("%s on %zu pairs of %s\n%-24s %8s %8s %9s %8s %8s\n", MethodName(matcher).c_str(), pairs.size(),
               flags.model_path.c_str(), "pair", "matches", "inliers", "precision", "R err", "t err");
-  std::vector<double> errors;
+  // errors[r][k]: pair k under RANSAC order seed r + 1 (seed 0, the given order, alone when
+  // --ransac_repeats is 1).
+  const int repeats = flags.ransac_repeats;
+  std::vector<std::vector<double>> errors(static_cast<size_t>(repeats));
   double precision = 0;
   for (const auto& pair : pairs) {
     const auto matches = source ? NetworkMatches(*source, pair)
@@ -111,20 +115,40 @@ void EvaluatePairs(const PairsFlags& flags) {
     RelativePoseEvalOptions options = flags.options;
     options.ransac_threshold_px *= 0.5 * (DownscaleFactor(image0.camera, flags.matcher.resize_max) +
                                           DownscaleFactor(image1.camera, flags.matcher.resize_max));
-    const auto r = EvaluateRelativePose(matches, image0, image1, options);
-    std::printf("%-24s %8zu %8zu %9.3f %8.2f %8.2f\n", (pair.name0 + " " + pair.name1).c_str(), r.num_matches,
-                r.num_inliers, r.precision, r.rotation_error_deg, r.translation_error_deg);
-    std::fflush(stdout);
-    errors.push_back(r.PoseError());
-    precision += r.precision;
+    for (int rep = 0; rep < repeats; ++rep) {
+      if (repeats > 1) options.ransac_order_seed = static_cast<unsigned>(rep + 1);
+      const auto r = EvaluateRelativePose(matches, image0, image1, options);
+      if (rep == 0) {
+        std::printf("%-24s %8zu %8zu %9.3f %8.2f %8.2f\n", (pair.name0 + " " + pair.name1).c_str(), r.num_matches,
+                    r.num_inliers, r.precision, r.rotation_error_deg, r.translation_error_deg);
+        std::fflush(stdout);
+        precision += r.precision;
+      }
+      errors[static_cast<size_t>(rep)].push_back(r.PoseError());
+    }
   }
-  const auto auc = ErrorAuc(errors, flags.options.auc_thresholds);
+  std::vector<std::vector<double>> aucs;
+  for (const auto& e : errors) aucs.push_back(ErrorAuc(e, flags.options.auc_thresholds));
+  if (repeats > 1) {
+    for (int rep = 0; rep < repeats; ++rep) {
+      std::printf("order seed %d: pose AUC", rep + 1);
+      for (size_t t = 0; t < aucs[rep].size(); ++t) std::printf("  @%g %.3f", flags.options.auc_thresholds[t], aucs[rep][t]);
+      std::printf("\n");
+    }
+  }
   std::printf("pose AUC");
-  for (size_t t = 0; t < auc.size(); ++t) std::printf("  @%g %.3f", flags.options.auc_thresholds[t], auc[t]);
-  std::printf(" | precision %.3f | %zu pairs\n", precision / static_cast<double>(pairs.size()), pairs.size());
+  for (size_t t = 0; t < flags.options.auc_thresholds.size(); ++t) {
+    double mean = 0, sq = 0;
+    for (const auto& a : aucs) mean += a[t] / repeats;
+    for (const auto& a : aucs) sq += (a[t] - mean) * (a[t] - mean);
+    std::printf("  @%g %.3f", flags.options.auc_thresholds[t], mean);
+    if (repeats > 1) std::printf(" (sd %.3f)", std::sqrt(sq / (repeats - 1)));
+  }
+  std::printf(" | precision %.3f | %zu pairs%s\n", precision / static_cast<double>(pairs.size()), pairs.size(),
+              repeats > 1 ? (" | mean of " + std::to_string(repeats) + " RANSAC orders").c_str() : "");
   if (!flags.plot.empty()) {
     Curve curve{MethodName(matcher), {}, {}};
-    std::vector<double> sorted = errors;
+    std::vector<double> sorted = errors[0];
     std::sort(sorted.begin(), sorted.end());
     for (double threshold = 0; threshold <= flags.options.auc_thresholds.back(); threshold += 0.25) {
       curve.x.push_back(threshold);
@@ -208,6 +232,11 @@ void RegisterEvaluateCommands(CLI::App& app) {
   pairs->add_option("--method", pairs_flags->method, "cgmatch or sift (SIFT also honours --resize_max)")
       ->capture_default_str();
   pairs->add_option("--plot", pairs_flags->plot, "PNG of the pose-error recall curve");
+  pairs->add_option("--ransac_repeats", pairs_flags->ransac_repeats,
+                    "Evaluate each pair's matches under this many RANSAC sample orders (seeds 1..N) and report "
+                    "the mean AUC and its spread (1: the matcher's order, ELoFTR's protocol)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
   pairs->add_option("--ransac_threshold", pairs_flags->options.ransac_threshold_px,
                     "E RANSAC threshold in pixels of the matching resolution (ELoFTR: 0.5)")
       ->capture_default_str();

@@ -27,6 +27,8 @@ inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
       ->capture_default_str();
   cmd->add_option("--num_threads", options->num_threads, "Torch threads (0: torch's default)")->capture_default_str();
   cmd->add_option("--match_threshold", options->threshold, "Coarse threshold (< 0: the config's)");
+  cmd->add_option("--min_fine_confidence", options->min_fine_confidence,
+                  "Drop matches whose stage-1 peak (fine dual-softmax, 0..1) is below this (0: keep all, as ELoFTR)");
   cmd->add_option("--max_num_matches", options->max_matches, "Cap on coarse matches (< 0: the config's)");
   cmd->add_option("--subpixel", options->subpixel,
                   "Sub-pixel offsets: expectation (ELoFTR's stage 2) or quadratic (parabola through the stage-1 "
