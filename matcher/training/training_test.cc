@@ -348,6 +348,49 @@ TEST(Trainer, TrainOnlySubpixelOrFineMovesNothingElse) {
   std::filesystem::remove_all(root);
 }
 
+// On a clean generated pair, with the shipped weights and the ground-truth coarse matches: how
+// often stage 1 picks the right pixel (|offset| < 0.5 px on both axes), and that the stage-1
+// peak height (FineMatches::fine_confidence, MatcherOptions::min_fine_confidence) predicts it.
+TEST(FineGroundTruth, Stage1PeakHeightPredictsTheStage1Error) {
+  REQUIRE_PHOTOS();
+  const std::string weights = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
+  HomographyPairOptions o = NoPhotometric();
+  o.width = 320;
+  o.height = 256;
+  const TrainingPair pair = HomographyPairSampler(ListPhotos(Photos()), o, 3).Sample(1);
+  torch::manual_seed(0);
+  CgMatchModel model(MatcherConfigByName("cgmatch_tiny"));
+  LoadWeights(*model, weights);
+  model->eval();
+  const cv::Matx33d inv = pair.H.inv();
+  std::array<double, 9> H{}, Hi{};
+  for (int k = 0; k < 9; ++k) H[k] = pair.H(k / 3, k % 3), Hi[k] = inv(k / 3, k % 3);
+  const PointWarp fwd = [&](const torch::Tensor& p) { return WarpByHomography(p, H); };
+  const PointWarp bwd = [&](const torch::Tensor& p) { return WarpByHomography(p, Hi); };
+  const auto gt = CoarseGroundTruth(fwd, bwd, 32, 40, 32, 40);
+  const CoarseMatches forced{torch::zeros_like(gt.i_ids), gt.i_ids, gt.j_ids, {}};
+  auto tensor = [](const cv::Mat& m) {
+    return torch::from_blob(const_cast<float*>(m.ptr<float>()), {1, 1, m.rows, m.cols}).clone();
+  };
+  torch::NoGradGuard no_grad;
+  ForwardOptions options;
+  options.keep_conf_matrix = true;
+  options.forced_matches = &forced;
+  const ModelOutput out = model->forward(tensor(pair.image0), tensor(pair.image1), options);
+  const torch::Tensor t = fwd(out.fine.mkpts0_f) - out.fine.mkpts1_stage1;
+  const torch::Tensor finite = torch::isfinite(t).all(1);
+  const torch::Tensor correct = (t.index({finite}).abs() < 0.5).all(1).to(torch::kFloat64);
+  const torch::Tensor peak = out.fine.fine_confidence.index({finite});
+  const int64_t n = peak.size(0);
+  ASSERT_GT(n, 300);
+  const torch::Tensor order = peak.argsort();
+  auto share = [&](int64_t a, int64_t b) { return correct.index({order.slice(0, a, b)}).mean().item<double>(); };
+  const double all = correct.mean().item<double>(), low = share(0, n / 5), high = share(n - n / 5, n);
+  std::printf("%ld matches: stage 1 within 0.5 px for %.3f; lowest fifth of peaks %.3f, highest fifth %.3f\n", n, all,
+              low, high);
+  EXPECT_GT(high, low + 0.3);
+}
+
 TEST(Trainer, ShortRunOnOnePairLowersTheLoss) {
   REQUIRE_PHOTOS();
   const HomographyPairSampler sampler(ListPhotos(Photos()), NoPhotometric(), 2);
