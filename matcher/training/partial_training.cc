@@ -15,11 +15,6 @@ torch::Tensor Parameter(CgMatchModel& model, const std::string& name) {
 
 }  // namespace
 
-void RestrictGradientsToSubpixel(CgMatchModel& model) {
-  Parameter(model, kSubpixelWeight);
-  for (auto& item : model->named_parameters()) item.value().set_requires_grad(item.key() == kSubpixelWeight);
-}
-
 void RestrictGradientsToPrefix(CgMatchModel& model, const std::string& prefix) {
   bool any = false;
   for (auto& item : model->named_parameters()) {

@@ -20,11 +20,8 @@ namespace cgmatch {
 // convolution has no bias, as the reference's).
 inline const std::string kSubpixelWeight = "fine_preprocess.layer1_outconv2.3.weight";
 
-// requires_grad only on kSubpixelWeight; throws if the model has no such parameter (a fused
-// model).
-void RestrictGradientsToSubpixel(CgMatchModel& model);
-
-// requires_grad only on the parameters whose names start with `prefix`; throws if none does.
+// requires_grad only on the parameters whose names start with `prefix` (kSubpixelWeight: that
+// tensor alone); throws if none does (e.g. a fused model).
 void RestrictGradientsToPrefix(CgMatchModel& model, const std::string& prefix);
 
 // Puts every BatchNorm in eval mode (running statistics used and left alone); call after train().

@@ -13,8 +13,8 @@
 
 #include "matcher/training/homography_pairs.h"
 #include "matcher/training/losses.h"
-#include "matcher/training/rendered_pairs.h"
 #include "matcher/training/partial_training.h"
+#include "matcher/training/rendered_pairs.h"
 #include "matcher/weights.h"
 
 namespace cgmatch {
@@ -317,7 +317,7 @@ CgMatchModel MakeModel(const TrainConfig& config, bool load_init_weights) {
     if (config.subpixel_init == "random") SetSubpixelRows(model, fresh, slice);
     if (config.subpixel_init == "stage1") CopyStage1RowsIntoSubpixel(model, slice);
   }
-  if (config.train_only == "subpixel") RestrictGradientsToSubpixel(model);
+  if (config.train_only == "subpixel") RestrictGradientsToPrefix(model, kSubpixelWeight);
   if (config.train_only == "fine") RestrictGradientsToPrefix(model, "fine_preprocess.");
   return model;
 }
