@@ -14,6 +14,11 @@ void HomographyPairOptions::Check() const {
     throw std::invalid_argument("training size must be multiples of 32, at least 64");
   }
   if (!(min_scale > 0 && max_scale >= min_scale)) throw std::invalid_argument("bad scale range");
+  // Beyond these the sampled map can fold the image over itself (perspective: the horizon
+  // line enters the crop), and the warp-and-check-back ground truth would be empty.
+  if (!(max_shear >= 0 && max_shear < 1)) throw std::invalid_argument("max_shear must be in [0, 1)");
+  if (!(max_perspective >= 0 && max_perspective < 1)) throw std::invalid_argument("max_perspective must be in [0, 1)");
+  if (!(max_translation >= 0 && max_translation <= 1)) throw std::invalid_argument("max_translation must be in [0, 1]");
 }
 
 std::vector<std::string> ListPhotos(const std::string& folder) {

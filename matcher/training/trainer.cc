@@ -460,7 +460,9 @@ TrainConfig ReadTrainConfig(const std::string& path) {
     Take(d, "max_rotation_deg", &c.data.max_rotation_deg, path);
     Take(d, "min_scale", &c.data.min_scale, path);
     Take(d, "max_scale", &c.data.max_scale, path);
+    Take(d, "max_shear", &c.data.max_shear, path);
     Take(d, "max_perspective", &c.data.max_perspective, path);
+    Take(d, "max_translation", &c.data.max_translation, path);
     NoUnknownKeys(d, path, " in 'data'");
   }
   NoUnknownKeys(j, path, "");

@@ -218,6 +218,28 @@ TEST(Trainer, RefusesMalformedConfigs) {
             std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"rendered_fraction\": 1.5}").find("rendered_fraction must be in [0, 1]"),
             std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"data\": {\"max_shear\": -0.1}}").find("max_shear must be in [0, 1)"),
+            std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"data\": {\"max_perspective\": 1}}").find("max_perspective must be in [0, 1)"),
+            std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"data\": {\"max_translation\": 2}}").find("max_translation must be in [0, 1]"),
+            std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Trainer, ReadsEveryGeometricAugmentationKey) {
+  const auto dir = std::filesystem::temp_directory_path() / "cgmatch_train_cfg_data";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "c.json") << "{\"photo_dirs\": [\"p\"], \"data\": {\"max_rotation_deg\": 31, \"min_scale\": 0.55, "
+                                << "\"max_scale\": 1.65, \"max_shear\": 0.27, \"max_perspective\": 0.41, "
+                                << "\"max_translation\": 0.07}}";
+  const TrainConfig c = ReadTrainConfig((dir / "c.json").string());
+  EXPECT_EQ(c.data.max_rotation_deg, 31);
+  EXPECT_EQ(c.data.min_scale, 0.55);
+  EXPECT_EQ(c.data.max_scale, 1.65);
+  EXPECT_EQ(c.data.max_shear, 0.27);
+  EXPECT_EQ(c.data.max_perspective, 0.41);
+  EXPECT_EQ(c.data.max_translation, 0.07);
   std::filesystem::remove_all(dir);
 }
 
