@@ -2,6 +2,7 @@
 
 #include "matcher/image_rotation.h"
 #include "matcher/model.h"
+#include "matcher/safetensors.h"
 #include "matcher/weights.h"
 
 #include <gtest/gtest.h>
@@ -137,6 +138,26 @@ GrayImage Texture(int w, int h, double dx, double dy) {
     }
   }
   return image;
+}
+
+// The model card's claim: the shipped file is the stage-3 training output, tensor for tensor,
+// with the quadratic sub-pixel fit selected by its metadata.
+TEST(ShippedWeights, AreStage3WithTheQuadraticFit) {
+  const std::string dir = CGMATCH_WEIGHTS_DIR;
+  const SafetensorsFile shipped = ReadSafetensors(dir + "/cgmatch_tiny.safetensors");
+  const SafetensorsFile stage3 = ReadSafetensors(dir + "/cgmatch_tiny_stage3.safetensors");
+  ASSERT_EQ(shipped.tensors.size(), stage3.tensors.size());
+  for (const auto& [name, tensor] : stage3.tensors) {
+    ASSERT_EQ(shipped.tensors.count(name), 1u) << name;
+    EXPECT_TRUE(shipped.tensors.at(name).data == tensor.data) << name;
+    EXPECT_EQ(shipped.tensors.at(name).shape, tensor.shape) << name;
+  }
+  EXPECT_EQ(shipped.metadata.at("subpixel"), "quadratic");
+  EXPECT_EQ(shipped.metadata.at("config"), "cgmatch_tiny");
+  EXPECT_EQ(stage3.metadata.count("subpixel"), 0u);
+  MatcherOptions options;
+  options.weights = dir + "/cgmatch_tiny.safetensors";
+  EXPECT_NE(Matcher(options).Describe().find("quadratic sub-pixel fit"), std::string::npos);
 }
 
 TEST(Matcher, MinFineConfidenceKeepsASubsetOfTheMatches) {

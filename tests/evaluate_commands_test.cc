@@ -80,8 +80,8 @@ TEST(Examples, LiteWeightsRunWithTheConfigTheirMetadataNames) {
 }
 
 // Known affine warps of graf's first image. Measured with the shipped weights: mean MMA@0.5
-// 0.379 with ELoFTR's expectation (stage-2 offsets within ~0.03 px of the pixel grid), 0.605
-// with the quadratic fit; SIFT 0.909 (README "Sub-pixel refinement").
+// 0.386 with ELoFTR's expectation (stage-2 offsets within ~0.03 px of the pixel grid), 0.614
+// with the quadratic fit (the shipped file's default); SIFT 0.909 (README "Sub-pixel refinement").
 TEST(Examples, WarpEvaluationMeasuresSubpixelAccuracy) {
   CGMATCH_REQUIRE_SHARED("homography/oxford_graf");
   const std::string image = shared_dir + "/img1.png";
