@@ -10,6 +10,7 @@ add_executable(cgmatch
   evaluate_warps_command.cc
   example_command.cc
   export_hloc_command.cc
+  homography_benchmark.cc
   image_loading.cc
   import_matches_command.cc
   localize_command.cc

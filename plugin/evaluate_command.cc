@@ -12,6 +12,7 @@
 #include "plugin/commands.h"
 #include "plugin/curve_plot.h"
 #include "plugin/evaluation_methods.h"
+#include "plugin/homography_benchmark.h"
 #include "plugin/image_loading.h"
 #include "plugin/matcher_flags.h"
 #include "plugin/network_match_source.h"
@@ -27,36 +28,22 @@ struct HomographyFlags {
 };
 
 void EvaluateHomography(const HomographyFlags& flags) {
-  namespace fs = std::filesystem;
-  const fs::path root(flags.dataset);
-  if (!fs::exists(root / "img1.png")) throw std::runtime_error(flags.dataset + ": no img1.png (Oxford layout expected)");
   const std::unique_ptr<Matcher> matcher = MatcherForMethod(flags.method, flags.matcher);
   const HomographyEvalOptions options;
-  const GrayImage reference = LoadGrayImage((root / "img1.png").string());
-  std::vector<double> corner_errors, mma(options.mma_thresholds.size(), 0.0);
+  const HomographyBenchmark b = RunHomographyBenchmark(flags.dataset, matcher.get(), options);
   std::printf("%s on %s\n%-6s %8s %7s %7s %7s %7s %12s\n", MethodName(matcher).c_str(),
               flags.dataset.c_str(), "pair", "matches", "MMA@1", "MMA@3", "MMA@5", "MMA@10", "corner err");
-  int pairs = 0;
-  for (int k = 2; fs::exists(root / ("img" + std::to_string(k) + ".png")); ++k) {
-    const std::string other = (root / ("img" + std::to_string(k) + ".png")).string();
-    const Matrix3 H = ReadOxfordHomography((root / ("H1to" + std::to_string(k) + "p")).string());
-    const std::vector<PointMatch> matches = matcher ? NetworkMatchesZeroBased(*matcher, reference, LoadGrayImage(other))
-                                                    : SiftMatches((root / "img1.png").string(), other);
-    const auto r = EvaluateHomographyPair(matches, H, reference.width, reference.height, options);
-    std::printf("1-%-4d %8zu %7.3f %7.3f %7.3f %7.3f %12.2f\n", k, r.num_matches, r.mma[0], r.mma[2], r.mma[4], r.mma[9],
-                r.corner_error);
-    for (size_t t = 0; t < mma.size(); ++t) mma[t] += r.mma[t];
-    corner_errors.push_back(r.corner_error);
-    ++pairs;
+  for (size_t i = 0; i < b.pairs.size(); ++i) {
+    const HomographyPairResult& r = b.pairs[i];
+    std::printf("1-%-4d %8zu %7.3f %7.3f %7.3f %7.3f %12.2f\n", b.image_indices[i], r.num_matches, r.mma[0], r.mma[2],
+                r.mma[4], r.mma[9], r.corner_error);
   }
-  if (pairs == 0) throw std::runtime_error(flags.dataset + ": no img2.png ...");
-  const auto auc = ErrorAuc(corner_errors, options.auc_thresholds);
+  const std::vector<double>& mma = b.mean_mma;
   std::printf("mean   MMA@1 %.3f  MMA@3 %.3f  MMA@5 %.3f  MMA@10 %.3f | corner AUC@3 %.3f  @5 %.3f  @10 %.3f\n",
-              mma[0] / pairs, mma[2] / pairs, mma[4] / pairs, mma[9] / pairs, auc[0], auc[1], auc[2]);
+              mma[0], mma[2], mma[4], mma[9], b.corner_auc[0], b.corner_auc[1], b.corner_auc[2]);
   if (!flags.plot.empty()) {
-    Curve curve{MethodName(matcher), options.mma_thresholds, {}};
-    for (double m : mma) curve.y.push_back(m / pairs);
-    WriteCurvePlot(flags.plot, {curve}, {"MMA on " + root.filename().string(), "threshold (px)", "MMA"});
+    WriteCurvePlot(flags.plot, {Curve{MethodName(matcher), options.mma_thresholds, mma}},
+                   {"MMA on " + std::filesystem::path(flags.dataset).filename().string(), "threshold (px)", "MMA"});
     std::printf("plot: %s\n", flags.plot.c_str());
   }
 }

@@ -2,13 +2,36 @@
 #include <cstdio>
 
 #include <filesystem>
+#include <string>
 
+#include "matcher/matcher.h"
 #include "matcher/training/trainer.h"
 #include "plugin/commands.h"
+#include "plugin/homography_benchmark.h"
 #include "plugin/progress_bar.h"
 #include "plugin/training_plot.h"
 
 namespace cgmatch {
+namespace {
+
+// graf (or any Oxford-style sequence) at every validation: MMA at 1/3/5/10 px and the corner
+// AUC at 3/5/10 px of `cgmatch evaluate homography`, with the weights' own sub-pixel method.
+RealImageValidation HomographyValidation(const std::string& dataset, int num_threads) {
+  CheckHomographyDataset(dataset);  // Before hours of training, not at the first validation.
+  return {"mma1,mma3,mma5,mma10,corner_auc3,corner_auc5,corner_auc10", [=](const std::string& weights) {
+            MatcherOptions options;
+            options.weights = weights;
+            options.num_threads = num_threads;
+            const Matcher matcher(options);
+            const HomographyBenchmark b = RunHomographyBenchmark(dataset, &matcher);
+            char row[160];
+            std::snprintf(row, sizeof(row), "%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f", b.mean_mma[0], b.mean_mma[2],
+                          b.mean_mma[4], b.mean_mma[9], b.corner_auc[0], b.corner_auc[1], b.corner_auc[2]);
+            return std::string(row);
+          }};
+}
+
+}  // namespace
 
 void RegisterTrainCommand(CLI::App& app) {
   auto config_path = std::make_shared<std::string>();
@@ -24,6 +47,9 @@ void RegisterTrainCommand(CLI::App& app) {
     std::signal(SIGINT, [](int) { Trainer::RequestStop(); });
     std::signal(SIGTERM, [](int) { Trainer::RequestStop(); });
     Trainer trainer(config, *output_path);
+    if (!config.validation_homography_dataset.empty()) {
+      trainer.SetRealImageValidation(HomographyValidation(config.validation_homography_dataset, config.num_threads));
+    }
     ProgressBar bar("training", "steps");
     const std::string log = (std::filesystem::path(*output_path) / "log.csv").string();
     const std::string plot = (std::filesystem::path(*output_path) / "curves.png").string();
@@ -35,8 +61,9 @@ void RegisterTrainCommand(CLI::App& app) {
     });
     bar.Finish();
     WriteTrainingPlot(log, plot);
-    std::printf("%s: log.csv, curves.png, checkpoint.pt, latest.safetensors (final.safetensors when complete)\n",
-                output_path->c_str());
+    std::printf("%s: log.csv, curves.png, checkpoint.pt, latest.safetensors (final.safetensors when complete)%s\n",
+                output_path->c_str(),
+                config.validation_homography_dataset.empty() ? "" : ", real_validation.csv");
   });
 
   auto plot_log = std::make_shared<std::string>();

@@ -6,6 +6,9 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "db_io/testing.h"
 #include "tests/integration_util.h"
@@ -142,6 +145,43 @@ TEST(Examples, TrainingPlotReadsARunLog) {
   const auto bad = RunCommand(Cgmatch("plot-training --log " + dir.File("other.csv") + " --output " + dir.File("d.png")));
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.output.find("not a cgmatch training log"), std::string::npos) << bad.output;
+}
+
+// The "periodic validation on a fixed set (generated pairs + graf)": a two-step run
+// whose config names graf writes one real_validation.csv row per validation.
+TEST(Examples, TrainingValidatesOnGraf) {
+  CGMATCH_REQUIRE_SHARED("homography/oxford_graf");
+  const std::string photos = ::cgmatch::testing::SharedData() + "/train_photos/kodak24";
+  TempDir dir;
+  auto config = [&](const std::string& dataset) {
+    const std::string path = dir.File("train.json");
+    std::ofstream(path) << "{\"photo_dirs\": [\"" << photos << "\"], \"steps\": 2, \"warmup_steps\": 1, "
+                        << "\"checkpoint_every\": 2, \"validate_every\": 2, \"validation_pairs\": 1, "
+                        << "\"num_threads\": 1, \"data\": {\"width\": 128, \"height\": 96}, "
+                        << "\"validation_homography_dataset\": \"" << dataset << "\"}";
+    return path;
+  };
+  const auto r = RunCommand(Cgmatch("train --config " + config(shared_dir) + " --output_path " + dir.File("run")));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream log(dir.File("run/real_validation.csv"));
+  std::string header, row, extra;
+  std::getline(log, header);
+  std::getline(log, row);
+  EXPECT_EQ(header, "step,mma1,mma3,mma5,mma10,corner_auc3,corner_auc5,corner_auc10");
+  EXPECT_FALSE(std::getline(log, extra)) << extra;
+  ASSERT_EQ(row.rfind("2,", 0), 0u) << row;
+  std::stringstream fields(row.substr(2));
+  std::vector<double> values;
+  for (std::string v; std::getline(fields, v, ',');) values.push_back(std::stod(v));
+  ASSERT_EQ(values.size(), 7u) << row;
+  for (double v : values) EXPECT_TRUE(v >= 0 && v <= 1) << row;
+  for (size_t i = 1; i < 4; ++i) EXPECT_GE(values[i], values[i - 1]) << row;  // MMA grows with the threshold.
+  // A folder that is not a sequence is refused before any training.
+  const auto bad = RunCommand(Cgmatch("train --config " + config(dir.File("nowhere")) + " --output_path " +
+                                      dir.File("run2")));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("nowhere: no img1.png"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.File("run2/checkpoint.pt")));
 }
 
 }  // namespace

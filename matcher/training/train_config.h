@@ -59,6 +59,9 @@ struct TrainConfig {
   int checkpoint_every = 100;
   int validate_every = 500;
   int validation_pairs = 16;
+  // An Oxford-style sequence (img1.png.., H1to2p..) on which `cgmatch train` measures MMA and
+  // corner AUC at every validation (RUN/real_validation.csv; see RealImageValidation). Empty: none.
+  std::string validation_homography_dataset;
   int num_threads = 0;          // Torch threads; 0: torch's default.
   // Pairs per optimisation step. Above 1, each pair runs on its own replica of the model and
   // its own thread with one torch thread (data parallelism: on 2 cores two single-threaded

@@ -440,6 +440,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
   Take(j, "checkpoint_every", &c.checkpoint_every, path);
   Take(j, "validate_every", &c.validate_every, path);
   Take(j, "validation_pairs", &c.validation_pairs, path);
+  Take(j, "validation_homography_dataset", &c.validation_homography_dataset, path);
   Take(j, "num_threads", &c.num_threads, path);
   Take(j, "pairs_per_step", &c.pairs_per_step, path);
   Take(j, "seed", &c.seed, path);
@@ -525,6 +526,22 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
         << seconds() << '\n';
     log.flush();
   };
+  const std::string real_log_path = (fs::path(output_path_) / "real_validation.csv").string();
+  if (!resume) fs::remove(real_log_path);  // A fresh run starts a fresh log, as log.csv.
+  auto validate_real = [&](int step) {
+    const std::string weights = (fs::path(output_path_) / "validation.safetensors").string();
+    SaveWeights(*model, weights, WeightsMetadata(config_, step));
+    // The benchmark's Matcher builds (randomly initialised) modules before loading the file.
+    at::Generator generator = at::detail::getDefaultCPUGenerator();
+    const torch::Tensor state = generator.get_state();
+    const std::string row = real_validation_.run(weights);
+    generator.set_state(state);
+    const bool new_file = !fs::exists(real_log_path);
+    std::ofstream real_log(real_log_path, std::ios::app);
+    if (new_file) real_log << "step," << real_validation_.columns << '\n';
+    real_log << step << ',' << row << '\n';
+    if (!real_log) throw std::runtime_error(real_log_path + ": cannot write");
+  };
   // The next step's pairs are generated on a second thread while the network trains on
   // these (pairs depend on their index alone, so the order of work changes nothing).
   auto prefetch = [&](int step) {
@@ -548,6 +565,7 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
       for (int k = 0; k < config_.validation_pairs; ++k) {
         write(step + 1, "val", lr, RunPair(model, validation.Sample(static_cast<uint64_t>(k)), config_, k));
       }
+      if (real_validation_.run) validate_real(step + 1);
     }
     const bool stop = g_stop || step + 1 == stop_at;
     if ((step + 1) % config_.checkpoint_every == 0 || last || stop) save(step + 1);

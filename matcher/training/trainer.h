@@ -3,11 +3,11 @@
 // SIGINT/SIGTERM, exact resume, a CSV log and periodic validation on a fixed set.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
-
-#include <functional>
 
 #include "matcher/training/train_config.h"
 
@@ -31,9 +31,21 @@ struct TrainingStepTimes {
 // training pairs (nothing is written) and returns the timed ones: `cgmatch bench --train_config`.
 std::vector<TrainingStepTimes> TimeTrainingSteps(const TrainConfig& config, int warmup, int steps);
 
+// Validation on real images, run after each validation on generated pairs. The trainer writes
+// the model of that step to RUN/validation.safetensors, calls `run` with that path, and appends
+// "step,<row>" to RUN/real_validation.csv under the header "step,<columns>". The benchmark
+// lives outside matcher/ (the command line wires graf's: TrainConfig::validation_homography_dataset);
+// it may load the file with its own Matcher. Torch's global random state is restored after
+// it, so a run with this validation trains exactly as one without.
+struct RealImageValidation {
+  std::string columns;                                        // e.g. "mma1,mma3".
+  std::function<std::string(const std::string& weights)> run;  // One CSV row for those columns.
+};
+
 class Trainer {
  public:
   Trainer(TrainConfig config, std::string output_path);
+  void SetRealImageValidation(RealImageValidation validation) { real_validation_ = std::move(validation); }
   // Trains from the checkpoint in output_path when resume is true (an error if there is
   // none). Returns when done or when stop_requested() turns true (after a checkpoint).
   // stop_at > 0 stops after that step (with a checkpoint), as a signal would.
@@ -43,6 +55,7 @@ class Trainer {
  private:
   TrainConfig config_;
   std::string output_path_;
+  RealImageValidation real_validation_;
 };
 
 }  // namespace cgmatch

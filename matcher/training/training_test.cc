@@ -2,6 +2,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
 #include <opencv2/imgproc.hpp>
 
 #include "matcher/training/homography_pairs.h"
@@ -260,6 +263,36 @@ TEST(Trainer, ResumeGivesBitIdenticalParametersAndTheLossFalls) {
   for (const auto& [name, tensor] : a.tensors) EXPECT_EQ(tensor.data, b.tensors.at(name).data) << name;
   EXPECT_EQ(a.metadata.at("subpixel_window"), "eloftr");
   EXPECT_EQ(a.metadata.count("subpixel_temperature"), 0u);
+  std::filesystem::remove_all(root);
+}
+
+TEST(Trainer, RealImageValidationIsLoggedAndChangesNothing) {
+  REQUIRE_PHOTOS();
+  const auto root = std::filesystem::temp_directory_path() / "cgmatch_train_test_real_val";
+  std::filesystem::remove_all(root);
+  std::filesystem::create_directories(root);
+  TrainConfig config = ReadTrainConfig(WriteConfig(root.string(), ""));
+  config.validate_every = 3;
+  config.validation_pairs = 1;
+  Trainer(config, (root / "plain").string()).Run(false);
+  std::vector<std::string> steps_seen;
+  Trainer trainer(config, (root / "hooked").string());
+  trainer.SetRealImageValidation({"a,b", [&](const std::string& weights) {
+                                    steps_seen.push_back(ReadSafetensors(weights).metadata.at("steps"));
+                                    torch::manual_seed(12345);  // A benchmark that uses torch's RNG.
+                                    (void)torch::rand({100});
+                                    return std::string("0.5,") + std::to_string(steps_seen.size());
+                                  }});
+  trainer.Run(false);
+  EXPECT_EQ(steps_seen, (std::vector<std::string>{"3", "6"}));
+  std::ifstream log(root / "hooked" / "real_validation.csv");
+  std::stringstream text;
+  text << log.rdbuf();
+  EXPECT_EQ(text.str(), "step,a,b\n3,0.5,1\n6,0.5,2\n");
+  const auto a = ReadSafetensors((root / "plain" / "final.safetensors").string());
+  const auto b = ReadSafetensors((root / "hooked" / "final.safetensors").string());
+  ASSERT_EQ(a.tensors.size(), b.tensors.size());
+  for (const auto& [name, tensor] : a.tensors) EXPECT_EQ(tensor.data, b.tensors.at(name).data) << name;
   std::filesystem::remove_all(root);
 }
 
