@@ -19,6 +19,8 @@ void HomographyPairOptions::Check() const {
   if (!(max_shear >= 0 && max_shear < 1)) throw std::invalid_argument("max_shear must be in [0, 1)");
   if (!(max_perspective >= 0 && max_perspective < 1)) throw std::invalid_argument("max_perspective must be in [0, 1)");
   if (!(max_translation >= 0 && max_translation <= 1)) throw std::invalid_argument("max_translation must be in [0, 1]");
+  // A tilt of 8 is a view 83 deg off the plane's normal: past it the squeezed image is a smear.
+  if (!(max_tilt >= 1 && max_tilt <= 8)) throw std::invalid_argument("max_tilt must be in [1, 8]");
 }
 
 std::vector<std::string> ListPhotos(const std::string& folder) {
@@ -63,7 +65,18 @@ cv::Matx33d HomographyPairSampler::RandomHomography(std::mt19937_64& rng) const 
   const cv::Matx33d perspective(1, 0, 0, 0, 1, 0, p * u(rng), p * u(rng), 1);
   const cv::Matx33d translation(1, 0, options_.max_translation * w * u(rng), 0, 1, options_.max_translation * h * u(rng),
                                 0, 0, 1);
-  return translation * centre * perspective * rotation * affine * uncentre;
+  return translation * centre * perspective * rotation * RandomTilt(rng) * affine * uncentre;
+}
+
+cv::Matx33d HomographyPairSampler::RandomTilt(std::mt19937_64& rng) const {
+  if (options_.max_tilt <= 1) return cv::Matx33d::eye();
+  std::uniform_real_distribution<double> u01(0, 1);
+  const double log_tilt = std::log(options_.max_tilt) * u01(rng);
+  // Squeeze or stretch with equal odds: image0 and image1 then play both roles of graf's pair.
+  const double factor = std::exp(u01(rng) < 0.5 ? -log_tilt : log_tilt);
+  const double psi = M_PI * u01(rng), c = std::cos(psi), s = std::sin(psi);
+  const cv::Matx33d turn(c, -s, 0, s, c, 0, 0, 0, 1);
+  return turn * cv::Matx33d(1, 0, 0, 0, factor, 0, 0, 0, 1) * turn.t();
 }
 
 cv::Mat PhotometricAugment(const cv::Mat& image, const HomographyPairOptions& options, std::mt19937_64& rng) {

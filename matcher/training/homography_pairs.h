@@ -1,5 +1,5 @@
 // Self-supervised training pairs from photos (shared/docs/method.md, training issue):
-// a random crop, a random homography (rotation, scale, shear, perspective, translation)
+// a random crop, a random homography (rotation, scale, shear, tilt, perspective, translation)
 // and photometric augmentation. Deterministic: sample k of a seed is always the same pair.
 #pragma once
 
@@ -42,6 +42,7 @@ class HomographyPairSampler {
 
  private:
   cv::Matx33d RandomHomography(std::mt19937_64& rng) const;
+  cv::Matx33d RandomTilt(std::mt19937_64& rng) const;  // Identity (no draws) without max_tilt.
   std::vector<cv::Mat> photos_;
   HomographyPairOptions options_;
   unsigned seed_;

@@ -15,6 +15,11 @@ struct HomographyPairOptions {
   double max_shear = 0.15;
   double max_perspective = 0.15;    // Corner displacement as a fraction of the size.
   double max_translation = 0.15;    // Fraction of the size.
+  // ASIFT's tilt: one direction (at a random angle) squeezed or stretched by a factor drawn
+  // log-uniformly from [1, max_tilt]: the local effect of a plane seen obliquely (a view theta
+  // off the normal has tilt 1/cos(theta); graf 1-4, ~50 deg, has 1.8-2.4 across the image).
+  // 1: none, and no random draws, so older configs sample the same pairs.
+  double max_tilt = 1;
   // Photometric augmentation (both images independently).
   double max_brightness = 0.15, max_contrast = 0.3, max_gamma = 0.3, max_blur_sigma = 1.2;
   double max_noise_std = 0.02, jpeg_probability = 0.3;

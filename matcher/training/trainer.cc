@@ -464,6 +464,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
     Take(d, "max_shear", &c.data.max_shear, path);
     Take(d, "max_perspective", &c.data.max_perspective, path);
     Take(d, "max_translation", &c.data.max_translation, path);
+    Take(d, "max_tilt", &c.data.max_tilt, path);
     NoUnknownKeys(d, path, " in 'data'");
   }
   NoUnknownKeys(j, path, "");

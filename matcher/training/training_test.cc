@@ -59,6 +59,35 @@ TEST(HomographyPairs, DeterministicAndConsistentWithH) {
   EXPECT_GT(wrong / n, 2 * same / n);
 }
 
+// Singular values of H's linear part (the pairs below have no perspective, so H is affine).
+std::pair<double, double> AffineStretches(const cv::Matx33d& H) {
+  cv::Mat w;
+  cv::SVD::compute(cv::Mat(cv::Matx22d(H(0, 0), H(0, 1), H(1, 0), H(1, 1))), w);
+  return {w.at<double>(0), w.at<double>(1)};
+}
+
+TEST(HomographyPairs, TiltSqueezesOrStretchesOneDirectionWithinTheRange) {
+  REQUIRE_PHOTOS();
+  HomographyPairOptions o = NoPhotometric();
+  o.max_rotation_deg = o.max_shear = o.max_perspective = o.max_translation = 0;
+  o.min_scale = o.max_scale = 1;
+  o.max_tilt = 3;
+  const HomographyPairSampler sampler(ListPhotos(Photos()), o, 4);
+  int squeezed = 0, stretched = 0, beyond_two = 0;
+  for (uint64_t k = 0; k < 200; ++k) {
+    const auto [big, small] = AffineStretches(sampler.Sample(k).H);
+    // One direction is kept (singular value 1), the other scaled by 1/t or t, t in [1, 3].
+    ASSERT_TRUE(std::abs(big - 1) < 1e-9 || std::abs(small - 1) < 1e-9) << big << " " << small;
+    ASSERT_LE(big / small, 3 + 1e-9);
+    squeezed += small < 1 - 1e-9;
+    stretched += big > 1 + 1e-9;
+    beyond_two += big / small > 2;
+  }
+  EXPECT_GT(squeezed, 60);
+  EXPECT_GT(stretched, 60);
+  EXPECT_GT(beyond_two, 40);  // log-uniform: P(t > 2) = 1 - ln 2 / ln 3 = 0.37.
+}
+
 TEST(Supervision, CoarseGroundTruthOfAKnownTranslation) {
   const std::array<double, 9> shift{1, 0, 16, 0, 1, 8, 0, 0, 1}, back{1, 0, -16, 0, 1, -8, 0, 0, 1};
   const auto gt = CoarseGroundTruth([&](const torch::Tensor& p) { return WarpByHomography(p, shift); },
@@ -227,6 +256,8 @@ TEST(Trainer, RefusesMalformedConfigs) {
             std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"data\": {\"max_translation\": 2}}").find("max_translation must be in [0, 1]"),
             std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"data\": {\"max_tilt\": 0.5}}").find("max_tilt must be in [1, 8]"),
+            std::string::npos);
   std::filesystem::remove_all(dir);
 }
 
@@ -235,7 +266,7 @@ TEST(Trainer, ReadsEveryGeometricAugmentationKey) {
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "c.json") << "{\"photo_dirs\": [\"p\"], \"data\": {\"max_rotation_deg\": 31, \"min_scale\": 0.55, "
                                 << "\"max_scale\": 1.65, \"max_shear\": 0.27, \"max_perspective\": 0.41, "
-                                << "\"max_translation\": 0.07}}";
+                                << "\"max_translation\": 0.07, \"max_tilt\": 2.6}}";
   const TrainConfig c = ReadTrainConfig((dir / "c.json").string());
   EXPECT_EQ(c.data.max_rotation_deg, 31);
   EXPECT_EQ(c.data.min_scale, 0.55);
@@ -243,6 +274,7 @@ TEST(Trainer, ReadsEveryGeometricAugmentationKey) {
   EXPECT_EQ(c.data.max_shear, 0.27);
   EXPECT_EQ(c.data.max_perspective, 0.41);
   EXPECT_EQ(c.data.max_translation, 0.07);
+  EXPECT_EQ(c.data.max_tilt, 2.6);
   std::filesystem::remove_all(dir);
 }
 
