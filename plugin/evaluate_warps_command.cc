@@ -44,6 +44,24 @@ Matrix3 WarpMatrix(const Warp& w, int width, int height) {
   return {c, -s, bx + 0.5 * (c - s) - 0.5, s, c, by + 0.5 * (s + c) - 0.5, 0, 0, 1};
 }
 
+// Median of x1 - H x0 per axis over the matches within 2 px: random error averages out of
+// it, a convention slip (half a pixel somewhere) does not.
+std::pair<double, double> MedianSignedError(const std::vector<PointMatch>& matches, const Matrix3& H) {
+  std::vector<double> dx, dy;
+  for (const auto& m : matches) {
+    const double w = H[6] * m.x0 + H[7] * m.y0 + H[8];
+    const double ex = m.x1 - (H[0] * m.x0 + H[1] * m.y0 + H[2]) / w;
+    const double ey = m.y1 - (H[3] * m.x0 + H[4] * m.y0 + H[5]) / w;
+    if (std::hypot(ex, ey) < 2) dx.push_back(ex), dy.push_back(ey);
+  }
+  auto median = [](std::vector<double>& v) {
+    if (v.empty()) return std::nan("");  // Printed as nan: no match near the truth.
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  return {median(dx), median(dy)};
+}
+
 void EvaluateWarps(const WarpsFlags& flags) {
   namespace fs = std::filesystem;
   const cv::Mat reference = cv::imread(flags.image, cv::IMREAD_GRAYSCALE);
@@ -58,9 +76,9 @@ void EvaluateWarps(const WarpsFlags& flags) {
   const GrayImage reference_gray = LoadGrayImage(reference_path);
   HomographyEvalOptions options;
   options.mma_thresholds = {0.25, 0.5, 1, 2};
-  std::printf("%s on warps of %s (%dx%d)\n%-20s %8s %9s %8s %8s %8s %10s\n",
+  std::printf("%s on warps of %s (%dx%d)\n%-20s %8s %9s %8s %8s %8s %10s %14s\n",
               MethodName(matcher).c_str(), flags.image.c_str(), reference.cols,
-              reference.rows, "warp", "matches", "MMA@0.25", "MMA@0.5", "MMA@1", "MMA@2", "off grid");
+              reference.rows, "warp", "matches", "MMA@0.25", "MMA@0.5", "MMA@1", "MMA@2", "off grid", "bias x,y");
   double mean_half = 0;
   for (const Warp& w : kWarps) {
     const Matrix3 H = WarpMatrix(w, reference.cols, reference.rows);
@@ -84,8 +102,9 @@ void EvaluateWarps(const WarpsFlags& flags) {
       median_off = off[off.size() / 2];
     }
     const auto r = EvaluateHomographyPair(matches, H, reference.cols, reference.rows, options);
-    std::printf("%-20s %8zu %9.3f %8.3f %8.3f %8.3f %10.3f\n", w.name, r.num_matches, r.mma[0], r.mma[1], r.mma[2],
-                r.mma[3], median_off);
+    const auto [bias_x, bias_y] = MedianSignedError(matches, H);
+    std::printf("%-20s %8zu %9.3f %8.3f %8.3f %8.3f %10.3f %7.3f,%6.3f\n", w.name, r.num_matches, r.mma[0], r.mma[1],
+                r.mma[2], r.mma[3], median_off, bias_x, bias_y);
     mean_half += r.mma[1] / std::size(kWarps);
   }
   std::printf("mean MMA@0.5 %.3f\n", mean_half);

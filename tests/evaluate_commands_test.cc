@@ -105,6 +105,11 @@ TEST(Examples, WarpEvaluationMeasuresSubpixelAccuracy) {
   const auto sift = RunCommand(Cgmatch("evaluate warps --image " + image + " --method sift"));
   ASSERT_EQ(sift.exit_code, 0) << sift.output;
   EXPECT_GT(Number(sift.output, R"(mean MMA@0.5 ([0-9.]+))"), 0.8) << sift.output;
+  // SIFT localises without a grid: its median signed error on a pure shift is near zero
+  // (nan, or a sign slip in the column, would fail).
+  EXPECT_LT(std::abs(Number(sift.output, R"(shift 3\.25,1\.75(?:\s+\S+){6}\s+(-?[0-9.]+),)")), 0.1) << sift.output;
+  EXPECT_LT(std::abs(Number(sift.output, R"(shift 3\.25,1\.75(?:\s+\S+){6}\s+-?[0-9.]+,\s*(-?[0-9.]+))")), 0.1)
+      << sift.output;
   const auto missing = RunCommand(Cgmatch("evaluate warps --image " + shared_dir + "/no_such.png"));
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.output.find("no_such.png: cannot read the image"), std::string::npos) << missing.output;
