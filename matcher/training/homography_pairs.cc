@@ -21,6 +21,7 @@ void HomographyPairOptions::Check() const {
   if (!(max_translation >= 0 && max_translation <= 1)) throw std::invalid_argument("max_translation must be in [0, 1]");
   // A tilt of 8 is a view 83 deg off the plane's normal: past it the squeezed image is a smear.
   if (!(max_tilt >= 1 && max_tilt <= 8)) throw std::invalid_argument("max_tilt must be in [1, 8]");
+  if (warp_supersampling < 1 || warp_supersampling > 4) throw std::invalid_argument("warp_supersampling must be in [1, 4]");
 }
 
 std::vector<std::string> ListPhotos(const std::string& folder) {
@@ -102,6 +103,19 @@ cv::Mat PhotometricAugment(const cv::Mat& image, const HomographyPairOptions& op
   return out;
 }
 
+cv::Mat WarpSupersampled(const cv::Mat& source, const cv::Matx33d& to_source, int width, int height, int k) {
+  // Output pixel x (0-based centres) is the mean of the fine pixels X = k x + j, j < k, whose
+  // centres sit at x + (j + 0.5) / k - 0.5 in output coordinates.
+  const double o = 0.5 / k - 0.5;
+  const cv::Matx33d fine_to_output(1.0 / k, 0, o, 0, 1.0 / k, o, 0, 0, 1);
+  cv::Mat fine, out;
+  cv::warpPerspective(source, fine, cv::Mat(to_source * fine_to_output), cv::Size(k * width, k * height),
+                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, 0);
+  if (k == 1) return fine;
+  cv::resize(fine, out, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  return out;
+}
+
 TrainingPair HomographyPairSampler::Sample(uint64_t index) const {
   std::mt19937_64 rng((static_cast<uint64_t>(seed_) << 32) ^ (index * 0x9E3779B97F4A7C15ull));
   const cv::Mat& photo = photos_[rng() % photos_.size()];
@@ -118,9 +132,8 @@ TrainingPair HomographyPairSampler::Sample(uint64_t index) const {
   const cv::Matx33d to_photo(1, 0, ox, 0, 1, oy, 0, 0, 1);
   TrainingPair pair;
   pair.H = RandomHomography(rng);
-  cv::Mat image0 = scaled(cv::Rect(ox, oy, w, h)).clone(), image1;
-  cv::warpPerspective(scaled, image1, cv::Mat(to_photo * pair.H.inv()), cv::Size(w, h),
-                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, 0);
+  cv::Mat image0 = scaled(cv::Rect(ox, oy, w, h)).clone();
+  const cv::Mat image1 = WarpSupersampled(scaled, to_photo * pair.H.inv(), w, h, options_.warp_supersampling);
   pair.image0 = PhotometricAugment(image0, options_, rng);
   pair.image1 = PhotometricAugment(image1, options_, rng);
   return pair;

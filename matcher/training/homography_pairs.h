@@ -31,6 +31,10 @@ struct TrainingPair {
 // Gamma, contrast, brightness, blur, noise and JPEG, each drawn from `rng`.
 cv::Mat PhotometricAugment(const cv::Mat& image, const HomographyPairOptions& options, std::mt19937_64& rng);
 
+// `source` seen through a map of output pixels to source pixels (0-based centres), rendered
+// at k x k samples per output pixel and area-averaged (k = 1: one bilinear tap, no averaging).
+cv::Mat WarpSupersampled(const cv::Mat& source, const cv::Matx33d& to_source, int width, int height, int k);
+
 class HomographyPairSampler {
  public:
   // Photos are read once (grayscale) and kept in memory; errors name the file.

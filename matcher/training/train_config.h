@@ -20,6 +20,10 @@ struct HomographyPairOptions {
   // off the normal has tilt 1/cos(theta); graf 1-4, ~50 deg, has 1.8-2.4 across the image).
   // 1: none, and no random draws, so older configs sample the same pairs.
   double max_tilt = 1;
+  // image1 is warped at this many times the size and then area-averaged down: without it a
+  // squeezing warp aliases (one bilinear tap per output pixel), which no camera does, while
+  // image0, a plain crop, never does. 1: a single bilinear warp (older configs' pairs).
+  int warp_supersampling = 1;
   // Photometric augmentation (both images independently).
   double max_brightness = 0.15, max_contrast = 0.3, max_gamma = 0.3, max_blur_sigma = 1.2;
   double max_noise_std = 0.02, jpeg_probability = 0.3;

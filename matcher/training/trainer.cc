@@ -465,6 +465,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
     Take(d, "max_perspective", &c.data.max_perspective, path);
     Take(d, "max_translation", &c.data.max_translation, path);
     Take(d, "max_tilt", &c.data.max_tilt, path);
+    Take(d, "warp_supersampling", &c.data.warp_supersampling, path);
     NoUnknownKeys(d, path, " in 'data'");
   }
   NoUnknownKeys(j, path, "");

@@ -34,29 +34,34 @@ HomographyPairOptions NoPhotometric() {
 
 TEST(HomographyPairs, DeterministicAndConsistentWithH) {
   REQUIRE_PHOTOS();
-  const HomographyPairSampler sampler(ListPhotos(Photos()), NoPhotometric(), 3);
-  const TrainingPair a = sampler.Sample(5), b = sampler.Sample(5), c = sampler.Sample(6);
-  EXPECT_EQ(cv::norm(a.image0, b.image0), 0);
-  EXPECT_GT(cv::norm(a.image0, c.image0), 0);
-  // Independent check: image1 at H(x) looks like image0 at x (bilinear sampling), far
-  // better than at a wrong place.
-  double same = 0, wrong = 0;
-  int n = 0;
-  for (int y = 4; y < 92; y += 3) {
-    for (int x = 4; x < 124; x += 3) {
-      const cv::Vec3d p = a.H * cv::Vec3d(x, y, 1);
-      const double u = p[0] / p[2], v = p[1] / p[2];
-      if (u < 1 || v < 1 || u > 126 || v > 94) continue;
-      cv::Mat patch;
-      cv::getRectSubPix(a.image1, cv::Size(1, 1), cv::Point2f(static_cast<float>(u), static_cast<float>(v)), patch);
-      same += std::abs(patch.at<float>(0, 0) - a.image0.at<float>(y, x));
-      wrong += std::abs(a.image1.at<float>(static_cast<int>(v), static_cast<int>(u)) - a.image0.at<float>(95 - y, 127 - x));
-      ++n;
+  for (int supersampling : {1, 3}) {
+    SCOPED_TRACE(supersampling);
+    HomographyPairOptions options = NoPhotometric();
+    options.warp_supersampling = supersampling;
+    const HomographyPairSampler sampler(ListPhotos(Photos()), options, 3);
+    const TrainingPair a = sampler.Sample(5), b = sampler.Sample(5), c = sampler.Sample(6);
+    EXPECT_EQ(cv::norm(a.image0, b.image0), 0);
+    EXPECT_GT(cv::norm(a.image0, c.image0), 0);
+    // Independent check: image1 at H(x) looks like image0 at x (bilinear sampling), far
+    // better than at a wrong place.
+    double same = 0, wrong = 0;
+    int n = 0;
+    for (int y = 4; y < 92; y += 3) {
+      for (int x = 4; x < 124; x += 3) {
+        const cv::Vec3d p = a.H * cv::Vec3d(x, y, 1);
+        const double u = p[0] / p[2], v = p[1] / p[2];
+        if (u < 1 || v < 1 || u > 126 || v > 94) continue;
+        cv::Mat patch;
+        cv::getRectSubPix(a.image1, cv::Size(1, 1), cv::Point2f(static_cast<float>(u), static_cast<float>(v)), patch);
+        same += std::abs(patch.at<float>(0, 0) - a.image0.at<float>(y, x));
+        wrong += std::abs(a.image1.at<float>(static_cast<int>(v), static_cast<int>(u)) - a.image0.at<float>(95 - y, 127 - x));
+        ++n;
+      }
     }
+    ASSERT_GT(n, 100);
+    EXPECT_LT(same / n, 0.06);
+    EXPECT_GT(wrong / n, 2 * same / n);
   }
-  ASSERT_GT(n, 100);
-  EXPECT_LT(same / n, 0.06);
-  EXPECT_GT(wrong / n, 2 * same / n);
 }
 
 // Singular values of H's linear part (the pairs below have no perspective, so H is affine).
@@ -86,6 +91,33 @@ TEST(HomographyPairs, TiltSqueezesOrStretchesOneDirectionWithinTheRange) {
   EXPECT_GT(squeezed, 60);
   EXPECT_GT(stretched, 60);
   EXPECT_GT(beyond_two, 40);  // log-uniform: P(t > 2) = 1 - ln 2 / ln 3 = 0.37.
+}
+
+// Stripes of period 2 px squeezed 4x along x: one bilinear tap per output pixel lands on a
+// sub-pixel phase that drifts across the image and aliases into a coarse beat; averaging
+// 3 x 3 samples per pixel gives what a camera sees, about the mean grey. Both keep the
+// geometry: an identity map reproduces the source.
+TEST(HomographyPairs, SupersampledWarpDoesNotAliasAndKeepsTheGeometry) {
+  cv::Mat stripes(64, 512, CV_32F);
+  for (int x = 0; x < stripes.cols; ++x) stripes.col(x).setTo(x % 2 ? 1.0 : 0.0);
+  const cv::Matx33d squeeze(4.1, 0, 0, 0, 1, 0, 0, 0, 1);  // Output x -> source 4.1 x.
+  const cv::Mat single = WarpSupersampled(stripes, squeeze, 100, 64, 1);
+  const cv::Mat averaged = WarpSupersampled(stripes, squeeze, 100, 64, 3);
+  cv::Scalar mean_single, sd_single, mean_averaged, sd_averaged;
+  cv::meanStdDev(single.row(32).colRange(1, 99), mean_single, sd_single);
+  cv::meanStdDev(averaged.row(32).colRange(1, 99), mean_averaged, sd_averaged);
+  EXPECT_GT(sd_single[0], 0.2);
+  EXPECT_LT(sd_averaged[0], 0.3 * sd_single[0]);  // Measured: 0.04 against 0.29.
+  EXPECT_NEAR(mean_averaged[0], 0.5, 0.1);
+  cv::Mat ramp(40, 60, CV_32F);
+  for (int y = 0; y < ramp.rows; ++y) {
+    for (int x = 0; x < ramp.cols; ++x) ramp.at<float>(y, x) = 0.01f * x + 0.02f * y;
+  }
+  for (int k : {1, 2, 3}) {
+    const cv::Mat same = WarpSupersampled(ramp, cv::Matx33d::eye(), 60, 40, k);
+    // A linear ramp survives bilinear taps and box averages exactly, away from the border.
+    EXPECT_LT(cv::norm(same(cv::Rect(2, 2, 56, 36)), ramp(cv::Rect(2, 2, 56, 36)), cv::NORM_INF), 1e-4) << k;
+  }
 }
 
 TEST(Supervision, CoarseGroundTruthOfAKnownTranslation) {
@@ -258,6 +290,9 @@ TEST(Trainer, RefusesMalformedConfigs) {
             std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"data\": {\"max_tilt\": 0.5}}").find("max_tilt must be in [1, 8]"),
             std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"data\": {\"warp_supersampling\": 0}}")
+                .find("warp_supersampling must be in [1, 4]"),
+            std::string::npos);
   std::filesystem::remove_all(dir);
 }
 
@@ -266,7 +301,7 @@ TEST(Trainer, ReadsEveryGeometricAugmentationKey) {
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "c.json") << "{\"photo_dirs\": [\"p\"], \"data\": {\"max_rotation_deg\": 31, \"min_scale\": 0.55, "
                                 << "\"max_scale\": 1.65, \"max_shear\": 0.27, \"max_perspective\": 0.41, "
-                                << "\"max_translation\": 0.07, \"max_tilt\": 2.6}}";
+                                << "\"max_translation\": 0.07, \"max_tilt\": 2.6, \"warp_supersampling\": 3}}";
   const TrainConfig c = ReadTrainConfig((dir / "c.json").string());
   EXPECT_EQ(c.data.max_rotation_deg, 31);
   EXPECT_EQ(c.data.min_scale, 0.55);
@@ -275,6 +310,7 @@ TEST(Trainer, ReadsEveryGeometricAugmentationKey) {
   EXPECT_EQ(c.data.max_perspective, 0.41);
   EXPECT_EQ(c.data.max_translation, 0.07);
   EXPECT_EQ(c.data.max_tilt, 2.6);
+  EXPECT_EQ(c.data.warp_supersampling, 3);
   std::filesystem::remove_all(dir);
 }
 
