@@ -46,6 +46,11 @@ struct TrainConfig {
   // Stage-2 softmax temperature; 0: the model config's (ELoFTR's 10). Lower makes a model
   // whose stage-2 features are still small (one trained with ELoFTR's window) learn faster.
   double subpixel_temperature = 0;
+  // The sub-pixel fit written into the weights' metadata ("subpixel": what `cgmatch match`
+  // uses by default): "" (no key: the expectation), "expectation" or "quadratic". Training is
+  // the same either way (L_s supervises the expectation); the real-image validation measures
+  // and final.safetensors ships the fit named here.
+  std::string subpixel_fit;
   std::vector<std::string> photo_dirs;  // Folders of training photos.
   std::string init_weights;             // Start from these weights (safetensors) instead of random.
   std::vector<std::string> init_skip;   // Name prefixes left at random init (modules resized since).

@@ -293,6 +293,7 @@ std::map<std::string, std::string> WeightsMetadata(const TrainConfig& config, in
                                               {"attention", config.attention},
                                               {"subpixel_window", config.subpixel_window},
                                               {"steps", std::to_string(step)}};
+  if (!config.subpixel_fit.empty()) metadata["subpixel"] = config.subpixel_fit;
   if (config.subpixel_temperature > 0) {
     std::ostringstream t;
     t << config.subpixel_temperature;
@@ -379,6 +380,7 @@ void TrainConfig::Check() const {
   AttentionModeFromString(attention);
   CentredSubpixelWindowFromString(subpixel_window);
   if (!(subpixel_temperature >= 0)) throw std::invalid_argument("train config: subpixel_temperature must be >= 0");
+  if (!subpixel_fit.empty()) QuadraticSubpixelFromString(subpixel_fit);  // Throws on a name it does not know.
   data.Check();
   if (photo_dirs.empty()) throw std::invalid_argument("train config: photo_dirs is empty");
   if (!init_skip.empty() && init_weights.empty()) throw std::invalid_argument("train config: init_skip needs init_weights");
@@ -425,6 +427,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
   Take(j, "attention", &c.attention, path);
   Take(j, "subpixel_window", &c.subpixel_window, path);
   Take(j, "subpixel_temperature", &c.subpixel_temperature, path);
+  Take(j, "subpixel_fit", &c.subpixel_fit, path);
   Take(j, "photo_dirs", &c.photo_dirs, path);
   Take(j, "init_weights", &c.init_weights, path);
   Take(j, "init_skip", &c.init_skip, path);

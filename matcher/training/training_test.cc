@@ -272,6 +272,8 @@ TEST(Trainer, RefusesMalformedConfigs) {
             std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"subpixel_window\": \"sideways\"}").find("unknown subpixel window 'sideways'"),
             std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"subpixel_fit\": \"cubic\"}").find("unknown subpixel method 'cubic'"),
+            std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"train_only\": \"coarse\"}").find("train_only must be all, fine or subpixel"),
             std::string::npos);
   // AdamW's decay would move the frozen rows of the shared tensor.
@@ -344,9 +346,13 @@ TEST(Trainer, RealImageValidationIsLoggedAndChangesNothing) {
   config.validation_pairs = 1;
   Trainer(config, (root / "plain").string()).Run(false);
   std::vector<std::string> steps_seen;
+  // The fit named in the config is the one the hook measures (and the weights ship).
+  config.subpixel_fit = "quadratic";
   Trainer trainer(config, (root / "hooked").string());
   trainer.SetRealImageValidation({"a,b", [&](const std::string& weights) {
-                                    steps_seen.push_back(ReadSafetensors(weights).metadata.at("steps"));
+                                    const auto metadata = ReadSafetensors(weights).metadata;
+                                    steps_seen.push_back(metadata.at("steps"));
+                                    EXPECT_EQ(metadata.at("subpixel"), "quadratic");
                                     torch::manual_seed(12345);  // A benchmark that uses torch's RNG.
                                     (void)torch::rand({100});
                                     return std::string("0.5,") + std::to_string(steps_seen.size());
@@ -361,6 +367,8 @@ TEST(Trainer, RealImageValidationIsLoggedAndChangesNothing) {
   const auto b = ReadSafetensors((root / "hooked" / "final.safetensors").string());
   ASSERT_EQ(a.tensors.size(), b.tensors.size());
   for (const auto& [name, tensor] : a.tensors) EXPECT_EQ(tensor.data, b.tensors.at(name).data) << name;
+  EXPECT_EQ(a.metadata.count("subpixel"), 0u);
+  EXPECT_EQ(b.metadata.at("subpixel"), "quadratic");
   std::filesystem::remove_all(root);
 }
 
