@@ -21,14 +21,10 @@ Matrix3 ReadOxfordHomography(const std::string& path) {
   return H;
 }
 
-namespace {
-
-std::array<double, 2> Apply(const Matrix3& H, double x, double y) {
+std::array<double, 2> ApplyHomography(const Matrix3& H, double x, double y) {
   const double w = H[6] * x + H[7] * y + H[8];
   return {(H[0] * x + H[1] * y + H[2]) / w, (H[3] * x + H[4] * y + H[5]) / w};
 }
-
-}  // namespace
 
 HomographyPairResult EvaluateHomographyPair(const std::vector<PointMatch>& matches, const Matrix3& H, int width,
                                             int height, const HomographyEvalOptions& options) {
@@ -36,7 +32,7 @@ HomographyPairResult EvaluateHomographyPair(const std::vector<PointMatch>& match
   r.num_matches = matches.size();
   r.mma.assign(options.mma_thresholds.size(), 0.0);
   for (const auto& m : matches) {
-    const auto p = Apply(H, m.x0, m.y0);
+    const auto p = ApplyHomography(H, m.x0, m.y0);
     const double e = std::hypot(p[0] - m.x1, p[1] - m.y1);
     for (size_t t = 0; t < options.mma_thresholds.size(); ++t) r.mma[t] += e <= options.mma_thresholds[t];
   }
@@ -54,7 +50,7 @@ HomographyPairResult EvaluateHomographyPair(const std::vector<PointMatch>& match
   double sum = 0;
   for (const auto& [x, y] : std::vector<std::pair<double, double>>{{0, 0}, {width - 1.0, 0}, {0, height - 1.0},
                                                                     {width - 1.0, height - 1.0}}) {
-    const auto g = Apply(H, x, y), e = Apply(He, x, y);
+    const auto g = ApplyHomography(H, x, y), e = ApplyHomography(He, x, y);
     sum += std::hypot(g[0] - e[0], g[1] - e[1]);
   }
   r.corner_error = sum / 4;

@@ -30,6 +30,9 @@ using Matrix3 = std::array<double, 9>;  // Row-major.
 
 Matrix3 ReadOxfordHomography(const std::string& path);
 
+// H applied to the point (x, y), dehomogenised.
+std::array<double, 2> ApplyHomography(const Matrix3& H, double x, double y);
+
 HomographyPairResult EvaluateHomographyPair(const std::vector<PointMatch>& matches, const Matrix3& H, int width,
                                             int height, const HomographyEvalOptions& options);
 

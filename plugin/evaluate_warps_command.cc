@@ -8,10 +8,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <iterator>
+#include <utility>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "localization/homography_evaluation.h"
+#include "localization/localization_evaluation.h"
 #include "plugin/commands.h"
 #include "plugin/evaluation_methods.h"
 #include "plugin/image_loading.h"
@@ -45,21 +47,16 @@ Matrix3 WarpMatrix(const Warp& w, int width, int height) {
 }
 
 // Median of x1 - H x0 per axis over the matches within 2 px: random error averages out of
-// it, a convention slip (half a pixel somewhere) does not.
+// it, a convention slip (half a pixel somewhere) does not. nan when no match is that close.
 std::pair<double, double> MedianSignedError(const std::vector<PointMatch>& matches, const Matrix3& H) {
   std::vector<double> dx, dy;
   for (const auto& m : matches) {
-    const double w = H[6] * m.x0 + H[7] * m.y0 + H[8];
-    const double ex = m.x1 - (H[0] * m.x0 + H[1] * m.y0 + H[2]) / w;
-    const double ey = m.y1 - (H[3] * m.x0 + H[4] * m.y0 + H[5]) / w;
+    const auto p = ApplyHomography(H, m.x0, m.y0);
+    const double ex = m.x1 - p[0], ey = m.y1 - p[1];
     if (std::hypot(ex, ey) < 2) dx.push_back(ex), dy.push_back(ey);
   }
-  auto median = [](std::vector<double>& v) {
-    if (v.empty()) return std::nan("");  // Printed as nan: no match near the truth.
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  };
-  return {median(dx), median(dy)};
+  if (dx.empty()) return {std::nan(""), std::nan("")};
+  return {Median(std::move(dx)), Median(std::move(dy))};
 }
 
 void EvaluateWarps(const WarpsFlags& flags) {
