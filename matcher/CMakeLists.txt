@@ -11,6 +11,10 @@ target_include_directories(cgmatch_safetensors PUBLIC ${PROJECT_SOURCE_DIR})
 add_library(cgmatch_image_rotation STATIC image_rotation.cc)
 target_include_directories(cgmatch_image_rotation PUBLIC ${PROJECT_SOURCE_DIR})
 
+# Lucas–Kanade refinement of matches on the intensities: plain C++, covered by the sanitizer job.
+add_library(cgmatch_patch_refinement STATIC patch_refinement.cc)
+target_include_directories(cgmatch_patch_refinement PUBLIC ${PROJECT_SOURCE_DIR})
+
 add_library(cgmatch_matcher STATIC
   backbone.cc
   coarse_matching.cc
@@ -24,7 +28,7 @@ add_library(cgmatch_matcher STATIC
   weights.cc
 )
 # PRIVATE: dependents get the torch libraries at link time but never its headers.
-target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation PRIVATE ${TORCH_LIBRARIES})
+target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement PRIVATE ${TORCH_LIBRARIES})
 target_include_directories(cgmatch_matcher PUBLIC ${PROJECT_SOURCE_DIR})
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
@@ -51,6 +55,10 @@ gtest_discover_tests(safetensors_tests PROPERTIES LABELS "unit")
 add_executable(image_rotation_tests image_rotation_test.cc)
 target_link_libraries(image_rotation_tests PRIVATE cgmatch_image_rotation GTest::gtest_main)
 gtest_discover_tests(image_rotation_tests PROPERTIES LABELS "unit")
+
+add_executable(patch_refinement_tests patch_refinement_test.cc)
+target_link_libraries(patch_refinement_tests PRIVATE cgmatch_patch_refinement GTest::gtest_main)
+gtest_discover_tests(patch_refinement_tests PROPERTIES LABELS "unit")
 
 add_executable(matcher_tests
   matcher_test.cc

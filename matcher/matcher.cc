@@ -7,6 +7,7 @@
 
 #include "matcher/image_rotation.h"
 #include "matcher/model.h"
+#include "matcher/patch_refinement.h"
 #include "matcher/process_memory.h"
 #include "matcher/weights.h"
 
@@ -21,6 +22,7 @@ void MatcherOptions::Check() const {
   for (int degrees : rotations) QuarterTurnsOf(degrees);
   if (!subpixel.empty()) QuadraticSubpixelFromString(subpixel);
   if (!(min_fine_confidence >= 0 && min_fine_confidence < 1)) throw std::invalid_argument("min_fine_confidence must be in [0, 1)");
+  if (!refinement.empty()) PatchRefinementFromString(refinement);
 }
 
 namespace {
@@ -31,6 +33,7 @@ struct FeatureView {
   int quarter_turns = 0;                  // Clockwise turns applied before the network.
   int width = 0, height = 0;              // The turned image.
   int64_t net_width = 0, net_height = 0;  // Network input.
+  FloatImage input;                       // The network input's pixels, kept for patch refinement only.
 };
 
 class TorchImageFeatures : public ImageFeatures {
@@ -47,6 +50,7 @@ class TorchImageFeatures : public ImageFeatures {
     size_t n = 0;
     for (const auto& v : views) {
       for (const auto* t : {&v.features.x1, &v.features.x2, &v.features.coarse}) n += t->numel() * t->element_size();
+      n += v.input.pixels.size() * sizeof(float);
     }
     return n;
   }
@@ -80,6 +84,7 @@ struct Matcher::Impl {
   MatcherConfig config;
   CgMatchModel model{nullptr};
   std::vector<int> quarter_turns;  // options.rotations, deduplicated, in the given order.
+  bool patch_refinement = false;
   StageTimes times;
 
   FeatureView ExtractView(const GrayImage& image);
@@ -134,6 +139,16 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
   } else if (subpixel != weights.metadata.end()) {
     impl_->config.fine.quadratic_subpixel = QuadraticSubpixelFromString(subpixel->second);
   }
+  const auto refinement = weights.metadata.find("refinement");
+  if (!options.refinement.empty()) {
+    impl_->patch_refinement = PatchRefinementFromString(options.refinement);
+  } else if (refinement != weights.metadata.end()) {
+    try {
+      impl_->patch_refinement = PatchRefinementFromString(refinement->second);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(options.weights + ": metadata " + e.what());
+    }
+  }
   const auto temperature = weights.metadata.find("subpixel_temperature");
   if (temperature != weights.metadata.end()) {
     char* end = nullptr;
@@ -168,6 +183,12 @@ FeatureView Matcher::Impl::ExtractView(const GrayImage& image) {
                               .mode(torch::kBilinear)
                               .align_corners(false)
                               .antialias(down));
+  }
+  if (patch_refinement) {
+    const torch::Tensor c = t.contiguous();
+    view.input.width = static_cast<int>(view.net_width);
+    view.input.height = static_cast<int>(view.net_height);
+    view.input.pixels.assign(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
   }
   const auto start = std::chrono::steady_clock::now();
   const double peak_before = PeakRssMegabytes();
@@ -212,10 +233,20 @@ MatchResult Matcher::Impl::MatchViews(const FeatureView& a, const FeatureView& b
   const torch::Tensor tc = out.coarse.mconf.contiguous(), tf = out.fine.fine_confidence.contiguous();
   const auto k0 = t0.accessor<float, 2>(), k1 = t1.accessor<float, 2>();
   const auto conf = tc.accessor<float, 1>(), fine_conf = tf.accessor<float, 1>();
+  std::vector<Point2f> net0(m), net1(m);
+  for (int64_t i = 0; i < m; ++i) {
+    net0[i] = {k0[i][0], k0[i][1]};
+    net1[i] = {k1[i][0], k1[i][1]};
+  }
+  if (patch_refinement) {
+    const auto start = std::chrono::steady_clock::now();
+    RefineMatchesOnPatches(a.input, b.input, net0, &net1);
+    times.ms["refinement"] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  }
   for (int64_t i = 0; i < m; ++i) {
     if (fine_conf[i] < options.min_fine_confidence) continue;
-    Point2f p0{(k0[i][0] + 0.5f) * sx0, (k0[i][1] + 0.5f) * sy0};
-    Point2f p1{(k1[i][0] + 0.5f) * sx1, (k1[i][1] + 0.5f) * sy1};
+    Point2f p0{(net0[i].x + 0.5f) * sx0, (net0[i].y + 0.5f) * sy0};
+    Point2f p1{(net1[i].x + 0.5f) * sx1, (net1[i].y + 0.5f) * sy1};
     // Points of the outermost window pixels can fall half a pixel outside the image.
     p0.x = std::clamp(p0.x, 0.0f, static_cast<float>(a.width));
     p0.y = std::clamp(p0.y, 0.0f, static_cast<float>(a.height));
@@ -263,7 +294,8 @@ std::string Matcher::Describe() const {
   return impl_->config.name + " (" + (impl_->options.weights.empty() ? "random weights, seed 0" : impl_->options.weights) +
          ", " + std::to_string(params) + " parameters in inference form" +
          (impl_->config.fine.centred_subpixel_window ? ", centred sub-pixel window" : "") +
-         (impl_->config.fine.quadratic_subpixel ? ", quadratic sub-pixel fit" : "") + ")";
+         (impl_->config.fine.quadratic_subpixel ? ", quadratic sub-pixel fit" : "") +
+         (impl_->patch_refinement ? ", patch refinement" : "") + ")";
 }
 
 }  // namespace cgmatch

@@ -44,6 +44,10 @@ struct MatcherOptions {
   // Drops matches whose stage-1 peak (FineMatches::fine_confidence, in [0, 1]) is below this:
   // an ambiguous peak is often the wrong pixel. 0 keeps every match, as ELoFTR does.
   double min_fine_confidence = 0;
+  // After the network: "patch" moves each second-image point by Lucas–Kanade on the intensities
+  // of the network input (RefineMatchesOnPatches, matcher/patch_refinement.h), "none" keeps the
+  // network's points. Empty: the weights' metadata "refinement", else none.
+  std::string refinement;
   void Check() const;
 };
 
@@ -83,7 +87,7 @@ class Matcher {
   MatchResult Match(const ImageFeatures& image0, const ImageFeatures& image1) const;
   MatchResult Match(const GrayImage& image0, const GrayImage& image1) const;
   // Milliseconds per stage of the calls so far (backbone, confidence, transformer,
-  // coarse_matching, fpn, fine).
+  // coarse_matching, fpn, fine, and refinement when on).
   std::map<std::string, double> StageMilliseconds() const;
   // By how many MiB each stage raised the process's peak RSS so far (the first call of a
   // size shows which stage sets the peak).

@@ -160,6 +160,55 @@ TEST(ShippedWeights, AreStage3WithTheQuadraticFit) {
   EXPECT_NE(Matcher(options).Describe().find("quadratic sub-pixel fit"), std::string::npos);
 }
 
+// Patch refinement is the weights' (metadata "refinement") unless the options name it; on a
+// texture shifted by a known sub-pixel amount it brings the second points onto the shift.
+TEST(Matcher, PatchRefinementComesFromTheWeightsAndFindsTheShift) {
+  const double dx = 2.3, dy = 1.1;
+  const GrayImage a = Texture(256, 192, 0, 0), b = Texture(256, 192, dx, dy);
+  auto median_error = [&](const MatchResult& r) {
+    std::vector<double> e;
+    for (size_t i = 0; i < r.keypoints0.size(); ++i) {
+      e.push_back(std::hypot(r.keypoints1[i].x - (r.keypoints0[i].x - dx), r.keypoints1[i].y - (r.keypoints0[i].y - dy)));
+    }
+    std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+    return e.empty() ? 1e9 : e[e.size() / 2];
+  };
+  MatcherOptions options;
+  options.weights = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny_stage3.safetensors";  // No refinement key.
+  options.subpixel = "quadratic";
+  const Matcher plain(options);
+  EXPECT_EQ(plain.Describe().find("patch refinement"), std::string::npos);
+  const MatchResult network = plain.Match(a, b);
+  options.refinement = "patch";
+  const Matcher refined(options);
+  EXPECT_NE(refined.Describe().find("patch refinement"), std::string::npos);
+  const MatchResult patch = refined.Match(a, b);
+  ASSERT_EQ(network.keypoints0.size(), patch.keypoints0.size());
+  ASSERT_GT(network.keypoints0.size(), 100u);
+  for (size_t i = 0; i < network.keypoints0.size(); ++i) {
+    EXPECT_EQ(network.keypoints0[i].x, patch.keypoints0[i].x);  // The first points stay.
+    EXPECT_EQ(network.keypoints0[i].y, patch.keypoints0[i].y);
+  }
+  std::printf("median error: network %.3f px, patch refinement %.3f px\n", median_error(network), median_error(patch));
+  EXPECT_LT(median_error(patch), 0.1);
+  EXPECT_LT(median_error(patch), 0.5 * median_error(network));
+
+  const std::string path = (std::filesystem::temp_directory_path() / "cgmatch_refinement_meta_test.safetensors").string();
+  torch::manual_seed(12);
+  CgMatchModel tiny(MatcherConfigByName("cgmatch_tiny"));
+  SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"refinement", "patch"}});
+  MatcherOptions from_file;
+  from_file.weights = path;
+  EXPECT_NE(Matcher(from_file).Describe().find("patch refinement"), std::string::npos);
+  from_file.refinement = "none";
+  EXPECT_EQ(Matcher(from_file).Describe().find("patch refinement"), std::string::npos);
+  from_file.refinement = "lk";
+  EXPECT_THROW(from_file.Check(), std::invalid_argument);
+  from_file.refinement.clear();
+  SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"refinement", "sometimes"}});
+  EXPECT_THROW(Matcher{from_file}, std::invalid_argument);
+}
+
 TEST(Matcher, MinFineConfidenceKeepsASubsetOfTheMatches) {
   MatcherOptions options;
   options.weights = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";

@@ -34,6 +34,10 @@ inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
                   "Sub-pixel offsets: expectation (ELoFTR's stage 2) or quadratic (parabola through the stage-1 "
                   "similarity; default: the weights' metadata, else expectation)")
       ->check(CLI::IsMember({"expectation", "quadratic"}));
+  cmd->add_option("--refinement", options->refinement,
+                  "After the network: patch (Lucas-Kanade on the intensities around each match, local affine "
+                  "motion from the neighbouring matches) or none (default: the weights' metadata, else none)")
+      ->check(CLI::IsMember({"none", "patch"}));
   cmd->add_option("--rotations", options->rotations,
                   "Clockwise rotations of the second image tried per pair (multiples of 90, e.g. 0,180 for "
                   "upside-down views); the one with the most matches wins")

@@ -19,7 +19,7 @@ phase "tests (ctest: unit + integration)"
 
 phase "sanitizer build (ASan + UBSan, torch-free unit test targets)"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCGMATCH_SANITIZE=ON >/dev/null
-cmake --build build-asan -j"$(nproc)" --target db_io_tests localization_tests safetensors_tests image_rotation_tests 2>&1 | grep -E "warning|error|Error" || true
+cmake --build build-asan -j"$(nproc)" --target db_io_tests localization_tests safetensors_tests image_rotation_tests patch_refinement_tests 2>&1 | grep -E "warning|error|Error" || true
 
 phase "tests under ASan + UBSan (ctest -L unit -LE torch: the torch-free libraries)"
 # LeakSanitizer is left on; COLMAP's and glog's static singletons are not leaks we own,
