@@ -140,24 +140,28 @@ GrayImage Texture(int w, int h, double dx, double dy) {
   return image;
 }
 
-// The model card's claim: the shipped file is the stage-3 training output, tensor for tensor,
-// with the quadratic sub-pixel fit selected by its metadata.
-TEST(ShippedWeights, AreStage3WithTheQuadraticFit) {
+// The model card's claim: the shipped file is the stage-9 training output, tensor for tensor,
+// with the quadratic sub-pixel fit (already in stage 9's metadata) and patch refinement
+// selected by its metadata.
+TEST(ShippedWeights, AreStage9WithTheQuadraticFitAndPatchRefinement) {
   const std::string dir = CGMATCH_WEIGHTS_DIR;
   const SafetensorsFile shipped = ReadSafetensors(dir + "/cgmatch_tiny.safetensors");
-  const SafetensorsFile stage3 = ReadSafetensors(dir + "/cgmatch_tiny_stage3.safetensors");
-  ASSERT_EQ(shipped.tensors.size(), stage3.tensors.size());
-  for (const auto& [name, tensor] : stage3.tensors) {
+  const SafetensorsFile stage9 = ReadSafetensors(dir + "/cgmatch_tiny_stage9.safetensors");
+  ASSERT_EQ(shipped.tensors.size(), stage9.tensors.size());
+  for (const auto& [name, tensor] : stage9.tensors) {
     ASSERT_EQ(shipped.tensors.count(name), 1u) << name;
     EXPECT_TRUE(shipped.tensors.at(name).data == tensor.data) << name;
     EXPECT_EQ(shipped.tensors.at(name).shape, tensor.shape) << name;
   }
   EXPECT_EQ(shipped.metadata.at("subpixel"), "quadratic");
+  EXPECT_EQ(shipped.metadata.at("refinement"), "patch");
   EXPECT_EQ(shipped.metadata.at("config"), "cgmatch_tiny");
-  EXPECT_EQ(stage3.metadata.count("subpixel"), 0u);
+  EXPECT_EQ(stage9.metadata.at("subpixel"), "quadratic");
+  EXPECT_EQ(stage9.metadata.count("refinement"), 0u);
   MatcherOptions options;
   options.weights = dir + "/cgmatch_tiny.safetensors";
-  EXPECT_NE(Matcher(options).Describe().find("quadratic sub-pixel fit"), std::string::npos);
+  const std::string described = Matcher(options).Describe();
+  EXPECT_NE(described.find("quadratic sub-pixel fit, patch refinement"), std::string::npos) << described;
 }
 
 // Patch refinement is the weights' (metadata "refinement") unless the options name it; on a
