@@ -45,7 +45,7 @@ TEST(Examples, DemoLocalizesTheHeldOutRenderedViews) {
   TempDir dir;
   const auto r = RunCommand(Cgmatch("demo --output_path " + dir.File("demo")));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  // Measured with the shipped weights: both queries within 1 cm and 0.1 degrees.
+  // Measured with the shipped weights: both queries within 2 cm and 0.1 degrees.
   EXPECT_NE(r.output.find("localized within (0.25 m, 2 deg): 100%"), std::string::npos) << r.output;
   EXPECT_GT(Number(r.output, R"(map: 6/6 images registered, (\d+) points)"), 500) << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir.File("demo/poses.txt")));
@@ -59,7 +59,7 @@ TEST(Examples, FountainHeldOutViewsAreLocalizedWithTheShippedWeights) {
                             "/scripts/fountain_localization.sh " + dir.File("fountain"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("3 queries: 3 localized, 0 with the top-1 fallback pose"), std::string::npos) << r.output;
-  // Measured: all three within (0.25 m, 2 deg); median position error 3 mm, 0.02 degrees.
+  // Measured: all three within (0.25 m, 2 deg); median position error 2 mm, 0.018 degrees.
   EXPECT_NE(r.output.find("all               3        0         100.0%         100.0%         100.0%"),
             std::string::npos)
       << r.output;
@@ -83,14 +83,16 @@ TEST(Examples, LiteWeightsRunWithTheConfigTheirMetadataNames) {
 }
 
 // Known affine warps of graf's first image. Measured with the shipped weights: mean MMA@0.5
-// 0.386 with ELoFTR's expectation (stage-2 offsets within ~0.03 px of the pixel grid), 0.614
-// with the quadratic fit (the shipped file's default); SIFT 0.909 (README "Sub-pixel refinement").
+// 0.424 with ELoFTR's expectation (stage-2 offsets within ~0.03 px of the pixel grid), 0.673
+// with the quadratic fit, 0.862 with the quadratic fit and patch refinement (the shipped file's
+// default); SIFT 0.909 (README "Sub-pixel refinement").
 TEST(Examples, WarpEvaluationMeasuresSubpixelAccuracy) {
   CGMATCH_REQUIRE_SHARED("homography/oxford_graf");
   const std::string image = shared_dir + "/img1.png";
-  const auto expectation = RunCommand(Cgmatch("evaluate warps --image " + image + " --subpixel expectation"));
+  const auto expectation =
+      RunCommand(Cgmatch("evaluate warps --image " + image + " --subpixel expectation --refinement none"));
   ASSERT_EQ(expectation.exit_code, 0) << expectation.output;
-  const auto quadratic = RunCommand(Cgmatch("evaluate warps --image " + image + " --subpixel quadratic"));
+  const auto quadratic = RunCommand(Cgmatch("evaluate warps --image " + image + " --subpixel quadratic --refinement none"));
   ASSERT_EQ(quadratic.exit_code, 0) << quadratic.output;
   EXPECT_NE(quadratic.output.find("quadratic sub-pixel fit"), std::string::npos) << quadratic.output;
   for (const char* row : {"shift 3.25,1.75", "shift 0.5,0.5", "rotate 15", "scale 0.8 rotate 10"}) {
@@ -102,6 +104,10 @@ TEST(Examples, WarpEvaluationMeasuresSubpixelAccuracy) {
   EXPECT_GT(q, e + 0.1) << quadratic.output;
   // The half-pixel shift: on the grid, every match is ~0.7 px off; the fit moves them.
   EXPECT_GT(Number(quadratic.output, R"(shift 0\.5,0\.5\s+\d+\s+[0-9.]+\s+([0-9.]+))"), 0.5) << quadratic.output;
+  const auto shipped = RunCommand(Cgmatch("evaluate warps --image " + image));
+  ASSERT_EQ(shipped.exit_code, 0) << shipped.output;
+  EXPECT_NE(shipped.output.find("quadratic sub-pixel fit, patch refinement"), std::string::npos) << shipped.output;
+  EXPECT_GT(Number(shipped.output, R"(mean MMA@0.5 ([0-9.]+))"), q + 0.1) << shipped.output;
   const auto sift = RunCommand(Cgmatch("evaluate warps --image " + image + " --method sift"));
   ASSERT_EQ(sift.exit_code, 0) << sift.output;
   EXPECT_GT(Number(sift.output, R"(mean MMA@0.5 ([0-9.]+))"), 0.8) << sift.output;
