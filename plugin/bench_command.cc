@@ -50,8 +50,8 @@ void RunBench(const BenchFlags& flags) {
   const Matcher matcher(options);
   std::printf("bench: %s, %d threads, median of %d runs after one warm-up\n", matcher.Describe().c_str(),
               options.num_threads, flags.repeats);
-  std::printf("%-9s %9s %9s %9s %9s %9s %9s %9s %8s %10s\n", "size", "backbone", "confid.", "transf.", "coarse", "fpn",
-              "fine", "total", "matches", "peakRSS");
+  std::printf("%-9s %9s %9s %9s %9s %9s %9s %9s %9s %8s %10s\n", "size", "backbone", "confid.", "transf.", "coarse",
+              "fpn", "fine", "refine", "total", "matches", "peakRSS");
   std::istringstream list(flags.sizes);
   for (std::string size; std::getline(list, size, ',');) {
     int w = 0, h = 0;
@@ -81,10 +81,11 @@ void RunBench(const BenchFlags& flags) {
       }
       stages["total"].push_back(total);
     }
-    auto median = [&](const std::string& stage) { return Median(stages[stage]); };
-    std::printf("%-9s %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %8zu %8.0fMB\n", size.c_str(), median("backbone"),
+    // Stages that did not run (patch refinement when off) print 0.
+    auto median = [&](const std::string& stage) { return stages.count(stage) ? Median(stages.at(stage)) : 0.0; };
+    std::printf("%-9s %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %8zu %8.0fMB\n", size.c_str(), median("backbone"),
                 median("confidence"), median("transformer"), median("coarse_matching"), median("fpn"), median("fine"),
-                median("total"), matches, PeakRssMegabytes());
+                median("refinement"), median("total"), matches, PeakRssMegabytes());
     auto raise = [&](const std::string& stage) { return raises.count(stage) ? raises.at(stage) : 0.0; };
     std::printf("%-9s %7.0fMB %7.0fMB %7.0fMB %7.0fMB %7.0fMB %7.0fMB  (peak RSS raised by each stage, warm-up run)\n",
                 "", raise("backbone"), raise("confidence"), raise("transformer"), raise("coarse_matching"), raise("fpn"),
