@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
@@ -117,10 +118,13 @@ class NeighbourGrid {
 
  private:
   long CellOf(double v) const { return static_cast<long>(std::floor(v / cell_)); }
-  static long long Key(long x, long y) { return (static_cast<long long>(x) << 32) ^ static_cast<long long>(y & 0xffffffffL); }
+  // Both cell indices in one word (cells left of or above the origin are negative).
+  static uint64_t Key(long x, long y) {
+    return (static_cast<uint64_t>(static_cast<uint32_t>(x)) << 32) | static_cast<uint32_t>(y);
+  }
   const std::vector<Point2f>& points_;
   double cell_;
-  std::unordered_map<long long, std::vector<size_t>> cells_;
+  std::unordered_map<uint64_t, std::vector<size_t>> cells_;
 };
 
 // Least-squares affine motion p1 ≈ c + A·(p0 − p0_i) of the given matches, refitted without
