@@ -169,6 +169,42 @@ bool FitLocalAffine(const std::vector<Point2f>& points0, const std::vector<Point
   return det > 1.0 / 16 && det < 16;
 }
 
+// Where the patch offsets u land in the second image for the shift d: p1 + d + A·u, row by
+// row; false when one of them leaves the image (bilinear sampling needs it inside).
+bool WarpedPatchPositions(const FloatImage& image, Point2f p1, const Affine& a, double dx, double dy, int r,
+                          std::vector<double>* xs, std::vector<double>* ys) {
+  size_t k = 0;
+  for (int v = -r; v <= r; ++v) {
+    for (int u = -r; u <= r; ++u, ++k) {
+      const double x = p1.x + dx + a[0] * u + a[1] * v;
+      const double y = p1.y + dy + a[2] * u + a[3] * v;
+      if (x < 0 || y < 0 || x > image.width - 1 || y > image.height - 1) return false;
+      (*xs)[k] = x;
+      (*ys)[k] = y;
+    }
+  }
+  return true;
+}
+
+// Normalised cross-correlation of two patches; -1 when either is flat.
+double NormalisedCrossCorrelation(const std::vector<double>& a, const std::vector<double>& b) {
+  const double n = static_cast<double>(a.size());
+  double ma = 0, mb = 0;
+  for (size_t k = 0; k < a.size(); ++k) {
+    ma += a[k];
+    mb += b[k];
+  }
+  ma /= n;
+  mb /= n;
+  double saa = 0, sbb = 0, sab = 0;
+  for (size_t k = 0; k < a.size(); ++k) {
+    saa += (a[k] - ma) * (a[k] - ma);
+    sbb += (b[k] - mb) * (b[k] - mb);
+    sab += (a[k] - ma) * (b[k] - mb);
+  }
+  return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : -1;
+}
+
 }  // namespace
 
 PatchRefinementStats RefineMatchesOnPatches(const FloatImage& image0, const FloatImage& image1,
@@ -191,7 +227,7 @@ PatchRefinementStats RefineMatchesOnPatches(const FloatImage& image0, const Floa
   const NeighbourGrid grid(points0, options.neighbourhood);
   const int r = options.patch_radius;
   const int n = (2 * r + 1) * (2 * r + 1);
-  std::vector<double> templ(n), warped(n);
+  std::vector<double> templ(n), warped(n), xs(n), ys(n);
   PatchRefinementStats stats;
   for (size_t i = 0; i < points0.size(); ++i) {
     Affine a{};
@@ -210,28 +246,22 @@ PatchRefinementStats RefineMatchesOnPatches(const FloatImage& image0, const Floa
     std::array<double, 4> params{0, 0, 1, 0};  // dx, dy, g, b
     bool converged = false;
     for (int it = 0; ok && it < options.max_iterations; ++it) {
+      ok = WarpedPatchPositions(image1, start[i], a, params[0], params[1], r, &xs, &ys);
+      if (!ok) break;
       std::array<std::array<double, 4>, 4> jtj{};
       std::array<double, 4> jtr{};
-      int k = 0;
-      for (int v = -r; v <= r && ok; ++v) {
-        for (int u = -r; u <= r; ++u, ++k) {
-          const double x = start[i].x + params[0] + a[0] * u + a[1] * v;
-          const double y = start[i].y + params[1] + a[2] * u + a[3] * v;
-          if (x < 0 || y < 0 || x > image1.width - 1 || y > image1.height - 1) {
-            ok = false;
-            break;
-          }
-          warped[k] = Sample(image1.pixels, image1.width, x, y);
-          const std::array<double, 4> jac{Sample(gx, image1.width, x, y), Sample(gy, image1.width, x, y), -templ[k], -1.0};
-          const double res = warped[k] - params[2] * templ[k] - params[3];
-          for (int p = 0; p < 4; ++p) {
-            for (int q = 0; q < 4; ++q) jtj[p][q] += jac[p] * jac[q];
-            jtr[p] -= jac[p] * res;
-          }
+      for (int k = 0; k < n; ++k) {
+        warped[k] = Sample(image1.pixels, image1.width, xs[k], ys[k]);
+        const std::array<double, 4> jac{Sample(gx, image1.width, xs[k], ys[k]), Sample(gy, image1.width, xs[k], ys[k]),
+                                        -templ[k], -1.0};
+        const double res = warped[k] - params[2] * templ[k] - params[3];
+        for (int p = 0; p < 4; ++p) {
+          for (int q = 0; q < 4; ++q) jtj[p][q] += jac[p] * jac[q];
+          jtr[p] -= jac[p] * res;
         }
       }
       std::array<double, 4> step{};
-      ok = ok && Solve<4>(jtj, jtr, &step);
+      ok = Solve<4>(jtj, jtr, &step);
       if (!ok) break;
       for (int p = 0; p < 4; ++p) params[p] += step[p];
       if (std::hypot(params[0], params[1]) > options.max_shift + 0.5) {
@@ -244,35 +274,11 @@ PatchRefinementStats RefineMatchesOnPatches(const FloatImage& image0, const Floa
       }
     }
     // The patches where the iteration stopped: their correlation says whether the fit is real.
+    ok = ok && WarpedPatchPositions(image1, start[i], a, params[0], params[1], r, &xs, &ys);
     if (ok) {
-      int k = 0;
-      for (int v = -r; v <= r && ok; ++v) {
-        for (int u = -r; u <= r; ++u, ++k) {
-          const double x = start[i].x + params[0] + a[0] * u + a[1] * v;
-          const double y = start[i].y + params[1] + a[2] * u + a[3] * v;
-          ok = x >= 0 && y >= 0 && x <= image1.width - 1 && y <= image1.height - 1;
-          if (!ok) break;
-          warped[k] = Sample(image1.pixels, image1.width, x, y);
-        }
-      }
+      for (int k = 0; k < n; ++k) warped[k] = Sample(image1.pixels, image1.width, xs[k], ys[k]);
     }
-    double correlation = -1;
-    if (ok) {
-      double mt = 0, mw = 0;
-      for (int k = 0; k < n; ++k) {
-        mt += templ[k];
-        mw += warped[k];
-      }
-      mt /= n;
-      mw /= n;
-      double stt = 0, sww = 0, stw = 0;
-      for (int k = 0; k < n; ++k) {
-        stt += (templ[k] - mt) * (templ[k] - mt);
-        sww += (warped[k] - mw) * (warped[k] - mw);
-        stw += (templ[k] - mt) * (warped[k] - mw);
-      }
-      correlation = stt > 0 && sww > 0 ? stw / std::sqrt(stt * sww) : -1;
-    }
+    const double correlation = ok ? NormalisedCrossCorrelation(templ, warped) : -1;
     const bool accept = ok && converged && std::hypot(params[0], params[1]) <= options.max_shift &&
                         correlation >= options.min_correlation;
     if (accept) {
