@@ -22,9 +22,13 @@ struct FloatImage {
   std::vector<float> pixels;  // Row-major, width * height.
 };
 
+// Defaults chosen on measurements (README "Sub-pixel refinement"): 13×13 patches and a 24 px
+// neighbourhood beat 9×9 / 16 px on the fountain pairs, the temple pairs and the synthetic warps
+// alike; larger patches or neighbourhoods, a second pass, or dropping the points left unmoved
+// did not help pose accuracy.
 struct PatchRefinementOptions {
-  int patch_radius = 4;          // Patches of (2r + 1)² pixels.
-  double neighbourhood = 16;     // Matches whose first point lies this close (L∞, px) give the local affine motion.
+  int patch_radius = 6;          // Patches of (2r + 1)² pixels.
+  double neighbourhood = 24;     // Matches whose first point lies this close (L∞, px) give the local affine motion.
   int min_neighbours = 6;        // Fewer (the match itself included): the point is not moved.
   int max_iterations = 10;       // Gauss–Newton steps.
   double max_shift = 1.0;        // A larger move is not trusted: the point stays where it was.
