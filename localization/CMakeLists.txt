@@ -22,9 +22,11 @@ add_library(cgmatch_localization STATIC
   reference_model.cc
   relative_pose_evaluation.cc
   sfm.cc
+  sift_baseline.cc
   synthetic_scene.cc
 )
-target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap PRIVATE ${OpenCV_LIBS})
+# The SIFT baseline reuses the network's patch refinement (torch-free) as a control.
+target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap cgmatch_patch_refinement PRIVATE ${OpenCV_LIBS})
 
 add_executable(localization_tests
   homography_evaluation_test.cc
@@ -35,6 +37,7 @@ add_executable(localization_tests
   query_localizer_test.cc
   reference_model_test.cc
   relative_pose_evaluation_test.cc
+  sift_baseline_test.cc
 )
-target_link_libraries(localization_tests PRIVATE cgmatch_localization GTest::gtest_main)
+target_link_libraries(localization_tests PRIVATE cgmatch_localization ${OpenCV_LIBS} GTest::gtest_main)
 gtest_discover_tests(localization_tests PROPERTIES LABELS "unit")

@@ -4,9 +4,6 @@
 #include <cmath>
 #include <fstream>
 #include <opencv2/calib3d.hpp>
-#include <opencv2/features2d.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 namespace cgmatch {
@@ -73,46 +70,6 @@ std::vector<double> ErrorAuc(std::vector<double> errors, const std::vector<doubl
     aucs.push_back(errors.empty() ? 0 : area / t);
   }
   return aucs;
-}
-
-namespace {
-
-// Returns the factor that maps downscaled pixel centres back: x_full + 0.5 = s (x + 0.5).
-double Downscale(cv::Mat* image, int resize_max) {
-  const int longest = std::max(image->cols, image->rows);
-  if (resize_max <= 0 || longest <= resize_max) return 1.0;
-  const double scale = static_cast<double>(resize_max) / longest;
-  const cv::Size size(static_cast<int>(std::lround(image->cols * scale)), static_cast<int>(std::lround(image->rows * scale)));
-  const double back = static_cast<double>(image->cols) / size.width;
-  cv::resize(*image, *image, size, 0, 0, cv::INTER_AREA);
-  return back;
-}
-
-}  // namespace
-
-std::vector<PointMatch> SiftMatches(const std::string& image0, const std::string& image1, int resize_max) {
-  cv::Mat a = cv::imread(image0, cv::IMREAD_GRAYSCALE), b = cv::imread(image1, cv::IMREAD_GRAYSCALE);
-  if (a.empty() || b.empty()) throw std::runtime_error("cannot read " + (a.empty() ? image0 : image1));
-  const double sa = Downscale(&a, resize_max), sb = Downscale(&b, resize_max);
-  auto sift = cv::SIFT::create();
-  std::vector<cv::KeyPoint> ka, kb;
-  cv::Mat da, db;
-  sift->detectAndCompute(a, cv::noArray(), ka, da);
-  sift->detectAndCompute(b, cv::noArray(), kb, db);
-  std::vector<PointMatch> out;
-  if (da.empty() || db.empty()) return out;
-  cv::BFMatcher matcher(cv::NORM_L2);
-  std::vector<std::vector<cv::DMatch>> ab, ba;
-  matcher.knnMatch(da, db, ab, 2);
-  matcher.knnMatch(db, da, ba, 1);
-  for (const auto& m : ab) {
-    if (m.size() < 2 || m[0].distance > 0.8f * m[1].distance) continue;
-    if (ba[m[0].trainIdx].empty() || ba[m[0].trainIdx][0].trainIdx != m[0].queryIdx) continue;  // Mutual.
-    const auto& p = ka[m[0].queryIdx].pt;
-    const auto& q = kb[m[0].trainIdx].pt;
-    out.push_back({sa * (p.x + 0.5) - 0.5, sa * (p.y + 0.5) - 0.5, sb * (q.x + 0.5) - 0.5, sb * (q.y + 0.5) - 0.5});
-  }
-  return out;
 }
 
 }  // namespace cgmatch

@@ -1,6 +1,6 @@
 // Homography benchmark metrics (graf): mean matching accuracy (the fraction of matches whose
 // ground-truth reprojection error is below a threshold) and the AUC of the corner error of
-// the homography estimated from the matches, plus the OpenCV SIFT + ratio-test baseline.
+// the homography estimated from the matches (the OpenCV SIFT baseline: sift_baseline.h).
 // Coordinates here are 0-based pixel centres, the convention of the Oxford homographies.
 #pragma once
 
@@ -39,10 +39,5 @@ HomographyPairResult EvaluateHomographyPair(const std::vector<PointMatch>& match
 // Area under the recall-vs-error curve up to each threshold, normalised to [0, 1] (the
 // pose/homography AUC of SuperGlue and LoFTR).
 std::vector<double> ErrorAuc(std::vector<double> errors, const std::vector<double>& thresholds);
-
-// OpenCV SIFT, Lowe's ratio test (0.8) and mutual check, for gray 8-bit images. With
-// resize_max > 0, images whose longest side exceeds it are downscaled first (area
-// interpolation; the network's resize_max) and the matches mapped back to full resolution.
-std::vector<PointMatch> SiftMatches(const std::string& image0, const std::string& image1, int resize_max = 0);
 
 }  // namespace cgmatch

@@ -29,9 +29,10 @@ struct HomographyFlags {
 
 void EvaluateHomography(const HomographyFlags& flags) {
   const std::unique_ptr<Matcher> matcher = MatcherForMethod(flags.method, flags.matcher);
+  const SiftOptions sift = SiftOptionsFromFlags(flags.matcher);
   const HomographyEvalOptions options;
-  const HomographyBenchmark b = RunHomographyBenchmark(flags.dataset, matcher.get(), options);
-  std::printf("%s on %s\n%-6s %8s %7s %7s %7s %7s %12s\n", MethodName(matcher).c_str(),
+  const HomographyBenchmark b = RunHomographyBenchmark(flags.dataset, matcher.get(), options, sift);
+  std::printf("%s on %s\n%-6s %8s %7s %7s %7s %7s %12s\n", MethodName(matcher, sift).c_str(),
               flags.dataset.c_str(), "pair", "matches", "MMA@1", "MMA@3", "MMA@5", "MMA@10", "corner err");
   for (size_t i = 0; i < b.pairs.size(); ++i) {
     const HomographyPairResult& r = b.pairs[i];
@@ -42,7 +43,7 @@ void EvaluateHomography(const HomographyFlags& flags) {
   std::printf("mean   MMA@1 %.3f  MMA@3 %.3f  MMA@5 %.3f  MMA@10 %.3f | corner AUC@3 %.3f  @5 %.3f  @10 %.3f\n",
               mma[0], mma[2], mma[4], mma[9], b.corner_auc[0], b.corner_auc[1], b.corner_auc[2]);
   if (!flags.plot.empty()) {
-    WriteCurvePlot(flags.plot, {Curve{MethodName(matcher), options.mma_thresholds, mma}},
+    WriteCurvePlot(flags.plot, {Curve{MethodName(matcher, sift), options.mma_thresholds, mma}},
                    {"MMA on " + std::filesystem::path(flags.dataset).filename().string(), "threshold (px)", "MMA"});
     std::printf("plot: %s\n", flags.plot.c_str());
   }
@@ -62,9 +63,9 @@ std::vector<PointMatch> NetworkMatches(MatchSource& source, const ImagePair& pai
   return matches;
 }
 
-std::vector<PointMatch> SiftMatchesColmap(const std::string& root, const ImagePair& pair, int resize_max) {
+std::vector<PointMatch> SiftMatchesColmap(const std::string& root, const ImagePair& pair, const SiftOptions& sift) {
   namespace fs = std::filesystem;
-  auto matches = SiftMatches((fs::path(root) / pair.name0).string(), (fs::path(root) / pair.name1).string(), resize_max);
+  auto matches = SiftMatches((fs::path(root) / pair.name0).string(), (fs::path(root) / pair.name1).string(), sift);
   for (auto& m : matches) m = {m.x0 + 0.5, m.y0 + 0.5, m.x1 + 0.5, m.y1 + 0.5};  // OpenCV -> COLMAP pixels.
   return matches;
 }
@@ -84,9 +85,10 @@ void EvaluatePairs(const PairsFlags& flags) {
       flags.pairs_path.empty() ? OverlappingPairs(images, flags.max_view_angle) : ReadPairsFile(flags.pairs_path, names);
   if (pairs.empty()) throw std::runtime_error(flags.model_path + ": no pairs to evaluate");
   const std::unique_ptr<Matcher> matcher = MatcherForMethod(flags.method, flags.matcher);
+  const SiftOptions sift = SiftOptionsFromFlags(flags.matcher);
   std::unique_ptr<NetworkMatchSource> source;
   if (matcher) source = std::make_unique<NetworkMatchSource>(*matcher, flags.image_path, size_t{4} << 30);
-  std::printf("%s on %zu pairs of %s\n%-24s %8s %8s %9s %8s %8s\n", MethodName(matcher).c_str(), pairs.size(),
+  std::printf("%s on %zu pairs of %s\n%-24s %8s %8s %9s %8s %8s\n", MethodName(matcher, sift).c_str(), pairs.size(),
               flags.model_path.c_str(), "pair", "matches", "inliers", "precision", "R err", "t err");
   // errors[r][k]: pair k under RANSAC order seed r + 1 (seed 0, the given order, alone when
   // --ransac_repeats is 1).
@@ -95,7 +97,7 @@ void EvaluatePairs(const PairsFlags& flags) {
   double precision = 0;
   for (const auto& pair : pairs) {
     const auto matches = source ? NetworkMatches(*source, pair)
-                                : SiftMatchesColmap(flags.image_path, pair, flags.matcher.resize_max);
+                                : SiftMatchesColmap(flags.image_path, pair, sift);
     // ELoFTR evaluates on the resized images with their scaled intrinsics: its 0.5 px
     // threshold is 0.5 px of the matching resolution, i.e. more pixels of the originals.
     const PosedImage &image0 = *by_name.at(pair.name0), &image1 = *by_name.at(pair.name1);
@@ -134,7 +136,7 @@ void EvaluatePairs(const PairsFlags& flags) {
   std::printf(" | precision %.3f | %zu pairs%s\n", precision / static_cast<double>(pairs.size()), pairs.size(),
               repeats > 1 ? (" | mean of " + std::to_string(repeats) + " RANSAC orders").c_str() : "");
   if (!flags.plot.empty()) {
-    Curve curve{MethodName(matcher), {}, {}};
+    Curve curve{MethodName(matcher, sift), {}, {}};
     std::vector<double> sorted = errors[0];
     std::sort(sorted.begin(), sorted.end());
     for (double threshold = 0; threshold <= flags.options.auc_thresholds.back(); threshold += 0.25) {

@@ -67,6 +67,7 @@ void EvaluateWarps(const WarpsFlags& flags) {
                                           : fs::path(flags.keep);
   fs::create_directories(dir);
   const std::unique_ptr<Matcher> matcher = MatcherForMethod(flags.method, flags.matcher);
+  const SiftOptions sift = SiftOptionsFromFlags(flags.matcher);
   // SIFT reads files; the network gets the same 8-bit grey pixels, loaded once.
   const std::string reference_path = (dir / "reference.png").string();
   cv::imwrite(reference_path, reference);
@@ -74,7 +75,7 @@ void EvaluateWarps(const WarpsFlags& flags) {
   HomographyEvalOptions options;
   options.mma_thresholds = {0.25, 0.5, 1, 2};
   std::printf("%s on warps of %s (%dx%d)\n%-20s %8s %9s %8s %8s %8s %10s %14s\n",
-              MethodName(matcher).c_str(), flags.image.c_str(), reference.cols,
+              MethodName(matcher, sift).c_str(), flags.image.c_str(), reference.cols,
               reference.rows, "warp", "matches", "MMA@0.25", "MMA@0.5", "MMA@1", "MMA@2", "off grid", "bias x,y");
   double mean_half = 0;
   for (const Warp& w : kWarps) {
@@ -86,7 +87,7 @@ void EvaluateWarps(const WarpsFlags& flags) {
     cv::imwrite(warped_path, warped);
     const std::vector<PointMatch> matches = matcher
                                                 ? NetworkMatchesZeroBased(*matcher, reference_gray, LoadGrayImage(warped_path))
-                                                : SiftMatches(reference_path, warped_path);
+                                                : SiftMatches(reference_path, warped_path, sift);
     // The network's stage 1 puts keypoints on whole COLMAP pixels; how far stage 2 moves
     // them off that grid (median over x and y) says whether it refines at all.
     std::vector<double> off;

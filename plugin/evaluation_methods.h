@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "localization/homography_evaluation.h"
+#include "localization/sift_baseline.h"
 #include "matcher/matcher.h"
 #include "plugin/matcher_flags.h"
 
@@ -20,8 +21,18 @@ inline std::unique_ptr<Matcher> MatcherForMethod(const std::string& method, cons
   return nullptr;
 }
 
-inline std::string MethodName(const std::unique_ptr<Matcher>& matcher) {
-  return matcher ? matcher->Describe() : "OpenCV SIFT + ratio 0.8";
+// SIFT under the matcher flags: --resize_max, and --refinement patch as the control (SIFT's
+// default is none whatever the weights say: the baseline is plain SIFT).
+inline SiftOptions SiftOptionsFromFlags(const MatcherOptions& options) {
+  SiftOptions sift;
+  sift.resize_max = options.resize_max;
+  sift.patch_refinement = options.refinement == "patch";
+  return sift;
+}
+
+inline std::string MethodName(const std::unique_ptr<Matcher>& matcher, const SiftOptions& sift) {
+  if (matcher) return matcher->Describe();
+  return std::string("OpenCV SIFT + ratio 0.8") + (sift.patch_refinement ? " + patch refinement" : "");
 }
 
 // The network's matches in 0-based pixel centres (OpenCV's, and the homography metrics').

@@ -17,7 +17,7 @@ void CheckHomographyDataset(const std::string& dataset) {
 }
 
 HomographyBenchmark RunHomographyBenchmark(const std::string& dataset, const Matcher* matcher,
-                                           const HomographyEvalOptions& options) {
+                                           const HomographyEvalOptions& options, const SiftOptions& sift) {
   CheckHomographyDataset(dataset);
   const fs::path root(dataset);
   const GrayImage reference = LoadGrayImage((root / "img1.png").string());
@@ -28,7 +28,7 @@ HomographyBenchmark RunHomographyBenchmark(const std::string& dataset, const Mat
     const std::string other = (root / ("img" + std::to_string(k) + ".png")).string();
     const Matrix3 H = ReadOxfordHomography((root / ("H1to" + std::to_string(k) + "p")).string());
     const std::vector<PointMatch> matches = matcher ? NetworkMatchesZeroBased(*matcher, reference, LoadGrayImage(other))
-                                                    : SiftMatches((root / "img1.png").string(), other);
+                                                    : SiftMatches((root / "img1.png").string(), other, sift);
     out.pairs.push_back(EvaluateHomographyPair(matches, H, reference.width, reference.height, options));
     out.image_indices.push_back(k);
     for (size_t t = 0; t < out.mean_mma.size(); ++t) out.mean_mma[t] += out.pairs.back().mma[t];

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "localization/homography_evaluation.h"
+#include "localization/sift_baseline.h"
 #include "matcher/matcher.h"
 
 namespace cgmatch {
@@ -20,8 +21,9 @@ struct HomographyBenchmark {
 // Throws naming the folder when it has no img1.png or no img2.png.
 void CheckHomographyDataset(const std::string& dataset);
 
-// The network's matches, or with matcher == nullptr OpenCV SIFT's (SiftMatches).
+// The network's matches, or with matcher == nullptr OpenCV SIFT's (SiftMatches with sift).
 HomographyBenchmark RunHomographyBenchmark(const std::string& dataset, const Matcher* matcher,
-                                           const HomographyEvalOptions& options = {});
+                                           const HomographyEvalOptions& options = {},
+                                           const SiftOptions& sift = {});
 
 }  // namespace cgmatch

@@ -36,7 +36,8 @@ inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
       ->check(CLI::IsMember({"expectation", "quadratic"}));
   cmd->add_option("--refinement", options->refinement,
                   "After the network: patch (Lucas-Kanade on the intensities around each match, local affine "
-                  "motion from the neighbouring matches) or none (default: the weights' metadata, else none)")
+                  "motion from the neighbouring matches) or none (default: the weights' metadata, else none; with --method "
+                  "sift, patch refines SIFT's matches, each with its keypoints' scale and orientation change)")
       ->check(CLI::IsMember({"none", "patch"}));
   cmd->add_option("--rotations", options->rotations,
                   "Clockwise rotations of the second image tried per pair (multiples of 90, e.g. 0,180 for "

@@ -116,6 +116,14 @@ TEST(Examples, WarpEvaluationMeasuresSubpixelAccuracy) {
   EXPECT_LT(std::abs(Number(sift.output, R"(shift 3\.25,1\.75(?:\s+\S+){6}\s+(-?[0-9.]+),)")), 0.1) << sift.output;
   EXPECT_LT(std::abs(Number(sift.output, R"(shift 3\.25,1\.75(?:\s+\S+){6}\s+-?[0-9.]+,\s*(-?[0-9.]+))")), 0.1)
       << sift.output;
+  // The control: SIFT's matches through the same patch refinement (measured 0.909 → 0.943).
+  const auto sift_refined = RunCommand(Cgmatch("evaluate warps --image " + image + " --method sift --refinement patch"));
+  ASSERT_EQ(sift_refined.exit_code, 0) << sift_refined.output;
+  EXPECT_NE(sift_refined.output.find("OpenCV SIFT + ratio 0.8 + patch refinement"), std::string::npos)
+      << sift_refined.output;
+  EXPECT_GT(Number(sift_refined.output, R"(mean MMA@0.5 ([0-9.]+))"),
+            Number(sift.output, R"(mean MMA@0.5 ([0-9.]+))") + 0.01)
+      << sift_refined.output;
   const auto missing = RunCommand(Cgmatch("evaluate warps --image " + shared_dir + "/no_such.png"));
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.output.find("no_such.png: cannot read the image"), std::string::npos) << missing.output;
