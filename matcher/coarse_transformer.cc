@@ -83,7 +83,7 @@ torch::Tensor AttentionLayerImpl::MaxPool(const torch::Tensor& x) {
 }
 
 torch::Tensor AttentionLayerImpl::Alpha() const {
-  return cga_eta.defined() ? torch::exp(cga_eta) : torch::zeros({1});
+  return cga_eta.defined() ? torch::exp(cga_eta) : torch::zeros({1}, q_proj->weight.options());
 }
 
 torch::Tensor AttentionLayerImpl::forward(const torch::Tensor& x, const torch::Tensor& source, const torch::Tensor& w_x,

@@ -124,8 +124,8 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
     feat_f0 = CropUpsampledWindows(fine0, out.coarse.b_ids, out.coarse.i_ids, w0, w, 0);
     feat_f1 = CropUpsampledWindows(fine1, out.coarse.b_ids, out.coarse.j_ids, w1, w + 2, 1);
   } else {
-    feat_f0 = torch::zeros({0, 64, config_.fine_dim()});
-    feat_f1 = torch::zeros({0, 100, config_.fine_dim()});
+    feat_f0 = torch::zeros({0, 64, config_.fine_dim()}, t0.options());
+    feat_f1 = torch::zeros({0, 100, config_.fine_dim()}, t0.options());
   }
   timer.Lap("fpn");
   // Supervision (training, and validation in eval mode) needs the stage-1 matrix conf_f,

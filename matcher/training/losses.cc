@@ -61,8 +61,9 @@ LossTerms ComputeLosses(const ModelOutput& out, const CoarseSupervision& gt, con
     const torch::Tensor inner = out.fine.conf_f.view({m, 64, 10, 10}).slice(2, 1, 9).slice(3, 1, 9).reshape({m, 64, 64});
     const torch::Tensor valid = stage1_targets >= 0;
     if (valid.any().item<bool>()) {
-      const torch::Tensor rows = torch::arange(m, torch::kLong).view({m, 1}).expand({m, 64}).index({valid});
-      const torch::Tensor cols = torch::arange(64, torch::kLong).view({1, 64}).expand({m, 64}).index({valid});
+      const auto index_options = stage1_targets.options().dtype(torch::kLong);
+      const torch::Tensor rows = torch::arange(m, index_options).view({m, 1}).expand({m, 64}).index({valid});
+      const torch::Tensor cols = torch::arange(64, index_options).view({1, 64}).expand({m, 64}).index({valid});
       const torch::Tensor p = inner.index({rows, cols, stage1_targets.index({valid})}).clamp(1e-6, 1 - 1e-6);
       t.fine = (-weights.focal_alpha * torch::pow(1 - p, weights.focal_gamma) * torch::log(p)).mean();
     }

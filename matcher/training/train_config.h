@@ -77,6 +77,10 @@ struct TrainConfig {
   // corner AUC at every validation (RUN/real_validation.csv; see RealImageValidation). Empty: none.
   std::string validation_homography_dataset;
   int num_threads = 0;          // Torch threads; 0: torch's default.
+  // Where the model trains: "cpu", or "cuda" / "cuda:N" with a CUDA-enabled libtorch (the
+  // build takes any libtorch through Torch_DIR). Pairs and their supervision are generated on
+  // the CPU and moved; weights files are written from CPU copies.
+  std::string device = "cpu";
   // Pairs per optimisation step. Above 1, each pair runs on its own replica of the model and
   // its own thread with one torch thread (data parallelism: on 2 cores two single-threaded
   // pairs beat one pair on two threads); the gradients are averaged in a fixed order.

@@ -6,9 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <optional>
 #include <sstream>
 #include <thread>
 #include <ATen/CPUGeneratorImpl.h>
+#include <torch/cuda.h>
 #include <nlohmann/json.hpp>
 
 #include "matcher/training/homography_pairs.h"
@@ -41,6 +43,19 @@ void NoUnknownKeys(const nlohmann::json& j, const std::string& path, const std::
 
 torch::Tensor ToTensor(const cv::Mat& image) {
   return torch::from_blob(const_cast<float*>(image.ptr<float>()), {1, 1, image.rows, image.cols}, torch::kFloat32).clone();
+}
+
+// The ground-truth warps run on the CPU (the depth maps live there); points from a model on
+// another device go there and back.
+PointWarp OnCpu(PointWarp warp) {
+  return [warp = std::move(warp)](const torch::Tensor& p) { return warp(p.cpu()).to(p.device()); };
+}
+
+CoarseSupervision ToDevice(CoarseSupervision gt, const torch::Device& device) {
+  gt.i_ids = gt.i_ids.to(device);
+  gt.j_ids = gt.j_ids.to(device);
+  gt.matrix = gt.matrix.to(device);
+  return gt;
 }
 
 std::array<double, 9> ToArray(const cv::Matx33d& m) {
@@ -105,7 +120,8 @@ class LapTimer {
 StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainConfig& config, uint64_t seed,
                    TrainingStepTimes* times = nullptr) {
   LapTimer timer(times);
-  const torch::Tensor image0 = ToTensor(pair.image0), image1 = ToTensor(pair.image1);
+  const torch::Device device(config.device);
+  const torch::Tensor image0 = ToTensor(pair.image0).to(device), image1 = ToTensor(pair.image1).to(device);
   const auto H = ToArray(pair.H), Hinv = ToArray(pair.H.inv());
   PointWarp forward = [&](const torch::Tensor& p) { return WarpByHomography(p, H); };
   PointWarp backward = [&](const torch::Tensor& p) { return WarpByHomography(p, Hinv); };
@@ -113,14 +129,19 @@ StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainCon
     forward = [&](const torch::Tensor& p) { return WarpByDepth(p, *pair.depth, false); };
     backward = [&](const torch::Tensor& p) { return WarpByDepth(p, *pair.depth, true); };
   }
+  // Supervision on the CPU, then moved to the model's device.
   const int64_t h = pair.image0.rows / 8, w = pair.image0.cols / 8;
-  const CoarseSupervision gt = CoarseGroundTruth(forward, backward, h, w, h, w);
-  CoarseMatches forced;
+  const CoarseSupervision gt_cpu = CoarseGroundTruth(forward, backward, h, w, h, w);
   at::Generator generator = at::make_generator<at::CPUGeneratorImpl>(seed);
-  torch::Tensor order = torch::randperm(gt.i_ids.size(0), generator, torch::TensorOptions().dtype(torch::kLong))
+  torch::Tensor order = torch::randperm(gt_cpu.i_ids.size(0), generator, torch::TensorOptions().dtype(torch::kLong))
                             .slice(0, 0, config.max_fine_matches);
-  forced.i_ids = gt.i_ids.index({order});
-  forced.j_ids = gt.j_ids.index({order});
+  const torch::Tensor forced_i = gt_cpu.i_ids.index({order}), forced_j = gt_cpu.j_ids.index({order});
+  const torch::Tensor targets = FineStage1Targets(forward, forced_i, forced_j, w, w).to(device);
+  const CoarseSupervision gt = ToDevice(gt_cpu, device);
+  forward = OnCpu(forward);
+  CoarseMatches forced;
+  forced.i_ids = forced_i.to(device);
+  forced.j_ids = forced_j.to(device);
   forced.b_ids = torch::zeros_like(forced.i_ids);
   ForwardOptions options;
   options.keep_conf_matrix = true;
@@ -132,7 +153,6 @@ StepResult RunPair(CgMatchModel& model, const TrainingPair& pair, const TrainCon
   const ModelOutput out = model->forward(image0, image1, options);
   timer.Lap(&TrainingStepTimes::forward);
   if (times) times->forward_stages = stages.ms;
-  const torch::Tensor targets = FineStage1Targets(forward, forced.i_ids, forced.j_ids, w, w);
   StepResult r;
   r.loss = ComputeLosses(out, gt, targets, forward, config.loss);
   timer.Lap(&TrainingStepTimes::loss);
@@ -320,6 +340,7 @@ CgMatchModel MakeModel(const TrainConfig& config, bool load_init_weights) {
   }
   if (config.train_only == "subpixel") RestrictGradientsToPrefix(model, kSubpixelWeight);
   if (config.train_only == "fine") RestrictGradientsToPrefix(model, "fine_preprocess.");
+  model->to(torch::Device(config.device));
   return model;
 }
 
@@ -410,6 +431,20 @@ void TrainConfig::Check() const {
   if (!(learning_rate > 0) || weight_decay < 0 || !(gradient_clip > 0) || max_fine_matches < 1) {
     throw std::invalid_argument("train config: learning_rate, gradient_clip, max_fine_matches must be > 0");
   }
+  std::optional<torch::Device> parsed;
+  try {
+    parsed = torch::Device(device);
+  } catch (const c10::Error&) {
+    throw std::invalid_argument("train config: device must be cpu, cuda or cuda:N, not '" + device + "'");
+  }
+  if (parsed->is_cuda() && !torch::cuda::is_available()) {
+    throw std::invalid_argument("train config: device " + device +
+                                " needs a CUDA-enabled libtorch and a GPU; this build has none (configure with "
+                                "-DTorch_DIR=<a CUDA libtorch>/share/cmake/Torch)");
+  }
+  if (!parsed->is_cpu() && !parsed->is_cuda()) {
+    throw std::invalid_argument("train config: device must be cpu, cuda or cuda:N, not '" + device + "'");
+  }
 }
 
 TrainConfig ReadTrainConfig(const std::string& path) {
@@ -445,6 +480,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
   Take(j, "validation_pairs", &c.validation_pairs, path);
   Take(j, "validation_homography_dataset", &c.validation_homography_dataset, path);
   Take(j, "num_threads", &c.num_threads, path);
+  Take(j, "device", &c.device, path);
   Take(j, "pairs_per_step", &c.pairs_per_step, path);
   Take(j, "seed", &c.seed, path);
   if (j.contains("loss")) {
@@ -496,7 +532,7 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
   if (resume) {
     if (!fs::exists(checkpoint)) throw std::runtime_error(checkpoint + ": no checkpoint to resume from");
     torch::serialize::InputArchive archive;
-    archive.load_from(checkpoint);
+    archive.load_from(checkpoint, torch::Device(config_.device));
     model->load(archive);
     torch::serialize::InputArchive opt_archive;
     archive.read("optimizer", opt_archive);

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <torch/cuda.h>
 
 #include <filesystem>
 #include <fstream>
@@ -295,6 +296,14 @@ TEST(Trainer, RefusesMalformedConfigs) {
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"data\": {\"warp_supersampling\": 0}}")
                 .find("warp_supersampling must be in [1, 4]"),
             std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"device\": \"gpu\"}").find("device must be cpu, cuda or cuda:N, not 'gpu'"),
+            std::string::npos);
+  // Only a CUDA-enabled libtorch on a GPU machine takes "cuda"; the project's CPU build refuses it.
+  if (!torch::cuda::is_available()) {
+    EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"device\": \"cuda\"}").find("device cuda needs a CUDA-enabled libtorch"),
+              std::string::npos);
+  }
+  EXPECT_EQ(error("{\"photo_dirs\": [\"p\"], \"device\": \"cpu\"}"), "");
   std::filesystem::remove_all(dir);
 }
 
