@@ -1,9 +1,11 @@
 # db_io: COLMAP databases, hloc files, pair lists and quantization. SQLite and HDF5 only:
 # no libtorch, no COLMAP library.
 add_library(cgmatch_db_io STATIC
+  atomic_file.cc
   blob.cc
   camera_models.cc
   colmap_database.cc
+  colmap_model_files.cc
   hloc_files.cc
   match_import_job.cc
   pairs.cc
@@ -17,15 +19,23 @@ target_include_directories(cgmatch_db_io PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(cgmatch_db_io PUBLIC SQLite::SQLite3 PRIVATE ${HDF5_C_LIBRARIES})
 
 add_executable(db_io_tests
+  atomic_file_test.cc
   blob_test.cc
   camera_models_test.cc
   colmap_database_test.cc
+  colmap_model_files_test.cc
   hloc_files_test.cc
   match_import_job_test.cc
   pairs_test.cc
+  parsers_fuzz_test.cc
   quantizer_test.cc
   query_list_test.cc
   raw_matches_text_test.cc
 )
 target_link_libraries(db_io_tests PRIVATE cgmatch_db_io GTest::gtest_main)
+target_include_directories(db_io_tests PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(db_io_tests PRIVATE ${HDF5_C_LIBRARIES})
+target_compile_definitions(db_io_tests PRIVATE
+  CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}"
+  CGMATCH_FUZZ_CORPUS="${PROJECT_SOURCE_DIR}/tests/fuzz_corpus")
 gtest_discover_tests(db_io_tests PROPERTIES LABELS "unit")

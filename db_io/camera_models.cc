@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <stdexcept>
 
 namespace cgmatch {
@@ -70,6 +71,30 @@ Camera CameraFromImageSize(const std::string& model_name, uint64_t width, uint64
   return camera;
 }
 
+void CheckCameraIntrinsics(const Camera& camera) {
+  const auto& model = CameraModelById(camera.model_id);
+  if (static_cast<int>(camera.params.size()) != model.num_params) {
+    throw std::invalid_argument(std::string("camera model ") + model.name + " takes " +
+                                std::to_string(model.num_params) + " parameters, got " +
+                                std::to_string(camera.params.size()));
+  }
+  if (camera.width == 0 || camera.height == 0) throw std::invalid_argument("camera with an empty image size");
+  for (size_t i = 0; i < camera.params.size(); ++i) {
+    if (!std::isfinite(camera.params[i])) {
+      throw std::invalid_argument("camera parameter " + std::to_string(i + 1) + " is not a finite number");
+    }
+  }
+  const double size = static_cast<double>(std::max(camera.width, camera.height));
+  const int num_focals = HasTwoFocals(model.id) ? 2 : 1;
+  for (int i = 0; i < num_focals; ++i) {
+    const double f = camera.params[static_cast<size_t>(i)];
+    if (!(f >= 1e-3 * size && f <= 1e3 * size)) {
+      throw std::invalid_argument("focal length " + std::to_string(f) + " is outside [1e-3, 1e3] x " +
+                                  std::to_string(static_cast<uint64_t>(size)) + " px (the image's larger side)");
+    }
+  }
+}
+
 Camera CameraFromParams(const std::string& model_name, uint64_t width, uint64_t height,
                         const std::vector<double>& params) {
   const auto& model = CameraModelByName(model_name);
@@ -78,13 +103,13 @@ Camera CameraFromParams(const std::string& model_name, uint64_t width, uint64_t 
                                 std::to_string(model.num_params) + " parameters, got " +
                                 std::to_string(params.size()));
   }
-  if (width == 0 || height == 0) throw std::invalid_argument("camera with an empty image size");
   Camera camera;
   camera.model_id = model.id;
   camera.width = width;
   camera.height = height;
   camera.params = params;
   camera.has_prior_focal_length = true;  // Given intrinsics are trusted like an EXIF prior.
+  CheckCameraIntrinsics(camera);
   return camera;
 }
 

@@ -41,7 +41,14 @@ std::vector<double> InitializeCameraParams(const CameraModelInfo& model, double 
 Camera CameraFromImageSize(const std::string& model_name, uint64_t width, uint64_t height,
                            std::optional<double> exif_focal_px);
 
-// Explicit intrinsics (e.g. "PINHOLE 640 480 500 500 320 240"); checks the parameter count.
+// Intrinsics COLMAP can work with: a known model with its number of parameters, a
+// non-empty size, finite parameters, and focal lengths within [1e-3, 1e3] x max(width,
+// height) (fields of view between ~0.06 and ~180 degrees). A focal of 0, -1 or 1e30 makes
+// COLMAP's pixel thresholds zero, negative or denormal, and its RANSAC aborts in a CHECK.
+// Throws std::invalid_argument saying which value is wrong.
+void CheckCameraIntrinsics(const Camera& camera);
+
+// Explicit intrinsics (e.g. "PINHOLE 640 480 500 500 320 240"), checked as above.
 Camera CameraFromParams(const std::string& model_name, uint64_t width, uint64_t height,
                         const std::vector<double>& params);
 

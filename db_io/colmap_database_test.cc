@@ -201,6 +201,23 @@ TEST(ColmapDatabase, ReportsALockHeldByAnotherConnection) {
   other.Execute("ROLLBACK;");
 }
 
+TEST(ColmapDatabase, ErrorsAreOneLineAndSayWhatIsWrong) {
+  Fixture f;
+  f.db.connection().Execute("PRAGMA query_only = 1;");  // Read-only, also for root.
+  try {
+    f.db.connection().Execute("CREATE TABLE IF NOT EXISTS t1\n  (a INTEGER);\nCREATE TABLE t2\n  (b INTEGER);\n"
+                              "CREATE TABLE t3 (c INTEGER, d INTEGER, e INTEGER, f INTEGER, g INTEGER, h INTEGER);");
+    FAIL() << "expected a read-only error";
+  } catch (const DatabaseError& e) {
+    const std::string message = e.what();
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    EXPECT_EQ(message.rfind(f.dir.File("db.db") + ": database is read-only (", 0), 0u) << message;
+    EXPECT_NE(message.find("[CREATE TABLE IF NOT EXISTS t1 (a INTEGER); CREATE TABLE t2 (b INTEGER); ...]"),
+              std::string::npos)
+        << message;
+  }
+}
+
 TEST(ColmapDatabase, TransactionRollsBackWhenNotCommitted) {
   Fixture f;
   {

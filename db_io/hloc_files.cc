@@ -2,27 +2,61 @@
 
 #include <hdf5.h>
 
+#include "db_io/atomic_file.h"
+
 #include <filesystem>
 #include <stdexcept>
 
 namespace cgmatch {
 
 // Owns an HDF5 file handle and reports errors with the file and object names instead of
-// HDF5's own stack dumps.
+// HDF5's own stack dumps. Written files are built anew under a temporary name and renamed
+// over the final one by Commit(), after HDF5
+// has flushed and closed them without error: a full disk or a kill never leaves a half
+// HDF5 file under the final name.
 class Hdf5File {
  public:
   Hdf5File(const std::string& path, bool write) : path_(path) {
+    // HDF5's exit handler closes the files it still holds, and segfaults on one whose
+    // close failed (a full disk). Every file here is closed by its owner, so it has
+    // nothing to do; this is the first HDF5 call of the process, as H5dont_atexit needs.
+    static const bool no_exit_handler = (H5dont_atexit(), true);
+    (void)no_exit_handler;
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    if (write && !std::filesystem::exists(path)) {
-      id_ = H5Fcreate(path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
-    } else {
-      if (!std::filesystem::exists(path)) throw std::runtime_error(path + ": no such HDF5 file");
-      id_ = H5Fopen(path.c_str(), write ? H5F_ACC_RDWR : H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (!write) {
+      if (!std::filesystem::is_regular_file(path)) throw std::runtime_error(path + ": no such HDF5 file");
+      id_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+      if (id_ < 0) throw std::runtime_error(path + ": cannot open as an HDF5 file");
+      return;
     }
-    if (id_ < 0) throw std::runtime_error(path + ": cannot open as an HDF5 file");
+    RemoveStaleTemporaries(path);
+    temporary_ = TemporaryPathFor(path);
+    std::error_code error;
+    std::filesystem::remove(temporary_, error);
+    id_ = H5Fcreate(temporary_.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
+    if (id_ < 0) {
+      std::filesystem::remove(temporary_, error);
+      throw std::runtime_error(path + ": cannot open as an HDF5 file for writing");
+    }
   }
   ~Hdf5File() {
     if (id_ >= 0) H5Fclose(id_);
+    if (!temporary_.empty()) {
+      std::error_code ignored;
+      std::filesystem::remove(temporary_, ignored);
+    }
+  }
+
+  void Commit() {
+    if (temporary_.empty()) return;
+    const bool flushed = H5Fflush(id_, H5F_SCOPE_GLOBAL) >= 0;
+    const bool closed = H5Fclose(id_) >= 0;
+    id_ = -1;
+    if (!flushed || !closed) {
+      throw std::runtime_error(path_ + ": write error (disk full?); the file was not written");
+    }
+    RenameOver(temporary_, path_);
+    temporary_.clear();
   }
 
   // True when every component of the '/'-separated object path exists.
@@ -39,19 +73,23 @@ class Hdf5File {
   template <typename T>
   void WriteDataset(const std::string& object, const std::vector<T>& values, hsize_t cols,
                     hid_t mem_type, hid_t file_type) {
-    if (Exists(object)) H5Ldelete(id_, object.c_str(), H5P_DEFAULT);
+    if (temporary_.empty() || id_ < 0) throw std::logic_error(path_ + ": not open for writing");
+    if (Exists(object) && H5Ldelete(id_, object.c_str(), H5P_DEFAULT) < 0) {
+      throw std::runtime_error(path_ + ": cannot replace dataset " + object);
+    }
     const hsize_t rows = cols ? values.size() / cols : values.size();
     const hsize_t dims[2] = {rows, cols};
     const hid_t space = H5Screate_simple(cols ? 2 : 1, dims, nullptr);
     const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
-    H5Pset_create_intermediate_group(lcpl, 1);
-    const hid_t dset = H5Dcreate2(id_, object.c_str(), file_type, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
-    herr_t status = -1;
-    if (dset >= 0) status = H5Dwrite(dset, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
-    if (dset >= 0) H5Dclose(dset);
-    H5Pclose(lcpl);
-    H5Sclose(space);
-    if (status < 0) throw std::runtime_error(path_ + ": cannot write dataset " + object);
+    herr_t status = space >= 0 && lcpl >= 0 ? H5Pset_create_intermediate_group(lcpl, 1) : -1;
+    const hid_t dset =
+        status >= 0 ? H5Dcreate2(id_, object.c_str(), file_type, space, lcpl, H5P_DEFAULT, H5P_DEFAULT) : -1;
+    // An empty dataset has nothing to write (and an empty vector's data() may be null).
+    status = dset < 0 ? -1 : values.empty() ? 0 : H5Dwrite(dset, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+    if (dset >= 0 && H5Dclose(dset) < 0) status = -1;
+    if (lcpl >= 0) H5Pclose(lcpl);
+    if (space >= 0) H5Sclose(space);
+    if (status < 0) throw std::runtime_error(path_ + ": cannot write dataset " + object + " (disk full?)");
   }
 
   // Reads a dataset of `cols` columns (0: one-dimensional); nullopt when absent.
@@ -83,6 +121,7 @@ class Hdf5File {
 
  private:
   std::string path_;
+  std::string temporary_;  // Set while writing.
   hid_t id_ = -1;
 };
 
@@ -136,6 +175,8 @@ void HlocFeaturesFile::Write(const std::string& image_name, const HlocFeatures& 
   }
 }
 
+void HlocFeaturesFile::Commit() { file_->Commit(); }
+
 bool HlocFeaturesFile::Contains(const std::string& image_name) const {
   return file_->Exists(image_name + "/keypoints");
 }
@@ -165,6 +206,8 @@ void HlocMatchesFile::Write(const std::string& name0, const std::string& name1, 
     file_->WriteDataset(key + "/matching_scores0", matches.scores0, 0, H5T_NATIVE_FLOAT, Float16Type());
   }
 }
+
+void HlocMatchesFile::Commit() { file_->Commit(); }
 
 std::optional<HlocMatches> HlocMatchesFile::ReadKey(const std::string& key) const {
   auto m0 = file_->ReadDataset<int32_t>(key + "/matches0", 0, H5T_NATIVE_INT32);

@@ -39,10 +39,13 @@ class Hdf5File;
 
 class HlocFeaturesFile {
  public:
-  enum class Mode { kRead, kWrite };  // kWrite creates or appends.
+  // kWrite builds a new file; it replaces `path` only with Commit() (until then it lives
+  // under a temporary name, which the destructor removes).
+  enum class Mode { kRead, kWrite };
   HlocFeaturesFile(const std::string& path, Mode mode);
   ~HlocFeaturesFile();
   void Write(const std::string& image_name, const HlocFeatures& features);
+  void Commit();
   HlocFeatures Read(const std::string& image_name) const;
   bool Contains(const std::string& image_name) const;
 
@@ -56,6 +59,7 @@ class HlocMatchesFile {
   HlocMatchesFile(const std::string& path, Mode mode);
   ~HlocMatchesFile();
   void Write(const std::string& name0, const std::string& name1, const HlocMatches& matches);
+  void Commit();
   // Finds the pair as hloc does: "name0/name1", then reversed, then the old flat
   // "name0_name1" keys. A reversed pair is returned as index pairs already swapped.
   std::optional<std::vector<std::pair<uint32_t, uint32_t>>> ReadPairs(

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <fstream>
 
 #include "db_io/testing.h"
@@ -28,6 +30,8 @@ TEST(HlocFiles, FeaturesAndMatchesRoundTrip) {
     features.Write("b.jpg", {{{7, 8}}, {}});
     HlocMatchesFile matches(dir.File("matches.h5"), HlocMatchesFile::Mode::kWrite);
     matches.Write("db/a.jpg", "b.jpg", {{-1, 0, -1}, {0, 0.333f, 0}});
+    features.Commit();
+    matches.Commit();
   }
   HlocFeaturesFile features(dir.File("features.h5"), HlocFeaturesFile::Mode::kRead);
   EXPECT_TRUE(features.Contains("db/a.jpg"));
@@ -76,6 +80,24 @@ TEST(HlocFiles, BadFilesAreClearErrors) {
     HlocFeaturesFile f(dir.File("bad_scores.h5"), HlocFeaturesFile::Mode::kWrite);
     EXPECT_THROW(f.Write("a", {{{1, 2}}, {1, 2}}), std::invalid_argument);
   }
+}
+
+TEST(HlocFiles, NothingReachesTheFinalNameWithoutCommit) {
+  TempDir dir;
+  const std::string path = dir.File("features.h5");
+  {
+    HlocFeaturesFile features(path, HlocFeaturesFile::Mode::kWrite);
+    features.Write("a", {{{1, 2}}, {1}});
+    features.Commit();
+  }
+  {
+    HlocFeaturesFile features(path, HlocFeaturesFile::Mode::kWrite);  // A new file...
+    features.Write("b", {{{3, 4}}, {1}});
+  }  // Not committed: as if the process stopped here.
+  HlocFeaturesFile features(path, HlocFeaturesFile::Mode::kRead);
+  EXPECT_TRUE(features.Contains("a"));
+  EXPECT_FALSE(features.Contains("b"));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
 }
 
 }  // namespace

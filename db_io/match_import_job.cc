@@ -113,10 +113,11 @@ void MatchImportJob::StartOrResume() {
       complete = stmt.ColumnInt64(1) != 0;
     }
   }
-  if (options_.resume) {
-    if (!have_job || !same) {
-      throw std::runtime_error(db_->path() + ": --resume given but the database holds " +
-                               (have_job ? "a job with other pairs or options" : "no cgmatch job"));
+  // --resume of a job that was never registered (killed before its first commit, or a
+  // retry loop's first run) starts it: a retry-with-resume loop must always finish.
+  if (options_.resume && have_job) {
+    if (!same) {
+      throw std::runtime_error(db_->path() + ": --resume given but the database holds a job with other pairs or options");
     }
     txn.Commit();
     return;

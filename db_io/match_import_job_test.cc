@@ -177,6 +177,51 @@ TEST(MatchImportJob, FailedPairsStopOrAreSkippedByOption) {
   EXPECT_EQ(db.ReadMatchedPairs().size(), 2u);
 }
 
+// Exhaustive matching of a real collection has pairs without a single match (sky,
+// unrelated views): they are recorded like COLMAP records them, with zero matches.
+class EmptyForSource : public TrackSource {
+ public:
+  using TrackSource::TrackSource;
+  std::vector<RawMatch> Load(const ImagePair& pair) override {
+    if (empty.count(pair.name0) || empty.count(pair.name1)) return {};
+    return TrackSource::Load(pair);
+  }
+  std::set<std::string> empty;
+};
+
+TEST(MatchImportJob, PairsWithoutMatchesAreRecordedWithZeroMatches) {
+  TempDir dir;
+  ColmapDatabase db(dir.File("db.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  AddImages(db);
+  EmptyForSource source(kNames, 40, 7);
+  source.empty = {"d.png"};
+  const auto pairs = ExhaustivePairs(kNames);
+  const auto stats = MatchImportJob(&db, pairs, {}).Run(source);
+  EXPECT_EQ(stats.num_pairs, pairs.size());
+  EXPECT_EQ(stats.num_pairs_failed, 0u);
+  EXPECT_EQ(db.ReadMatchedPairs().size(), pairs.size());
+  const image_t a = db.FindImage("a.png")->image_id, d = db.FindImage("d.png")->image_id;
+  ASSERT_TRUE(db.ExistsMatches(a, d));
+  EXPECT_TRUE(db.ReadMatches(a, d).empty());
+  EXPECT_TRUE(ReadMatchScores(db, a, d).empty());
+  ASSERT_TRUE(db.ExistsKeypoints(d));
+  EXPECT_EQ(db.NumKeypoints(d), 0u);
+  EXPECT_GT(db.ReadMatches(a, db.FindImage("b.png")->image_id).size(), 30u);
+  EXPECT_EQ(db.CountRows("cgmatch_staged_matches"), 0u);
+  EXPECT_EQ(db.connection().IntegrityCheck(), "ok");
+}
+
+TEST(MatchImportJob, ResumeOfAJobNeverRegisteredStartsIt) {
+  TempDir dir;
+  const auto pairs = ExhaustivePairs(kNames);
+  const std::string expected = RunJob(dir.File("full.db"), pairs);
+  MatchImportOptions resume;
+  resume.resume = true;
+  EXPECT_SAME_DUMP(RunJob(dir.File("fresh.db"), pairs, resume), expected);
+  // And a second --resume of the now complete job changes nothing.
+  EXPECT_SAME_DUMP(RunJob(dir.File("fresh.db"), pairs, resume), expected);
+}
+
 class OutsideSource : public MatchSource {
  public:
   std::vector<RawMatch> Load(const ImagePair&) override { return {{10, 10, 250, 10, 1}}; }

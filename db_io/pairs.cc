@@ -1,8 +1,10 @@
 #include "db_io/pairs.h"
 
+#include "db_io/atomic_file.h"
 #include "db_io/text_fields.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -57,6 +59,7 @@ std::vector<ImagePair> ParsePairsText(const std::string& text, const std::string
 }
 
 std::vector<ImagePair> ReadPairsFile(const std::string& path, const std::set<std::string>& known_names) {
+  if (std::filesystem::is_directory(path)) throw PairsParseError(path + ": is a folder, not a pairs file");
   std::ifstream file(path, std::ios::binary);
   if (!file) throw PairsParseError(path + ": cannot open pairs file");
   std::ostringstream text;
@@ -65,10 +68,13 @@ std::vector<ImagePair> ReadPairsFile(const std::string& path, const std::set<std
 }
 
 void WritePairsFile(const std::string& path, const std::vector<ImagePair>& pairs) {
-  std::ofstream file(path);
-  if (!file) throw std::runtime_error(path + ": cannot write pairs file");
-  for (const auto& p : pairs) file << p.name0 << ' ' << p.name1 << '\n';
-  if (!file.flush()) throw std::runtime_error(path + ": write error");
+  AtomicFile file(path);
+  for (const auto& p : pairs) {
+    CheckNameForTextFormats(p.name0);
+    CheckNameForTextFormats(p.name1);
+    file.Write(p.name0 + ' ' + p.name1 + '\n');
+  }
+  file.Commit();
 }
 
 std::vector<ImagePair> ExhaustivePairs(const std::vector<std::string>& names) {

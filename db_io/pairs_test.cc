@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
+#include "db_io/atomic_file.h"
+#include "db_io/testing.h"
+
 namespace cgmatch {
 namespace {
 
@@ -41,8 +46,33 @@ TEST(Pairs, EveryMalformedLineNamesFileAndLine) {
   EXPECT_EQ(ErrorOf("a.jpg b.jpg\n", {}), "");  // No name list: any names are accepted.
 }
 
-TEST(Pairs, MissingFileIsAnError) {
+TEST(Pairs, MissingFileOrAFolderIsAnError) {
   EXPECT_THROW(ReadPairsFile("/nonexistent/pairs.txt", {}), PairsParseError);
+  testing::TempDir dir;
+  try {
+    ReadPairsFile(dir.path().string(), {});  // Was read as an empty list.
+    FAIL();
+  } catch (const PairsParseError& e) {
+    EXPECT_EQ(std::string(e.what()), dir.path().string() + ": is a folder, not a pairs file");
+  }
+}
+
+TEST(Pairs, HashInsideANameIsPartOfTheName) {
+  const auto pairs = ParsePairsText("img#1.jpg img#2.jpg # the comment\n#a.jpg b.jpg\n", "p", {});
+  ASSERT_EQ(pairs.size(), 1u);
+  EXPECT_EQ(pairs[0], (ImagePair{"img#1.jpg", "img#2.jpg"}));
+}
+
+TEST(Pairs, NamesThatCannotBeReadBackAreNotWritten) {
+  testing::TempDir dir;
+  const std::string path = dir.File("pairs.txt");
+  WritePairsFile(path, {{"img#1.jpg", "b.jpg"}});
+  EXPECT_EQ(ReadPairsFile(path, {}).at(0).name0, "img#1.jpg");  // Round trip.
+  for (const auto& bad : {ImagePair{"a b.jpg", "c.jpg"}, ImagePair{"a.jpg", "#c.jpg"}, ImagePair{"a.jpg", "t\tb.jpg"}}) {
+    EXPECT_THROW(WritePairsFile(path, {bad}), std::invalid_argument) << bad.name0 << " " << bad.name1;
+    EXPECT_EQ(ReadPairsFile(path, {}).at(0).name0, "img#1.jpg");  // The earlier file is untouched.
+  }
+  EXPECT_FALSE(std::filesystem::exists(TemporaryPathFor(path)));
 }
 
 TEST(Pairs, ExhaustiveFormsEveryUnorderedPairOnce) {

@@ -1,17 +1,20 @@
 #include "db_io/query_list.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <set>
 #include <sstream>
 
+#include "db_io/atomic_file.h"
 #include "db_io/text_fields.h"
 
 namespace cgmatch {
 namespace {
 
 std::string ReadWholeFile(const std::string& path, const char* what) {
+  if (std::filesystem::is_directory(path)) throw QueryListParseError(path + ": is a folder, not a " + what);
   std::ifstream file(path, std::ios::binary);
   if (!file) throw QueryListParseError(path + ": cannot open " + what);
   std::ostringstream text;
@@ -80,11 +83,15 @@ std::vector<QueryWithIntrinsics> ParseQueryList(const std::string& text, const s
     }
     std::vector<double> params;
     for (size_t k = 4; k < f.size(); ++k) params.push_back(ParseNumber(f[k], "parameter", fail));
-    if (params[0] <= 0) fail("the focal length must be positive");
     if (!names.insert(f[0]).second) fail("query '" + f[0] + "' listed twice");
     QueryWithIntrinsics q;
     q.name = f[0];
-    q.camera = CameraFromParams(model->name, ParseSize(f[2], "width", fail), ParseSize(f[3], "height", fail), params);
+    const uint64_t width = ParseSize(f[2], "width", fail), height = ParseSize(f[3], "height", fail);
+    try {
+      q.camera = CameraFromParams(model->name, width, height, params);
+    } catch (const std::invalid_argument& e) {
+      fail("query '" + f[0] + "': " + e.what());
+    }
     q.camera.has_prior_focal_length = true;
     queries.push_back(std::move(q));
   });
@@ -107,16 +114,18 @@ std::vector<std::string> ReadNameList(const std::string& path) {
 }
 
 void WriteQueryList(const std::string& path, const std::vector<QueryWithIntrinsics>& queries) {
-  std::ofstream file(path);
-  if (!file) throw std::runtime_error(path + ": cannot write query list");
-  file << std::setprecision(17);
+  std::ostringstream text;
+  text << std::setprecision(17);
   for (const auto& q : queries) {
-    file << q.name << ' ' << CameraModelById(q.camera.model_id).name << ' ' << q.camera.width << ' '
+    CheckNameForTextFormats(q.name);
+    text << q.name << ' ' << CameraModelById(q.camera.model_id).name << ' ' << q.camera.width << ' '
          << q.camera.height;
-    for (double p : q.camera.params) file << ' ' << p;
-    file << '\n';
+    for (double p : q.camera.params) text << ' ' << p;
+    text << '\n';
   }
-  if (!file.flush()) throw std::runtime_error(path + ": write error");
+  AtomicFile file(path);
+  file.Write(text.str());
+  file.Commit();
 }
 
 std::map<std::string, CameraPose> ParsePoses(const std::string& text, const std::string& source_name) {
@@ -140,16 +149,18 @@ std::map<std::string, CameraPose> ReadPoses(const std::string& path) {
 }
 
 void WritePoses(const std::string& path, const std::vector<std::pair<std::string, CameraPose>>& poses) {
-  std::ofstream file(path);
-  if (!file) throw std::runtime_error(path + ": cannot write pose file");
-  file << std::setprecision(17);
+  std::ostringstream text;
+  text << std::setprecision(17);
   for (const auto& [name, pose] : poses) {
-    file << name;
-    for (double q : pose.qvec) file << ' ' << q;
-    for (double t : pose.tvec) file << ' ' << t;
-    file << '\n';
+    CheckNameForTextFormats(name);
+    text << name;
+    for (double q : pose.qvec) text << ' ' << q;
+    for (double t : pose.tvec) text << ' ' << t;
+    text << '\n';
   }
-  if (!file.flush()) throw std::runtime_error(path + ": write error");
+  AtomicFile file(path);
+  file.Write(text.str());
+  file.Commit();
 }
 
 }  // namespace cgmatch

@@ -48,7 +48,14 @@ TEST(QueryList, EveryMalformedLineNamesFileAndLine) {
   EXPECT_EQ(QueryError("a.jpg PINHOLE 640 48x 500 500 320 240\n"), "q.txt:1: height '48x' is not a finite number");
   EXPECT_EQ(QueryError("a.jpg PINHOLE -640 480 500 500 320 240\n"), "q.txt:1: width '-640' is not a positive integer");
   EXPECT_EQ(QueryError("a.jpg PINHOLE 640 480 nan 500 320 240\n"), "q.txt:1: parameter 'nan' is not a finite number");
-  EXPECT_EQ(QueryError("a.jpg SIMPLE_PINHOLE 640 480 0 320 240\n"), "q.txt:1: the focal length must be positive");
+  EXPECT_EQ(QueryError("a.jpg SIMPLE_PINHOLE 640 480 0 320 240\n"),
+            "q.txt:1: query 'a.jpg': focal length 0.000000 is outside [1e-3, 1e3] x 640 px (the image's larger side)");
+  // The fuzzer's finds: a second focal of -1e30 and an absurd first one reached COLMAP's
+  // RANSAC (`Check failed: max_error > 0`).
+  for (const char* line : {"a.jpg PINHOLE 640 480 500 -1e30 320 240\n", "a.jpg PINHOLE 640 480 1e30 500 320 240\n",
+                           "a.jpg SIMPLE_RADIAL 640 480 -500 320 240 0\n"}) {
+    EXPECT_NE(QueryError(line).find("q.txt:1: query 'a.jpg': focal length"), std::string::npos) << line;
+  }
   EXPECT_EQ(QueryError("a.jpg SIMPLE_PINHOLE 640 480 5 320 240\na.jpg SIMPLE_PINHOLE 640 480 5 320 240\n"),
             "q.txt:2: query 'a.jpg' listed twice");
   EXPECT_EQ(QueryError(std::string("a\0b", 3)), "q.txt:1: binary data, not a query list");

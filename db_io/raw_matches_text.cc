@@ -1,27 +1,38 @@
 #include "db_io/raw_matches_text.h"
 
+#include "db_io/atomic_file.h"
 #include "db_io/text_fields.h"
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
 namespace cgmatch {
 
 std::vector<PairMatches> ReadRawMatchesText(const std::string& path) {
+  if (std::filesystem::is_directory(path)) throw RawMatchesParseError(path + ": is a folder, not a raw matches file");
   std::ifstream file(path, std::ios::binary);
-  if (!file) throw std::runtime_error(path + ": cannot open raw matches file");
+  if (!file) throw RawMatchesParseError(path + ": cannot open raw matches file");
+  std::ostringstream text;
+  text << file.rdbuf();
+  if (file.bad()) throw RawMatchesParseError(path + ": read error");
+  return ParseRawMatchesText(text.str(), path);
+}
+
+std::vector<PairMatches> ParseRawMatchesText(const std::string& text, const std::string& source_name) {
+  std::istringstream in(text);
   std::vector<PairMatches> blocks;
   std::set<std::pair<std::string, std::string>> seen;
   std::string line;
   int line_number = 0;
   auto fail = [&](const std::string& why) {
-    throw std::runtime_error(path + ":" + std::to_string(line_number) + ": " + why);
+    throw RawMatchesParseError(source_name + ":" + std::to_string(line_number) + ": " + why);
   };
-  while (std::getline(file, line)) {
+  std::vector<std::string> tokens;
+  while (std::getline(in, line)) {
     ++line_number;
-    std::vector<std::string> tokens;
     if (!SplitFields(line, &tokens)) fail("binary data, not a raw matches file");
     if (tokens.empty()) continue;
     if (tokens.size() == 2) {
@@ -48,22 +59,22 @@ std::vector<PairMatches> ReadRawMatchesText(const std::string& path) {
     if (v[4] < 0) fail("negative score " + tokens[4]);
     blocks.back().matches.push_back({v[0], v[1], v[2], v[3], v[4]});
   }
-  if (file.bad()) throw std::runtime_error(path + ": read error");
   return blocks;
 }
 
 void WriteRawMatchesText(const std::string& path, const std::vector<PairMatches>& pairs) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw std::runtime_error(path + ": cannot write raw matches file");
+  AtomicFile file(path);
+  std::FILE* f = file.stream();
   std::fprintf(f, "# cgmatch raw matches: x0 y0 x1 y1 score, COLMAP pixels (first pixel centre 0.5,0.5)\n");
   for (const auto& block : pairs) {
+    CheckNameForTextFormats(block.pair.name0);
+    CheckNameForTextFormats(block.pair.name1);
     std::fprintf(f, "%s %s\n", block.pair.name0.c_str(), block.pair.name1.c_str());
     for (const auto& m : block.matches) {
       std::fprintf(f, "%.9g %.9g %.9g %.9g %.9g\n", m.x0, m.y0, m.x1, m.y1, m.score);
     }
   }
-  const bool ok = std::fflush(f) == 0;
-  if (std::fclose(f) != 0 || !ok) throw std::runtime_error(path + ": write error");
+  file.Commit();
 }
 
 TextMatchSource::TextMatchSource(const std::string& path) : path_(path), blocks_(ReadRawMatchesText(path)) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -20,8 +21,15 @@ struct PairMatches {
   std::vector<RawMatch> matches;
 };
 
-// Parses the whole file; errors name the file and line. A pair given twice is an error.
+class RawMatchesParseError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Parses the whole file; errors (RawMatchesParseError) name the file and line. A pair given
+// twice is an error; a pair with no match lines is a pair with zero matches.
 std::vector<PairMatches> ReadRawMatchesText(const std::string& path);
+std::vector<PairMatches> ParseRawMatchesText(const std::string& text, const std::string& source_name);
 void WriteRawMatchesText(const std::string& path, const std::vector<PairMatches>& pairs);
 
 class TextMatchSource : public MatchSource {

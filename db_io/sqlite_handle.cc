@@ -33,13 +33,42 @@ SqliteConnection::~SqliteConnection() {
   if (db_) sqlite3_close_v2(db_);
 }
 
-void SqliteConnection::Fail(const std::string& context, int code) const {
-  std::string msg = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(code);
-  const int primary = code & 0xff;
-  if (primary == SQLITE_BUSY || primary == SQLITE_LOCKED) {
-    msg = "database is locked by another process (" + msg + ")";
+namespace {
+
+// The statement that failed, as one short line: a schema script would otherwise put a
+// dozen lines of SQL into the user's error message.
+std::string OneLine(const std::string& sql) {
+  std::string line;
+  for (char c : sql) {
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+    if (c == ' ' && (line.empty() || line.back() == ' ')) continue;
+    line += c;
   }
-  throw DatabaseError(path_ + ": " + context + ": " + msg);
+  constexpr size_t kMax = 72;
+  if (line.size() > kMax) line = line.substr(0, kMax) + "...";
+  return line;
+}
+
+}  // namespace
+
+void SqliteConnection::Fail(const std::string& context, int code) const {
+  std::string msg = db_ ? sqlite3_errmsg(db_) : "";
+  if (msg.empty() || msg == "not an error") msg = sqlite3_errstr(code);
+  switch (code & 0xff) {
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED:
+      msg = "database is locked by another process (" + msg + ")";
+      break;
+    case SQLITE_READONLY:
+      msg = "database is read-only (" + msg + "; check the permissions of the file and its folder)";
+      break;
+    case SQLITE_FULL:
+      msg = "the disk is full (" + msg + "); nothing of this step was written";
+      break;
+    default:
+      break;
+  }
+  throw DatabaseError(path_ + ": " + msg + " [" + OneLine(context) + "]");
 }
 
 void SqliteConnection::Check(int code, const std::string& context) const {
@@ -96,6 +125,12 @@ void SqliteStatement::BindText(int index, const std::string& value) {
             "bind " + sql_);
 }
 void SqliteStatement::BindBlob(int index, const void* data, size_t num_bytes) {
+  // An empty vector's data() may be null, which SQLite binds as NULL, not as an empty blob
+  // (a pair with no matches would then break NOT NULL columns).
+  if (num_bytes == 0) {
+    db_.Check(sqlite3_bind_zeroblob(stmt_, index, 0), "bind " + sql_);
+    return;
+  }
   db_.Check(sqlite3_bind_blob64(stmt_, index, data, num_bytes, SQLITE_TRANSIENT), "bind " + sql_);
 }
 void SqliteStatement::BindNull(int index) {

@@ -13,6 +13,7 @@ target_compile_definitions(cgmatch_colmap INTERFACE OPENMP_ENABLED)
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
 add_library(cgmatch_localization STATIC
+  colmap_logging.cc
   homography_evaluation.cc
   image_files.cc
   localization_evaluation.cc
@@ -29,6 +30,7 @@ add_library(cgmatch_localization STATIC
 target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap cgmatch_patch_refinement PRIVATE ${OpenCV_LIBS})
 
 add_executable(localization_tests
+  colmap_logging_test.cc
   homography_evaluation_test.cc
   image_files_test.cc
   localization_evaluation_test.cc

@@ -1,9 +1,14 @@
 #include "localization/image_files.h"
 
+#include <FreeImage.h>
 #include <util/bitmap.h>
+
+#include "db_io/text_fields.h"
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <stdexcept>
@@ -16,19 +21,79 @@ std::vector<std::string> ListImages(const std::string& image_path) {
   static const std::set<std::string> kExtensions = {".jpg", ".jpeg", ".png", ".bmp", ".tif",
                                                     ".tiff", ".ppm", ".pgm", ".webp"};
   std::vector<std::string> names;
+  // Names as the user sees them in the folder: a symlinked image keeps its own name
+  // (fs::relative would resolve the link to its target's path), so two links to one file
+  // are two images, as COLMAP's feature_extractor records them.
+  fs::path root = fs::path(image_path).lexically_normal();
+  if (!root.has_filename()) root = root.parent_path();
   for (const auto& entry : fs::recursive_directory_iterator(image_path)) {
     if (!entry.is_regular_file()) continue;
     std::string ext = entry.path().extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    if (kExtensions.count(ext)) names.push_back(fs::relative(entry.path(), image_path).generic_string());
+    if (kExtensions.count(ext)) names.push_back(entry.path().lexically_normal().lexically_relative(root).generic_string());
   }
   std::sort(names.begin(), names.end());
   return names;
 }
 
+namespace {
+
+std::string ReadTail(const std::string& path, size_t max_bytes, uint64_t* file_size) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  const auto size = static_cast<uint64_t>(in.tellg());
+  *file_size = size;
+  const uint64_t n = std::min<uint64_t>(size, max_bytes);
+  std::string tail(n, '\0');
+  in.seekg(static_cast<std::streamoff>(size - n));
+  in.read(tail.data(), static_cast<std::streamsize>(n));
+  return tail;
+}
+
+// The end of image marker (FF D9) after the start of the last scan (FF DA). An EXIF
+// thumbnail is a complete JPEG inside the header, so an EOI anywhere would not do.
+bool JpegIsComplete(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  size_t last_scan = std::string::npos;
+  for (size_t i = bytes.find("\xFF\xDA"); i != std::string::npos; i = bytes.find("\xFF\xDA", i + 2)) last_scan = i;
+  return last_scan != std::string::npos && bytes.find("\xFF\xD9", last_scan) != std::string::npos;
+}
+
+}  // namespace
+
+ImageHeader CheckImageFile(const std::string& path) {
+  if (!fs::exists(path)) throw std::runtime_error(path + ": no such image file");
+  if (!fs::is_regular_file(path)) throw std::runtime_error(path + ": not a regular file");
+  const FREE_IMAGE_FORMAT format = FreeImage_GetFileType(path.c_str(), 0);
+  if (format == FIF_UNKNOWN) throw std::runtime_error(path + ": cannot decode image (not an image format COLMAP reads)");
+  FIBITMAP* header = FreeImage_Load(format, path.c_str(), FIF_LOAD_NOPIXELS);
+  if (!header) throw std::runtime_error(path + ": cannot decode image (unreadable header)");
+  ImageHeader result{FreeImage_GetWidth(header), FreeImage_GetHeight(header)};
+  const FREE_IMAGE_TYPE type = FreeImage_GetImageType(header);
+  const unsigned bpp = FreeImage_GetBPP(header);
+  FreeImage_Unload(header);
+  if (type != FIT_BITMAP) {
+    throw std::runtime_error(path + ": " + std::to_string(bpp) +
+                             "-bit-per-pixel image of 16-bit or float channels; COLMAP reads 8-bit images only");
+  }
+  if (result.width == 0 || result.height == 0) throw std::runtime_error(path + ": image has no pixels");
+  if (result.width * result.height > kMaxImagePixels) {
+    throw std::runtime_error(path + ": image of " + std::to_string(result.width) + " x " + std::to_string(result.height) +
+                             " pixels is over the limit of " + std::to_string(kMaxImagePixels) + " pixels");
+  }
+  uint64_t size = 0;
+  if (format == FIF_JPEG && !JpegIsComplete(path)) {
+    throw std::runtime_error(path + ": truncated JPEG (no end-of-image marker after the last scan)");
+  }
+  if (format == FIF_PNG && ReadTail(path, 4096, &size).find("IEND") == std::string::npos) {
+    throw std::runtime_error(path + ": truncated PNG (no IEND chunk)");
+  }
+  return result;
+}
+
 ImageFileInfo ReadImageFileInfo(const std::string& image_path, const std::string& name) {
   const std::string path = (fs::path(image_path) / name).string();
-  if (!fs::exists(path)) throw std::runtime_error(path + ": no such image file");
+  CheckImageFile(path);
   colmap::Bitmap bitmap;
   if (!bitmap.Read(path, /*as_rgb=*/false)) throw std::runtime_error(path + ": cannot decode image");
   ImageFileInfo info;
@@ -69,6 +134,10 @@ ImageImportResult AddImagesToDatabase(ColmapDatabase* database, const std::strin
       continue;
     }
     try {
+      if (const std::string why = WhyNameIsNotAField(name); !why.empty()) {
+        throw std::runtime_error((fs::path(image_path) / name).string() + ": the image name " + why +
+                                 "; rename the file");
+      }
       infos.push_back(ReadImageFileInfo(image_path, name));
     } catch (const std::runtime_error& e) {
       if (!options.skip_bad_images) throw;

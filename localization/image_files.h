@@ -23,7 +23,24 @@ struct ImageFileInfo {
 // Image names under `image_path` (recursive, COLMAP's usual extensions), sorted.
 std::vector<std::string> ListImages(const std::string& image_path);
 
-// Reads the header/pixels of one image; throws std::runtime_error naming the file when it
+// The one verdict on an image file that every command gives before decoding it, so that
+// `match-pair`, `match` and the database commands accept and refuse the same files:
+//  - a format and pixel type that COLMAP's reader (FreeImage) decodes and converts to grey,
+//    i.e. 1-32 bit-per-pixel bitmaps; 16-bit-per-channel and float images are refused, as
+//    COLMAP's feature_extractor refuses them;
+//  - at most kMaxImagePixels pixels, read from the header before any pixel is allocated (a
+//    header claiming 60000 x 60000 would otherwise allocate gigabytes);
+//  - JPEG and PNG files complete: a JPEG whose last scan has no end marker, or a PNG
+//    without its IEND chunk, is truncated (decoders fill the missing rows with grey).
+// Throws std::runtime_error naming the file and saying what is wrong.
+constexpr uint64_t kMaxImagePixels = uint64_t{1} << 28;  // 16384 x 16384; a 3x larger RGB decode.
+struct ImageHeader {
+  uint64_t width = 0;
+  uint64_t height = 0;
+};
+ImageHeader CheckImageFile(const std::string& path);
+
+// Reads the header/pixels of one image (after CheckImageFile); throws std::runtime_error naming the file when it
 // is missing or cannot be decoded.
 ImageFileInfo ReadImageFileInfo(const std::string& image_path, const std::string& name);
 

@@ -7,19 +7,13 @@
 #include <set>
 #include <stdexcept>
 
+#include "db_io/colmap_model_files.h"
 #include "db_io/query_list.h"
 
 namespace cgmatch {
 namespace fs = std::filesystem;
 
-void CheckModelFolder(const std::string& model_path) {
-  if (!fs::is_directory(model_path)) throw std::runtime_error(model_path + ": model folder does not exist");
-  for (const char* part : {"cameras", "images", "points3D"}) {
-    const bool bin = fs::exists(fs::path(model_path) / (std::string(part) + ".bin"));
-    const bool txt = fs::exists(fs::path(model_path) / (std::string(part) + ".txt"));
-    if (!bin && !txt) throw std::runtime_error(model_path + ": no " + part + ".bin or " + part + ".txt");
-  }
-}
+void CheckModelFolder(const std::string& model_path) { CheckColmapModelFiles(model_path); }
 
 ReferenceModel ReadReferenceModel(const std::string& model_path) {
   CheckModelFolder(model_path);

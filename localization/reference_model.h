@@ -22,8 +22,10 @@ struct ReferenceModel {
   std::vector<ReferenceImage> images;
 };
 
-// Checks the folder before handing it to COLMAP, whose reader aborts the process on a
-// missing file; throws std::runtime_error naming what is missing.
+// Checks the model files completely (CheckColmapModelFiles) before they are handed to
+// COLMAP, whose reader aborts the process or reads garbage on malformed input; throws
+// ModelFileError (a std::runtime_error) naming the file, line or byte and what is wrong.
+// Every COLMAP model this project reads goes through it first.
 void CheckModelFolder(const std::string& model_path);
 ReferenceModel ReadReferenceModel(const std::string& model_path);
 

@@ -48,8 +48,9 @@ target_link_libraries(cgmatch_training PUBLIC cgmatch_matcher ${TORCH_LIBRARIES}
 target_include_directories(cgmatch_training PUBLIC ${PROJECT_SOURCE_DIR})
 target_precompile_headers(cgmatch_training REUSE_FROM cgmatch_matcher)
 
-add_executable(safetensors_tests safetensors_test.cc)
+add_executable(safetensors_tests safetensors_test.cc safetensors_fuzz_test.cc)
 target_link_libraries(safetensors_tests PRIVATE cgmatch_safetensors GTest::gtest_main)
+target_compile_definitions(safetensors_tests PRIVATE CGMATCH_FUZZ_CORPUS="${PROJECT_SOURCE_DIR}/tests/fuzz_corpus")
 gtest_discover_tests(safetensors_tests PROPERTIES LABELS "unit")
 
 add_executable(image_rotation_tests image_rotation_test.cc)

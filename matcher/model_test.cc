@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <limits>
 
 #include "matcher/confidence.h"
 #include "matcher/fine_preprocess.h"
@@ -390,6 +392,17 @@ TEST(Weights, SaveLoadRoundTripAndClearErrors) {
   EXPECT_EQ(LoadWeights(*b, file, "w").kept_initial, (std::vector<std::string>{"loftr_coarse.layers.0.cga_eta"}));
   file.tensors.erase("fine_preprocess.layer3_outconv.weight");
   EXPECT_THROW(LoadWeights(*b, file, "w"), SafetensorsError);
+  // NaN weights were loaded and matched nothing, exit 0.
+  file = ReadSafetensors(path);
+  auto& weight = file.tensors["backbone.layer0.rbr_dense.conv.weight"];
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(weight.data.data(), &nan, sizeof(nan));
+  try {
+    LoadWeights(*b, file, "w");
+    FAIL();
+  } catch (const SafetensorsError& e) {
+    EXPECT_EQ(std::string(e.what()), "w: tensor 'backbone.layer0.rbr_dense.conv.weight' holds NaN or infinite values");
+  }
   std::filesystem::remove(path);
 }
 

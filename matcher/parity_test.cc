@@ -42,9 +42,21 @@ TEST(EloftrParity, ReproducesTheOfficialOutput) {
   std::printf("parity: backbone |max| %.3g, max |d| %.3g; transformer max |d| %.3g / %.3g\n",
               R("backbone_feats_c").abs().max().item<double>(), MaxAbs(backbone, R("backbone_feats_c")),
               MaxAbs(out.feat_c0, R("feat_c0")), MaxAbs(out.feat_c1, R("feat_c1")));
-  EXPECT_LE(MaxAbs(backbone, R("backbone_feats_c")), 1e-4);
-  EXPECT_LE(MaxAbs(out.feat_c0, R("feat_c0")), 1e-4);
-  EXPECT_LE(MaxAbs(out.feat_c1, R("feat_c1")), 1e-4);
+  // Relative to the tensor's scale, not absolute: libtorch's kernels (oneDNN convolutions,
+  // BLAS products) sum in an order that depends on the instruction set, so two x86-64 CPUs
+  // give fp32 results that differ by a few ulps of the largest values per layer, compounded
+  // over the layers. Measured against the reference (|max| 33.9 / 34.5 / 36.7): max |d| 0 /
+  // 1.2e-5 / 1.2e-5 (backbone / transformer) with AVX-512 kernels, 3.5e-4 / 3.1e-4 / 3.7e-4
+  // with AVX2 ones (ONEDNN_MAX_CPU_ISA=AVX2), the matches identical in both. 2e-5 of the
+  // scale (6.8e-4 to 7.3e-4) holds both with a 2x margin.
+  constexpr double kRelativeTolerance = 2e-5;
+  auto expect_close = [&](const torch::Tensor& ours, const std::string& name) {
+    const double scale = R(name).abs().max().item<double>();
+    EXPECT_LE(MaxAbs(ours, R(name)), kRelativeTolerance * scale) << name << " (|max| " << scale << ")";
+  };
+  expect_close(backbone, "backbone_feats_c");
+  expect_close(out.feat_c0, "feat_c0");
+  expect_close(out.feat_c1, "feat_c1");
 
   // Same match set (near-ties at the MNN may flip a few: allow 1 %), and at the common
   // matches the same confidence and keypoints.

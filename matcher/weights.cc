@@ -99,6 +99,11 @@ LoadReport LoadWeights(torch::nn::Module& module, const SafetensorsFile& file, c
       throw SafetensorsError(source + ": tensor '" + name + "' has dtype " + DtypeName(it->second.dtype) +
                              ", the model expects " + c10::toString(target.scalar_type()));
     }
+    // A NaN or infinite weight makes every output NaN and every pair silently match
+    // nothing; refuse the file instead.
+    if (value.is_floating_point() && !torch::isfinite(value).all().item<bool>()) {
+      throw SafetensorsError(source + ": tensor '" + name + "' holds NaN or infinite values");
+    }
     target.copy_(value.to(target.scalar_type()).reshape(target.sizes()));
     used.insert(name);
   };

@@ -11,18 +11,18 @@ namespace cgmatch {
 namespace {
 
 // Writes features.h5 and matches.h5 from a database. Scores come from the tables cgmatch
-// keeps beside COLMAP's; keypoints or matches from other tools get scores of 1.
+// keeps beside COLMAP's; keypoints or matches from other tools get scores of 1. Both files
+// are built under temporary names and renamed into place only when complete: a failed or
+// killed export leaves the previous files (or none), and a rerun writes them anew.
 void ExportHloc(const std::string& database_path, const std::string& output_path) {
   ColmapDatabase db(database_path, ColmapDatabase::Mode::kOpenExisting);
   std::filesystem::create_directories(output_path);
   const std::string features_path = (std::filesystem::path(output_path) / "features.h5").string();
   const std::string matches_path = (std::filesystem::path(output_path) / "matches.h5").string();
-  std::filesystem::remove(features_path);
-  std::filesystem::remove(matches_path);
   std::map<image_t, std::string> names;
   std::map<image_t, size_t> num_keypoints;
+  HlocFeaturesFile features(features_path, HlocFeaturesFile::Mode::kWrite);
   {
-    HlocFeaturesFile features(features_path, HlocFeaturesFile::Mode::kWrite);
     ProgressBar bar("features", "images");
     const auto images = db.ReadImages();
     for (size_t i = 0; i < images.size(); ++i) {
@@ -59,6 +59,9 @@ void ExportHloc(const std::string& database_path, const std::string& output_path
     matches.Write(names[a], names[b], out);
     bar.Update(i + 1, pairs.size());
   }
+  // Both complete before either replaces an earlier export.
+  features.Commit();
+  matches.Commit();
   bar.Finish();
   std::printf("%s: %zu images\n%s: %zu pairs\n", features_path.c_str(), num_keypoints.size(), matches_path.c_str(),
               pairs.size());

@@ -4,10 +4,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
+#include "localization/image_files.h"
+
 namespace cgmatch {
 
 GrayImage LoadGrayImage(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw std::runtime_error(path + ": no such image file");
+  CheckImageFile(path);  // The same verdict as the database commands, before decoding.
   const cv::Mat gray = cv::imread(path, cv::IMREAD_GRAYSCALE);
   if (gray.empty()) throw std::runtime_error(path + ": cannot decode image");
   GrayImage image;

@@ -35,6 +35,7 @@ void RunImport(const ImportFlags& flags) {
     if (flags.pairs_path.empty()) throw std::invalid_argument("--hloc_matches needs --pairs");
     source = std::make_unique<HlocMatchSource>(flags.hloc_features, flags.hloc_matches);
   }
+  const NewDatabaseGuard guard(flags.database_path);
   ColmapDatabase db(flags.database_path, ColmapDatabase::Mode::kCreateIfMissing);
 
   std::set<std::string> known;

@@ -7,7 +7,28 @@
 #include <string>
 #include <exception>
 
+#include <c10/util/Exception.h>
+
+#include "localization/colmap_logging.h"
 #include "plugin/commands.h"
+
+namespace {
+
+// Errors are one line: newlines inside a message (torch's, HDF5's) become "; ".
+std::string OneLine(std::string text) {
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  std::string line;
+  for (char c : text) {
+    if (c == '\n') {
+      line += "; ";
+    } else {
+      line += c;
+    }
+  }
+  return line;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   // The matcher allocates and frees tensors of ~100 MB per pair. glibc serves those with
@@ -38,12 +59,25 @@ int main(int argc, char** argv) {
   cgmatch::RegisterLocalizeCommand(app);
   cgmatch::RegisterTrainCommand(app);
   cgmatch::RegisterEvaluateCommands(app);
+  cgmatch::InstallColmapLogging();
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // CLI11 would print two lines and exit with its own codes (105, 106, 109, ...).
+    std::fprintf(stderr, "cgmatch: error: %s (see cgmatch --help)\n", e.what());
+    return 1;
+  } catch (const c10::Error& e) {
+    // A libtorch error's what() carries a C++ stack trace; the user needs the message.
+    std::fprintf(stderr, "cgmatch: error: %s\n", OneLine(e.what_without_backtrace()).c_str());
+    return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "cgmatch: error: %s\n", e.what());
+    std::fprintf(stderr, "cgmatch: error: %s\n", OneLine(e.what()).c_str());
     return 1;
   }
   return 0;

@@ -51,6 +51,7 @@ void RunMatch(const MatchFlags& flags) {
   flags.job.Check();
   const auto names = ListImages(flags.image_path);
   const auto pairs = ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end()));
+  const NewDatabaseGuard guard(flags.database_path);
   ColmapDatabase db(flags.database_path, ColmapDatabase::Mode::kCreateIfMissing);
   std::set<std::string> needed;
   for (const auto& p : pairs) needed.insert({p.name0, p.name1});

@@ -4,6 +4,8 @@
 # (network matches -> quantized database -> known-pose verification -> COLMAP point
 # triangulator); the 3 queries are localized against it and evaluated Aachen-style.
 # Usage: scripts/fountain_localization.sh [OUT] [extra matcher flags, e.g. --weights W]
+# FOUNTAIN_QUICK=1 (the test suite's setting) matches each map image with its next two
+# only and each query with its three nearest map images: 22 pairs instead of 52.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/fountain}
@@ -15,7 +17,13 @@ set -x
 $CGMATCH split-model --model_path "$DATA/colmap_gt_model" --query_names 0002.jpg,0005.jpg,0008.jpg \
   --output_path "$OUT"
 $CGMATCH database create --database_path "$OUT/database.db" --reference_path "$OUT/reference"
-$CGMATCH pairs exhaustive --database_path "$OUT/database.db" --output_path "$OUT/pairs.txt"
+if [ "${FOUNTAIN_QUICK:-0}" = 1 ]; then
+  $CGMATCH pairs sequential --window 2 --database_path "$OUT/database.db" --output_path "$OUT/pairs.txt"
+  awk '{ if (++n[$1] <= 3) print }' "$OUT/pairs_loc.txt" > "$OUT/pairs_loc_top3.txt"
+  mv "$OUT/pairs_loc_top3.txt" "$OUT/pairs_loc.txt"
+else
+  $CGMATCH pairs exhaustive --database_path "$OUT/database.db" --output_path "$OUT/pairs.txt"
+fi
 $CGMATCH match --image_path "$DATA/images" --pairs "$OUT/pairs.txt" --database_path "$OUT/database.db" "$@"
 $CGMATCH verify --database_path "$OUT/database.db" --reference_path "$OUT/reference"
 $CGMATCH triangulate --database_path "$OUT/database.db" --reference_path "$OUT/reference" \

@@ -10,16 +10,31 @@ phase() { echo "== [$(( $(date +%s) - start )) s] $*"; }
 phase "dependencies (scripts/install_deps.sh)"
 bash scripts/install_deps.sh
 
+# A failed build fails the run (an older binary left in build/ must not be tested); the
+# log's warnings and errors are shown either way.
+build_or_fail() {
+  local log=$1
+  shift
+  if ! "$@" >"$log" 2>&1; then
+    grep -E "warning|error|Error" "$log" | head -100 || true
+    tail -30 "$log"
+    echo "== build failed: $*" >&2
+    exit 1
+  fi
+  grep -E "warning|error|Error" "$log" || true
+}
+
 phase "build (Release)"
-bash scripts/build.sh 2>&1 | grep -E "warning|error|Error" || true
+build_or_fail "${TMPDIR:-/tmp}/cgmatch-build.log" bash scripts/build.sh
 test -x build/plugin/cgmatch
 
 phase "tests (ctest: unit + integration)"
 (cd build && ctest -j"$(nproc)" --output-on-failure --timeout 600)
 
 phase "sanitizer build (ASan + UBSan, torch-free unit test targets)"
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCGMATCH_SANITIZE=ON >/dev/null
-cmake --build build-asan -j"$(nproc)" --target db_io_tests localization_tests safetensors_tests image_rotation_tests patch_refinement_tests 2>&1 | grep -E "warning|error|Error" || true
+build_or_fail "${TMPDIR:-/tmp}/cgmatch-build-asan.log" cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCGMATCH_SANITIZE=ON
+build_or_fail "${TMPDIR:-/tmp}/cgmatch-build-asan.log" cmake --build build-asan -j"$(nproc)" --target db_io_tests localization_tests \
+  safetensors_tests image_rotation_tests patch_refinement_tests
 
 phase "tests under ASan + UBSan (ctest -L unit -LE torch: the torch-free libraries)"
 # LeakSanitizer is left on; COLMAP's and glog's static singletons are not leaks we own,

@@ -3,7 +3,9 @@
 add_executable(integration_tests
   cli_failure_test.cc
   colmap_interop_test.cc
+  crash_soak_test.cc
   evaluate_commands_test.cc
+  hostile_input_test.cc
   localize_command_test.cc
   match_command_test.cc
   sfm_commands_test.cc

@@ -86,10 +86,9 @@ TEST(CliFailure, MissingOrCorruptImagesStopOrAreSkipped) {
   auto r = ex.Import("--pairs " + ex.root + "/pairs_all.txt");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("view_04.png: cannot decode image"), std::string::npos) << r.output;
-  {
-    ColmapDatabase db(ex.db, ColmapDatabase::Mode::kOpenExisting);
-    EXPECT_EQ(db.CountRows("images"), 0u);  // The image transaction was rolled back.
-  }
+  // The image transaction was rolled back, and the database this failed first run created
+  // is not left behind empty.
+  EXPECT_FALSE(std::filesystem::exists(ex.db));
   r = ex.Import("--pairs " + ex.root + "/pairs_all.txt --skip_bad_images");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("skipped image"), std::string::npos);

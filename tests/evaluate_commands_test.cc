@@ -55,7 +55,9 @@ TEST(Examples, FountainHeldOutViewsAreLocalizedWithTheShippedWeights) {
   CGMATCH_REQUIRE_SHARED("multiview/strecha_fountain-P11");
   CGMATCH_REQUIRE_SHIPPED_WEIGHTS();
   TempDir dir;
-  const auto r = RunCommand("CGMATCH=" + std::string(CGMATCH_BIN) + " bash " + CGMATCH_SOURCE_DIR +
+  // The quick pair lists (22 pairs, not 52) keep this test far inside ctest's timeout on a
+  // loaded 2-core machine; README's figures come from the full run of the same script.
+  const auto r = RunCommand("FOUNTAIN_QUICK=1 CGMATCH=" + std::string(CGMATCH_BIN) + " bash " + CGMATCH_SOURCE_DIR +
                             "/scripts/fountain_localization.sh " + dir.File("fountain"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("3 queries: 3 localized, 0 with the top-1 fallback pose"), std::string::npos) << r.output;

@@ -1,0 +1,86 @@
+#include "db_io/atomic_file.h"
+
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "db_io/testing.h"
+
+namespace cgmatch {
+namespace {
+
+std::string Contents(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(AtomicFile, CommitReplacesTheFileWhole) {
+  testing::TempDir dir;
+  const std::string path = dir.File("out.txt");
+  {
+    AtomicFile file(path);
+    file.Write("first\n");
+    EXPECT_FALSE(std::filesystem::exists(path));  // Nothing under the final name yet.
+    file.Commit();
+  }
+  EXPECT_EQ(Contents(path), "first\n");
+  {
+    AtomicFile file(path);
+    file.Write("second, never committed\n");
+  }
+  EXPECT_EQ(Contents(path), "first\n");
+  EXPECT_FALSE(std::filesystem::exists(TemporaryPathFor(path)));
+}
+
+TEST(AtomicFile, UnwritableFolderIsAnErrorNamingTheFile) {
+  try {
+    AtomicFile file("/nonexistent-folder/out.txt");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("/nonexistent-folder/out.txt: cannot write", 0), 0u) << e.what();
+  }
+}
+
+// A full disk, simulated with a file-size limit (EFBIG where a full disk gives ENOSPC; the
+// same write calls fail). Runs in a child so that the limit does not outlive the test.
+TEST(AtomicFile, AFullDiskLeavesThePreviousFileAndNoTemporary) {
+  testing::TempDir dir;
+  const std::string path = dir.File("out.txt");
+  {
+    AtomicFile file(path);
+    file.Write("previous\n");
+    file.Commit();
+  }
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{4096, 4096};
+    setrlimit(RLIMIT_FSIZE, &limit);
+    try {
+      AtomicFile file(path);
+      file.Write(std::string(1 << 20, 'x'));
+      file.Commit();
+    } catch (const std::runtime_error& e) {
+      _exit(std::string(e.what()).find(path + ": write error") == 0 ? 0 : 2);
+    }
+    _exit(3);  // The full write was reported as a success.
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(Contents(path), "previous\n");
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
+}
+
+}  // namespace
+}  // namespace cgmatch
