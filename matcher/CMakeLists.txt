@@ -75,3 +75,9 @@ target_compile_definitions(matcher_tests PRIVATE
   CGMATCH_DEFAULT_SHARED_PARITY="${CMAKE_SOURCE_DIR}/../shared/parity"
   CGMATCH_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")
 gtest_discover_tests(matcher_tests PROPERTIES LABELS "unit;torch" DISCOVERY_TIMEOUT 120)
+
+# The network's unit tests again with oneDNN limited to AVX2 kernels, as on an x86-64 CPU
+# without AVX-512 (its convolutions then sum in another order): CI checks both on one machine.
+add_test(NAME MatcherTestsWithAvx2Kernels COMMAND matcher_tests --gtest_filter=EloftrParity.*:Model.*:Backbone.*:CoarseMatching.*:FineMatching.*:Matcher*)
+set_tests_properties(MatcherTestsWithAvx2Kernels PROPERTIES LABELS "unit;torch"
+  ENVIRONMENT "ONEDNN_MAX_CPU_ISA=AVX2;DNNL_MAX_CPU_ISA=AVX2")

@@ -5,6 +5,7 @@
 #include "localization/image_files.h"
 #include "localization/reference_model.h"
 #include "plugin/commands.h"
+#include "plugin/new_database_guard.h"
 #include "plugin/image_options.h"
 
 namespace cgmatch {
@@ -71,6 +72,7 @@ void RegisterDatabaseCommands(CLI::App& app) {
                      "COLMAP model whose camera and image ids the database takes (hloc's create_db_from_model)");
   AddImageOptionFlags(create, image_options.get());
   create->callback([=] {
+    const NewDatabaseGuard guard(*database_path);
     ColmapDatabase db(*database_path, ColmapDatabase::Mode::kCreateIfMissing);
     if (!reference_path->empty()) {
       AddModelToDatabase(&db, ReadReferenceModel(*reference_path));

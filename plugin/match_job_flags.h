@@ -7,12 +7,10 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
-#include <exception>
-#include <filesystem>
-#include <string>
 #include <memory>
 
 #include "db_io/match_import_job.h"
+#include "plugin/new_database_guard.h"
 #include "plugin/progress_bar.h"
 
 namespace cgmatch {
@@ -27,31 +25,6 @@ inline void AddMatchJobFlags(CLI::App* cmd, MatchImportOptions* options) {
   cmd->add_flag("--overwrite", options->overwrite, "Replace keypoints (and their matches) of images that have them");
   cmd->add_flag("--skip_failed_pairs", options->skip_failed_pairs, "Report pairs that cannot be matched and go on");
 }
-
-// Removes the database that a command created when the command fails before committing
-// any pair: a failed first run (bad pairs file, unreadable images, a wrong flag found
-// late) leaves no empty database behind, while a run that committed pairs keeps them for
-// --resume. Declare it before the ColmapDatabase, so that it runs after the database is closed.
-class NewDatabaseGuard {
- public:
-  explicit NewDatabaseGuard(std::string path) : path_(std::move(path)), created_(!std::filesystem::exists(path_)) {}
-  ~NewDatabaseGuard() {
-    if (!created_ || std::uncaught_exceptions() == 0) return;
-    try {
-      {
-        ColmapDatabase db(path_, ColmapDatabase::Mode::kOpenExisting);
-        if (db.connection().TableExists("cgmatch_pair_state") && db.CountRows("cgmatch_pair_state") > 0) return;
-      }
-      for (const char* suffix : {"", "-journal", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
-    } catch (...) {
-      // Leave whatever is there; the command's own error is the one to report.
-    }
-  }
-
- private:
-  std::string path_;
-  bool created_;
-};
 
 // Runs the job with a progress bar and warnings on stderr. CGMATCH_TEST_KILL_AFTER_PAIRS=N
 // makes the process SIGKILL itself after N pairs of this run: the crash-and-resume tests use

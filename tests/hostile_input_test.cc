@@ -159,6 +159,7 @@ TEST(HostileInput, MalformedReferenceModelsAreOneLineErrorsInEveryCommand) {
     ExpectOneLineError(
         RunCommand(Cgmatch("database create --database_path " + dir.File("db.db") + " --reference_path " + model)),
         c.what);
+    EXPECT_FALSE(fs::exists(dir.File("db.db")));
     ExpectOneLineError(RunCommand(Cgmatch("localize --reference_path " + model + " --queries " + dir.File("q.txt") +
                                           " --pairs " + dir.File("p.txt") + " --image_path " + dir.path().string() +
                                           " --output_path " + dir.File("poses.txt"))),
