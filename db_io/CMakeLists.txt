@@ -6,6 +6,7 @@ add_library(cgmatch_db_io STATIC
   camera_models.cc
   colmap_database.cc
   colmap_model_files.cc
+  hloc_export.cc
   hloc_files.cc
   match_import_job.cc
   pairs.cc

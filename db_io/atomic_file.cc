@@ -7,11 +7,26 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
 namespace cgmatch {
 
 std::string TemporaryPathFor(const std::string& path) { return path + ".tmp-" + std::to_string(getpid()); }
+
+namespace {
+
+// A process that no longer runs: gone, or a zombie (killed, not yet reaped by its parent).
+bool ProcessIsGone(long pid) {
+  if (kill(static_cast<pid_t>(pid), 0) != 0) return errno == ESRCH;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return false;
+  const auto close = line.rfind(')');  // "pid (comm) state ...": comm may hold spaces.
+  return close != std::string::npos && close + 2 < line.size() && line[close + 2] == 'Z';
+}
+
+}  // namespace
 
 void RemoveStaleTemporaries(const std::string& path) {
   const std::filesystem::path final_path(path);
@@ -24,7 +39,7 @@ void RemoveStaleTemporaries(const std::string& path) {
     const std::string digits = name.substr(prefix.size());
     if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) continue;
     const long pid = std::strtol(digits.c_str(), nullptr, 10);
-    if (pid != getpid() && kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
+    if (pid != getpid() && ProcessIsGone(pid)) {
       std::filesystem::remove(entry.path(), error);
     }
   }

@@ -12,8 +12,9 @@ namespace cgmatch {
 // "<path>.tmp-<pid>": in the same folder, so that the rename is atomic.
 std::string TemporaryPathFor(const std::string& path);
 
-// Removes the temporaries of `path` that processes no longer running left behind (a
-// writer killed with SIGKILL cannot clean up after itself).
+// Removes the temporaries of `path` that processes no longer running (gone, or zombies not
+// yet reaped) left behind: a writer killed with SIGKILL cannot clean up after itself.
+// Writers call it before they start.
 void RemoveStaleTemporaries(const std::string& path);
 
 // Moves a finished temporary file over `path`; throws std::runtime_error naming it.

@@ -5,10 +5,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "db_io/testing.h"
 
@@ -80,6 +82,29 @@ TEST(AtomicFile, AFullDiskLeavesThePreviousFileAndNoTemporary) {
   EXPECT_EQ(WEXITSTATUS(status), 0);
   EXPECT_EQ(Contents(path), "previous\n");
   EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
+}
+
+TEST(AtomicFile, AKilledWritersTemporaryIsRemovedByTheNextWriter) {
+  testing::TempDir dir;
+  const std::string path = dir.File("out.txt");
+  const pid_t zombie = fork();
+  ASSERT_GE(zombie, 0);
+  if (zombie == 0) _exit(0);
+  // Not reaped yet: a zombie, as a writer killed from outside is until its parent waits.
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const std::string stale = path + ".tmp-" + std::to_string(zombie);
+  std::ofstream(stale) << "half";
+  const std::string alive = path + ".tmp-" + std::to_string(getppid());  // A running process.
+  std::ofstream(alive) << "in progress";
+  {
+    AtomicFile file(path);
+    file.Write("whole\n");
+    file.Commit();
+  }
+  waitpid(zombie, nullptr, 0);
+  EXPECT_FALSE(std::filesystem::exists(stale));
+  EXPECT_TRUE(std::filesystem::exists(alive));
+  EXPECT_EQ(Contents(path), "whole\n");
 }
 
 }  // namespace

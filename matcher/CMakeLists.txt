@@ -70,7 +70,8 @@ add_executable(matcher_tests
 )
 target_link_libraries(matcher_tests PRIVATE cgmatch_training GTest::gtest_main)
 target_compile_definitions(matcher_tests PRIVATE CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}")
-target_precompile_headers(matcher_tests REUSE_FROM cgmatch_matcher)
+# Its own header: an executable compiles as PIE, the library (and so its header) as PIC.
+target_precompile_headers(matcher_tests PRIVATE <torch/torch.h>)
 target_compile_definitions(matcher_tests PRIVATE
   CGMATCH_DEFAULT_SHARED_PARITY="${CMAKE_SOURCE_DIR}/../shared/parity"
   CGMATCH_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")

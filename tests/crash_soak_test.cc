@@ -3,7 +3,7 @@
 // finishes; the final output must equal an uninterrupted run's, and a database must pass
 // SQLite's integrity check after every kill. Small inputs keep it inside a minute; the
 // kill moments are drawn from a seeded generator (CGMATCH_SOAK_SEED), the timing of the
-// machine does the rest.
+// machine does the rest; CGMATCH_SOAK_KILLS_FACTOR multiplies the number of kills.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -72,6 +72,8 @@ struct SoakCounts {
 SoakCounts Soak(const std::string& name, const std::string& command, const std::string& resume, double full_run_s,
                 int num_kills, const std::function<void()>& reset, const std::function<void()>& check_after_kill,
                 const std::function<void()>& check_final) {
+  // CGMATCH_SOAK_KILLS_FACTOR=N: N times as many kills (the longer run README reports).
+  if (const char* factor = std::getenv("CGMATCH_SOAK_KILLS_FACTOR")) num_kills *= std::max(1, std::atoi(factor));
   std::mt19937 rng(SoakSeed());
   std::uniform_real_distribution<double> moment(0.0, 1.1 * full_run_s);
   SoakCounts counts;
@@ -87,8 +89,9 @@ SoakCounts Soak(const std::string& name, const std::string& command, const std::
     check_final();
     if (::testing::Test::HasFailure()) break;
   }
-  std::printf("soak %s: %d kills (%d while running, full run %.2f s), all resumed to the uninterrupted result\n",
-              name.c_str(), counts.kills, counts.killed_while_running, full_run_s);
+  std::printf("soak %s: %d kills (%d while running, full run %.2f s), %s\n", name.c_str(), counts.kills,
+              counts.killed_while_running, full_run_s,
+              ::testing::Test::HasFailure() ? "FAILED" : "each resumed to the uninterrupted result");
   return counts;
 }
 

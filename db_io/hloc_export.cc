@@ -1,0 +1,61 @@
+#include "db_io/hloc_export.h"
+
+#include <filesystem>
+#include <map>
+#include <stdexcept>
+
+#include "db_io/colmap_database.h"
+#include "db_io/hloc_files.h"
+#include "db_io/match_import_job.h"
+
+namespace cgmatch {
+
+HlocExportResult ExportHloc(const std::string& database_path, const std::string& output_path) {
+  ColmapDatabase db(database_path, ColmapDatabase::Mode::kOpenExisting);
+  std::filesystem::create_directories(output_path);
+  const std::string features_path = (std::filesystem::path(output_path) / "features.h5").string();
+  const std::string matches_path = (std::filesystem::path(output_path) / "matches.h5").string();
+  std::map<image_t, std::string> names;
+  std::map<image_t, size_t> num_keypoints;
+  HlocFeaturesFile features(features_path, HlocFeaturesFile::Mode::kWrite);
+  {
+    const auto images = db.ReadImages();
+    for (size_t i = 0; i < images.size(); ++i) {
+      names[images[i].image_id] = images[i].name;
+      if (!db.ExistsKeypoints(images[i].image_id)) continue;
+      HlocFeatures f;
+      for (const auto& k : db.ReadKeypoints(images[i].image_id)) f.keypoints.push_back(ColmapToHloc(k));
+      f.scores = ReadKeypointScores(db, images[i].image_id);
+      if (f.scores.size() != f.keypoints.size()) f.scores.assign(f.keypoints.size(), 1.0f);
+      num_keypoints[images[i].image_id] = f.keypoints.size();
+      features.Write(images[i].name, f);
+    }
+  }
+  HlocMatchesFile matches(matches_path, HlocMatchesFile::Mode::kWrite);
+  const auto pairs = db.ReadMatchedPairs();
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const auto [a, b] = pairs[i];
+    const auto m = db.ReadMatches(a, b);
+    auto scores = ReadMatchScores(db, a, b);
+    if (scores.size() != m.size()) scores.assign(m.size(), 1.0f);
+    HlocMatches out;
+    out.matches0.assign(num_keypoints[a], -1);
+    out.scores0.assign(num_keypoints[a], 0.0f);
+    for (size_t k = 0; k < m.size(); ++k) {
+      if (m[k].idx1 >= out.matches0.size()) {
+        throw std::runtime_error(database_path + ": match " + std::to_string(k) + " of pair '" + names[a] + " " +
+                                 names[b] + "' refers to a missing keypoint");
+      }
+      out.matches0[m[k].idx1] = static_cast<int32_t>(m[k].idx2);
+      out.scores0[m[k].idx1] = scores[k];
+    }
+    matches.Write(names[a], names[b], out);
+  }
+  // Both complete before either replaces an earlier export.
+  features.Commit();
+  matches.Commit();
+  return {features_path, matches_path, num_keypoints.size(), pairs.size()};
+}
+
+
+}  // namespace cgmatch

@@ -1,0 +1,121 @@
+"""hloc's own `match_dense` (from ../shared/vendor/hloc) running cgmatch as its model.
+
+pycolmap is not packaged for Debian and hloc's vendored copy lacks extract_features.py,
+so this test provides two stand-ins: a pycolmap that raises if anything in it is used, and
+read_image / resize_image (OpenCV, as hloc reads images). hloc's DataLoader runs with
+num_workers=0: its 16 forked workers would fork a process whose OpenMP pool is running.
+"""
+import os
+import subprocess
+import sys
+import types
+from pathlib import Path
+
+import cv2
+import h5py
+import numpy as np
+import pytest
+
+HLOC_DIR = Path(os.environ.get("CGMATCH_HLOC_DIR", Path(__file__).resolve().parents[3] / "shared" / "vendor" / "hloc"))
+CLI = os.environ["CGMATCH_BIN"]
+
+if not (HLOC_DIR / "hloc" / "match_dense.py").exists():
+    pytest.fail(f"hloc not found in {HLOC_DIR} (set CGMATCH_HLOC_DIR)", pytrace=False)
+
+
+class _Unavailable(types.ModuleType):
+    """Names resolve (hloc's annotations mention pycolmap types) but nothing can be used."""
+
+    def __getattr__(self, name):
+        if name.startswith("__"):
+            raise AttributeError(name)
+
+        class Unusable:
+            def __init__(self, *args, **kwargs):
+                raise RuntimeError(f"pycolmap.{name} used, but pycolmap is a stand-in in this test")
+
+            def __class_getitem__(cls, item):
+                return cls
+
+        Unusable.__name__ = name
+        return Unusable
+
+
+def _install_stand_ins():
+    stand_in = _Unavailable("pycolmap")
+    stand_in.__version__ = "dev"  # hloc's import checks it; "dev" skips the version test.
+    sys.modules.setdefault("pycolmap", stand_in)
+    sys.path.insert(0, str(HLOC_DIR))
+    import hloc  # noqa: F401
+
+    extract = types.ModuleType("hloc.extract_features")
+
+    def read_image(path, grayscale=False):
+        image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE if grayscale else cv2.IMREAD_COLOR)
+        if image is None:
+            raise ValueError(f"Cannot read image {path}.")
+        return image if grayscale else image[:, :, ::-1]
+
+    def resize_image(image, size, interp):
+        assert interp == "cv2_area", interp
+        return cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+
+    extract.read_image, extract.resize_image = read_image, resize_image
+    sys.modules["hloc.extract_features"] = extract
+    import torch
+
+    loader = torch.utils.data.DataLoader
+
+    class SerialLoader(loader):
+        def __init__(self, *args, **kwargs):
+            kwargs["num_workers"] = 0
+            super().__init__(*args, **kwargs)
+
+    torch.utils.data.DataLoader = SerialLoader
+
+
+_install_stand_ins()
+import cgmatch_hloc  # noqa: E402
+from hloc import match_dense  # noqa: E402
+from hloc.utils.io import get_keypoints, get_matches  # noqa: E402
+
+
+def run(*args):
+    result = subprocess.run([CLI, *args], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+    return result
+
+
+def test_match_dense_runs_cgmatch_and_sees_the_clis_matches(tmp_path):
+    run("example", "--output_path", str(tmp_path / "ex"), "--num_images", "3")
+    images = tmp_path / "ex" / "images"
+    pairs = [("view_00.png", "view_01.png"), ("view_01.png", "view_02.png")]
+    (tmp_path / "pairs.txt").write_text("".join(f"{a} {b}\n" for a, b in pairs))
+    cgmatch_hloc.register()
+    (tmp_path / "hloc").mkdir()  # hloc writes into an existing export_dir.
+    conf = {
+        "output": "matches-cgmatch",
+        "model": {"name": "cgmatch", "match_threshold": 0.0},  # The shipped weights.
+        "preprocessing": cgmatch_hloc.PREPROCESSING,
+        "max_error": 4,
+        "cell_size": 8,
+    }
+    features, matches = match_dense.main(conf, tmp_path / "pairs.txt", images, export_dir=tmp_path / "hloc")
+    assert features.exists() and matches.exists()
+    for a, b in pairs:
+        run("match-pair", str(images / a), str(images / b), "--config", "cgmatch_tiny", "--match_threshold", "0",
+            "--output", str(tmp_path / "m.txt"))
+        cli = np.loadtxt(tmp_path / "m.txt", skiprows=2, dtype=np.float32).reshape(-1, 5)
+        with h5py.File(matches, "r") as fd:
+            group = fd[f"{a}/{b}"]
+            # hloc stores the model's dense output before quantizing it: our network's matches,
+            # in hloc's pixel convention.
+            np.testing.assert_allclose(group["keypoints0"][()] + 0.5, cli[:, 0:2], rtol=0, atol=1e-4)
+            np.testing.assert_allclose(group["keypoints1"][()] + 0.5, cli[:, 2:4], rtol=0, atol=1e-4)
+            np.testing.assert_array_equal(group["scores"][()], cli[:, 4])
+        m, scores = get_matches(matches, a, b)
+        assert len(m) > 0 and len(m) == len(scores)
+        assert m[:, 0].max() < len(get_keypoints(features, a))
+    # hloc's files go back into a COLMAP database through cgmatch.
+    run("import-matches", "--database_path", str(tmp_path / "db.db"), "--image_path", str(images), "--hloc_features",
+        str(features), "--hloc_matches", str(matches), "--pairs", str(tmp_path / "pairs.txt"))

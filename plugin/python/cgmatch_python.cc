@@ -1,0 +1,257 @@
+// The `cgmatch` Python module: the matcher, the database import and the hloc export with
+// NumPy arrays in and out. Coordinates are hloc's (the centre of the first pixel at (0, 0)),
+// so that keypoints go to hloc's files unchanged; the database keeps COLMAP's, and the
+// half-pixel shift happens only in db_io/hloc_files.h. Errors are Python exceptions with
+// the CLI's one-line messages (ValueError for bad arguments, RuntimeError for the rest).
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <c10/util/Exception.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "db_io/colmap_database.h"
+#include "db_io/hloc_export.h"
+#include "db_io/hloc_files.h"
+#include "db_io/match_import_job.h"
+#include "localization/image_files.h"
+#include "matcher/matcher.h"
+
+namespace py = pybind11;
+
+namespace cgmatch {
+namespace {
+
+using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
+
+// A grayscale image from a 2-D array: uint8 as it is, floating point in [0, 1] (hloc's and
+// torch's convention) scaled to 0..255 and rounded.
+GrayImage ToGrayImage(const py::array& array, const char* name) {
+  if (array.ndim() != 2) {
+    throw std::invalid_argument(std::string(name) + ": expected a 2-D grayscale array, got " +
+                                std::to_string(array.ndim()) + " dimensions");
+  }
+  GrayImage image;
+  image.height = static_cast<int>(array.shape(0));
+  image.width = static_cast<int>(array.shape(1));
+  if (image.width < 1 || image.height < 1) throw std::invalid_argument(std::string(name) + ": empty image");
+  image.pixels.resize(static_cast<size_t>(image.width) * image.height);
+  if (py::isinstance<py::array_t<uint8_t>>(array)) {
+    const auto pixels = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(array);
+    std::copy(pixels.data(), pixels.data() + pixels.size(), image.pixels.begin());
+    return image;
+  }
+  const auto values = FloatArray::ensure(array);
+  if (!values) throw std::invalid_argument(std::string(name) + ": expected uint8 or floating-point pixels");
+  for (size_t i = 0; i < image.pixels.size(); ++i) {
+    const float v = values.data()[i];
+    if (!(v >= 0.0f && v <= 1.0f)) {
+      throw std::invalid_argument(std::string(name) + ": floating-point pixels must lie in [0, 1]");
+    }
+    image.pixels[i] = static_cast<uint8_t>(std::lround(v * 255.0f));
+  }
+  return image;
+}
+
+FloatArray Points(const std::vector<Point2f>& points) {
+  FloatArray out({static_cast<py::ssize_t>(points.size()), py::ssize_t{2}});
+  auto view = out.mutable_unchecked<2>();
+  for (size_t i = 0; i < points.size(); ++i) {
+    view(i, 0) = points[i].x - 0.5f;  // COLMAP -> hloc pixel convention.
+    view(i, 1) = points[i].y - 0.5f;
+  }
+  return out;
+}
+
+std::string ShippedWeights() {
+  const std::string path = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
+  if (!std::ifstream(path)) {
+    throw std::invalid_argument(path + " is missing: pass weights=<file> (or weights='random')");
+  }
+  return path;
+}
+
+class PyMatcher {
+ public:
+  explicit PyMatcher(const MatcherOptions& options) : matcher_(options) {}
+  py::dict Match(const py::array& image0, const py::array& image1) const {
+    const GrayImage a = ToGrayImage(image0, "image0"), b = ToGrayImage(image1, "image1");
+    // The GIL stays held: one Matcher is not for concurrent calls (its stage timings).
+    const MatchResult result = matcher_.Match(a, b);
+    py::dict out;
+    out["keypoints0"] = Points(result.keypoints0);
+    out["keypoints1"] = Points(result.keypoints1);
+    FloatArray scores(static_cast<py::ssize_t>(result.scores.size()));
+    std::copy(result.scores.begin(), result.scores.end(), scores.mutable_data());
+    out["scores"] = scores;
+    return out;
+  }
+  std::string Describe() const { return matcher_.Describe(); }
+
+ private:
+  Matcher matcher_;
+};
+
+// Raw matches handed over from Python: {(name0, name1): (keypoints0, keypoints1, scores)}.
+class ArrayMatchSource : public MatchSource {
+ public:
+  void Add(const std::string& name0, const std::string& name1, const FloatArray& k0, const FloatArray& k1,
+           const FloatArray& scores) {
+    const std::string pair = "pair '" + name0 + " " + name1 + "'";
+    if (k0.ndim() != 2 || k0.shape(1) != 2 || k1.ndim() != 2 || k1.shape(1) != 2 || scores.ndim() != 1 ||
+        k0.shape(0) != k1.shape(0) || k0.shape(0) != scores.shape(0)) {
+      throw std::invalid_argument(pair + ": expected keypoints0 and keypoints1 of shape (N, 2) and scores of shape (N,)");
+    }
+    std::vector<RawMatch> raw(static_cast<size_t>(scores.shape(0)));
+    for (size_t i = 0; i < raw.size(); ++i) {
+      const Keypoint p0 = HlocToColmap({k0.data()[2 * i], k0.data()[2 * i + 1]});
+      const Keypoint p1 = HlocToColmap({k1.data()[2 * i], k1.data()[2 * i + 1]});
+      raw[i] = {p0.x, p0.y, p1.x, p1.y, scores.data()[i]};
+    }
+    if (!matches_.emplace(std::make_pair(name0, name1), std::move(raw)).second) {
+      throw std::invalid_argument(pair + " is given twice");
+    }
+    pairs_.push_back({name0, name1});
+  }
+  std::vector<RawMatch> Load(const ImagePair& pair) override { return matches_.at({pair.name0, pair.name1}); }
+  const std::vector<ImagePair>& pairs() const { return pairs_; }
+
+ private:
+  std::map<std::pair<std::string, std::string>, std::vector<RawMatch>> matches_;
+  std::vector<ImagePair> pairs_;
+};
+
+py::dict ImportMatches(const std::string& database_path, const py::dict& matches, const std::string& image_path,
+                       double cell_size, double max_error, int max_keypoints, bool resume, bool overwrite,
+                       bool skip_failed_pairs, const std::string& camera_model, bool skip_bad_images) {
+  ArrayMatchSource source;
+  for (const auto& item : matches) {
+    const auto key = item.first.cast<std::pair<std::string, std::string>>();
+    const auto value = item.second.cast<py::tuple>();
+    if (value.size() != 3) {
+      throw std::invalid_argument("pair '" + key.first + " " + key.second +
+                                  "': expected (keypoints0, keypoints1, scores)");
+    }
+    source.Add(key.first, key.second, FloatArray::ensure(value[0]), FloatArray::ensure(value[1]),
+               FloatArray::ensure(value[2]));
+  }
+  MatchImportOptions job;
+  job.quantizer.cell_size = cell_size;
+  job.quantizer.max_error = max_error;
+  job.quantizer.max_keypoints = max_keypoints;
+  job.resume = resume;
+  job.overwrite = overwrite;
+  job.skip_failed_pairs = skip_failed_pairs;
+  job.Check();
+  ImageImportOptions images;
+  images.camera_model = camera_model;
+  images.skip_bad_images = skip_bad_images;
+  images.Check();
+  py::gil_scoped_release release;
+  ColmapDatabase db(database_path, ColmapDatabase::Mode::kCreateIfMissing);
+  std::vector<std::string> missing;
+  std::set<std::string> seen;
+  for (const auto& p : source.pairs()) {
+    for (const auto* name : {&p.name0, &p.name1}) {
+      if (seen.insert(*name).second && !db.FindImage(*name)) missing.push_back(*name);
+    }
+  }
+  std::vector<std::string> skipped;
+  if (!missing.empty()) {
+    if (image_path.empty()) {
+      throw std::invalid_argument("image '" + missing.front() + "' is not in " + database_path +
+                                  "; give image_path to add it");
+    }
+    skipped = AddImagesToDatabase(&db, image_path, missing, images).skipped;
+  }
+  std::vector<ImagePair> kept;
+  for (const auto& p : source.pairs()) {
+    if (db.FindImage(p.name0) && db.FindImage(p.name1)) kept.push_back(p);
+  }
+  std::vector<std::string> warnings;
+  MatchImportJob import(&db, kept, job);
+  const MatchImportStats stats = import.Run(source, {}, [&](const std::string& w) { warnings.push_back(w); });
+  py::gil_scoped_acquire acquire;
+  py::dict out;
+  out["num_pairs"] = stats.num_pairs;
+  out["num_pairs_resumed"] = stats.num_pairs_resumed;
+  out["num_pairs_failed"] = stats.num_pairs_failed;
+  out["num_images_written"] = stats.num_images_written;
+  out["num_matches_written"] = stats.num_matches_written;
+  out["skipped_images"] = skipped;
+  out["warnings"] = warnings;
+  return out;
+}
+
+py::dict ExportHlocFiles(const std::string& database_path, const std::string& output_path) {
+  HlocExportResult r;
+  {
+    py::gil_scoped_release release;
+    r = ExportHloc(database_path, output_path);
+  }
+  py::dict out;
+  out["features_path"] = r.features_path;
+  out["matches_path"] = r.matches_path;
+  out["num_images"] = r.num_images;
+  out["num_pairs"] = r.num_pairs;
+  return out;
+}
+
+}  // namespace
+}  // namespace cgmatch
+
+PYBIND11_MODULE(cgmatch, m) {
+  using namespace cgmatch;
+  m.doc() = "cgmatch: semi-dense matching into COLMAP databases and hloc files";
+  // libtorch's errors carry a C++ stack trace in what(); Python users get the message.
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const c10::Error& e) {
+      PyErr_SetString(PyExc_RuntimeError, e.what_without_backtrace());
+    }
+  });
+  py::class_<PyMatcher>(m, "Matcher")
+      .def(py::init([](const std::string& weights, const std::string& config, int resize_max, int num_threads,
+                       double match_threshold, int max_num_matches, const std::string& subpixel,
+                       const std::string& refinement, const std::vector<int>& rotations, double min_fine_confidence) {
+             MatcherOptions options;
+             // '' means the shipped weights, as the CLI's default; 'random' is explicit.
+             options.weights = weights == "random" ? std::string() : weights.empty() ? ShippedWeights() : weights;
+             options.config = config;
+             options.resize_max = resize_max;
+             options.num_threads = num_threads;
+             options.threshold = match_threshold;
+             options.max_matches = max_num_matches;
+             options.subpixel = subpixel;
+             options.refinement = refinement;
+             options.rotations = rotations;
+             options.min_fine_confidence = min_fine_confidence;
+             options.Check();
+             return std::make_unique<PyMatcher>(options);
+           }),
+           py::arg("weights") = "", py::arg("config") = "", py::arg("resize_max") = 1024, py::arg("num_threads") = 0,
+           py::arg("match_threshold") = -1.0, py::arg("max_num_matches") = -1, py::arg("subpixel") = "",
+           py::arg("refinement") = "", py::arg("rotations") = std::vector<int>{0},
+           py::arg("min_fine_confidence") = 0.0,
+           "The network with the CLI's matcher flags. weights='' takes the shipped weights; weights='random' runs "
+           "random ones (meaningless matches, for tests).")
+      .def("match", &PyMatcher::Match, py::arg("image0"), py::arg("image1"),
+           "Match two grayscale images (uint8, or float in [0, 1]); returns keypoints0, keypoints1 ((N, 2) float32, "
+           "hloc's pixel convention) and scores ((N,) float32).")
+      .def("describe", &PyMatcher::Describe);
+  m.def("import_matches", &ImportMatches, py::arg("database_path"), py::arg("matches"), py::arg("image_path") = "",
+        py::arg("cell_size") = 8.0, py::arg("max_error") = 4.0, py::arg("max_keypoints") = 8192,
+        py::arg("resume") = false, py::arg("overwrite") = false, py::arg("skip_failed_pairs") = false,
+        py::arg("camera_model") = "SIMPLE_RADIAL", py::arg("skip_bad_images") = false,
+        "Quantize raw matches {(name0, name1): (keypoints0, keypoints1, scores)} (hloc's pixel convention) into "
+        "keypoints and matches of a COLMAP database, as `cgmatch import-matches` does; returns the job's counts.");
+  m.def("export_hloc", &ExportHlocFiles, py::arg("database_path"), py::arg("output_path"),
+        "Write output_path/features.h5 and matches.h5 from a database, as `cgmatch export-hloc` does.");
+}

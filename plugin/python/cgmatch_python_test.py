@@ -1,0 +1,127 @@
+"""The `cgmatch` Python module against the `cgmatch` CLI on the same inputs (ctest runs this
+with PYTHONPATH set to build/python and CGMATCH_BIN to the CLI)."""
+import os
+import sqlite3
+import subprocess
+
+import cv2
+import h5py
+import numpy as np
+import pytest
+
+import cgmatch
+
+CLI = os.environ["CGMATCH_BIN"]
+
+
+def run(*args):
+    result = subprocess.run([CLI, *args], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+    return result
+
+
+@pytest.fixture(scope="module")
+def example(tmp_path_factory):
+    root = tmp_path_factory.mktemp("example")
+    run("example", "--output_path", str(root), "--num_images", "4")
+    return root
+
+
+def read_raw_matches(path):
+    """The CLI's raw-matches text (COLMAP pixel convention), as arrays per pair."""
+    blocks, current = {}, None
+    for line in open(path):
+        fields = line.split()
+        if not fields or fields[0].startswith("#"):
+            continue
+        if len(fields) == 2:
+            current = (fields[0], fields[1])
+            blocks[current] = []
+        else:
+            blocks[current].append([float(v) for v in fields])
+    return {k: np.array(v, dtype=np.float32).reshape(-1, 5) for k, v in blocks.items()}
+
+
+def test_match_equals_match_pair(example, tmp_path):
+    images = example / "images"
+    a = cv2.imread(str(images / "view_00.png"), cv2.IMREAD_GRAYSCALE)
+    b = cv2.imread(str(images / "view_01.png"), cv2.IMREAD_GRAYSCALE)
+    matcher = cgmatch.Matcher(match_threshold=0)  # The shipped weights, as the CLI's default.
+    pred = matcher.match(a, b)
+    assert pred["keypoints0"].dtype == np.float32 and pred["keypoints0"].shape[1] == 2
+    assert pred["keypoints0"].shape == pred["keypoints1"].shape
+    assert pred["scores"].shape == (pred["keypoints0"].shape[0],)
+    assert len(pred["scores"]) > 0
+    run("match-pair", str(images / "view_00.png"), str(images / "view_01.png"), "--config", "cgmatch_tiny",
+        "--match_threshold", "0", "--output", str(tmp_path / "m.txt"))
+    cli = read_raw_matches(tmp_path / "m.txt")[(str(images / "view_00.png"), str(images / "view_01.png"))]
+    # The same matches, in hloc's convention (COLMAP's - 0.5).
+    np.testing.assert_array_equal(pred["keypoints0"] + np.float32(0.5), cli[:, 0:2])
+    np.testing.assert_array_equal(pred["keypoints1"] + np.float32(0.5), cli[:, 2:4])
+    np.testing.assert_array_equal(pred["scores"], cli[:, 4])
+    # hloc feeds images as floats in [0, 1].
+    again = matcher.match(a.astype(np.float32) / 255.0, b.astype(np.float32) / 255.0)
+    np.testing.assert_array_equal(again["keypoints1"], pred["keypoints1"])
+
+
+def test_bad_arguments_raise_with_one_line_messages(tmp_path):
+    matcher = cgmatch.Matcher(weights="random", config="cgmatch_tiny")
+    with pytest.raises(ValueError, match="image0: expected a 2-D grayscale array, got 3 dimensions"):
+        matcher.match(np.zeros((8, 8, 3), np.uint8), np.zeros((8, 8), np.uint8))
+    with pytest.raises(ValueError, match=r"image1: floating-point pixels must lie in \[0, 1\]"):
+        matcher.match(np.zeros((64, 64), np.float32), np.full((64, 64), 2.0, np.float32))
+    with pytest.raises(RuntimeError, match="missing.safetensors"):
+        cgmatch.Matcher(weights=str(tmp_path / "missing.safetensors"))
+    (tmp_path / "nan.safetensors").write_bytes(b"\x08\x00\x00\x00\x00\x00\x00\x00{}      ")
+    with pytest.raises(Exception) as error:
+        cgmatch.Matcher(weights=str(tmp_path / "nan.safetensors"))
+    assert "\n" not in str(error.value)
+
+
+def test_import_and_export_equal_the_cli(example, tmp_path):
+    matches = read_raw_matches(example / "matches.txt")
+    arrays = {k: (v[:, 0:2] - np.float32(0.5), v[:, 2:4] - np.float32(0.5), v[:, 4].copy()) for k, v in matches.items()}
+    stats = cgmatch.import_matches(str(tmp_path / "py.db"), arrays, image_path=str(example / "images"))
+    assert stats["num_pairs"] == len(matches) and stats["num_pairs_failed"] == 0
+    run("import-matches", "--database_path", str(tmp_path / "cli.db"), "--image_path", str(example / "images"),
+        "--matches_path", str(example / "matches.txt"))
+
+    def dump(path):
+        with sqlite3.connect(path) as db:
+            return (db.execute("SELECT image_id, name FROM images ORDER BY image_id").fetchall(),
+                    db.execute("SELECT image_id, rows, data FROM keypoints ORDER BY image_id").fetchall(),
+                    db.execute("SELECT pair_id, rows, data FROM matches ORDER BY pair_id").fetchall())
+
+    assert dump(tmp_path / "py.db") == dump(tmp_path / "cli.db")
+    # Resuming a complete job changes nothing.
+    again = cgmatch.import_matches(str(tmp_path / "py.db"), arrays, resume=True)
+    assert again["num_pairs_resumed"] == len(matches)
+
+    out = cgmatch.export_hloc(str(tmp_path / "py.db"), str(tmp_path / "py_hloc"))
+    assert out["num_images"] == 4 and out["num_pairs"] == len(matches)
+    run("export-hloc", "--database_path", str(tmp_path / "cli.db"), "--output_path", str(tmp_path / "cli_hloc"))
+    for name in ("features.h5", "matches.h5"):
+        with h5py.File(tmp_path / "py_hloc" / name, "r") as p, h5py.File(tmp_path / "cli_hloc" / name, "r") as c:
+            keys = []
+            p.visit(lambda k: keys.append(k) if isinstance(p[k], h5py.Dataset) else None)
+            assert keys
+            for key in keys:
+                np.testing.assert_array_equal(p[key][()], c[key][()])
+
+
+def test_import_errors_are_exceptions_not_crashes(example, tmp_path):
+    k = np.zeros((3, 2), np.float32)
+    s = np.ones(3, np.float32)
+    with pytest.raises(ValueError, match="give image_path to add it"):
+        cgmatch.import_matches(str(tmp_path / "a.db"), {("view_00.png", "view_01.png"): (k, k, s)})
+    with pytest.raises(ValueError, match=r"pair 'view_00.png view_01.png': expected keypoints0 and keypoints1 of shape"):
+        cgmatch.import_matches(str(tmp_path / "b.db"), {("view_00.png", "view_01.png"): (k, k, np.ones(2, np.float32))},
+                               image_path=str(example / "images"))
+    outside = np.full((3, 2), 5000, np.float32)
+    with pytest.raises(RuntimeError, match="lies outside the images"):
+        cgmatch.import_matches(str(tmp_path / "c.db"), {("view_00.png", "view_01.png"): (outside, k, s)},
+                               image_path=str(example / "images"))
+    with pytest.raises(ValueError, match="max_error must not exceed cell_size"):
+        cgmatch.import_matches(str(tmp_path / "d.db"), {}, cell_size=2, max_error=4)
+    with pytest.raises(RuntimeError, match="database does not exist"):
+        cgmatch.export_hloc(str(tmp_path / "missing.db"), str(tmp_path / "out"))
