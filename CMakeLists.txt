@@ -28,6 +28,11 @@ endif()
 find_package(SQLite3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(GTest REQUIRED)
+# The Python the module is built for and tested with: Debian's (NumPy, PyTorch, h5py).
+if(EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python for the cgmatch module")
+endif()
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
 enable_testing()
 include(GoogleTest)
 
@@ -42,4 +47,43 @@ if(CGMATCH_WITH_COLMAP)
   add_subdirectory(localization)
   add_subdirectory(plugin)
   add_subdirectory(tests)
+endif()
+
+# ---- cmake --install: headers, libraries, the Python module, the CLI, the shipped weights,
+# and a CMake package (find_package(cgmatch)) with exported targets.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(CGMATCH_INSTALL_WEIGHTS_DIR ${CMAKE_INSTALL_DATADIR}/cgmatch/weights)
+# The build tree mirrors the installed layout, so the weights search path finds the
+# shipped weights from build/plugin/cgmatch and build/python/ too.
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/cgmatch)
+if(NOT EXISTS ${CMAKE_BINARY_DIR}/share/cgmatch/weights)
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/weights ${CMAKE_BINARY_DIR}/share/cgmatch/weights SYMBOLIC)
+endif()
+install(FILES weights/cgmatch_tiny.safetensors weights/cgmatch_tiny_lite.safetensors
+  DESTINATION ${CGMATCH_INSTALL_WEIGHTS_DIR})
+install(DIRECTORY db_io matcher localization DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cgmatch
+  FILES_MATCHING PATTERN "*.h"
+  PATTERN "training" EXCLUDE PATTERN "testing.h" EXCLUDE PATTERN "fuzzing.h" EXCLUDE)
+if(CGMATCH_WITH_TORCH AND CGMATCH_WITH_COLMAP)
+  set(CGMATCH_EXPORTED cgmatch_db_io cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement
+      cgmatch_matcher cgmatch_localization cgmatch_colmap)
+  foreach(target ${CGMATCH_EXPORTED})
+    string(REPLACE "cgmatch_" "" short ${target})
+    set_target_properties(${target} PROPERTIES EXPORT_NAME ${short})
+  endforeach()
+  install(TARGETS ${CGMATCH_EXPORTED} EXPORT cgmatchTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cgmatch)
+  install(EXPORT cgmatchTargets NAMESPACE cgmatch:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cgmatch)
+  configure_package_config_file(plugin/cgmatchConfig.cmake.in ${CMAKE_BINARY_DIR}/cgmatchConfig.cmake
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cgmatch PATH_VARS CGMATCH_INSTALL_WEIGHTS_DIR)
+  write_basic_package_version_file(${CMAKE_BINARY_DIR}/cgmatchConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_BINARY_DIR}/cgmatchConfig.cmake ${CMAKE_BINARY_DIR}/cgmatchConfigVersion.cmake
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cgmatch)
+  install(TARGETS cgmatch RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  # Debian's python3 looks in <prefix>/lib/python3.X/dist-packages (for /usr/local).
+  set(CGMATCH_PYTHON_DIR lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages)
+  install(TARGETS cgmatch_python LIBRARY DESTINATION ${CGMATCH_PYTHON_DIR})
+  install(FILES plugin/python/cgmatch_hloc.py DESTINATION ${CGMATCH_PYTHON_DIR})
 endif()

@@ -15,7 +15,7 @@ add_library(cgmatch_db_io STATIC
   raw_matches_text.cc
   sqlite_handle.cc
 )
-target_include_directories(cgmatch_db_io PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(cgmatch_db_io PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_include_directories(cgmatch_db_io PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(cgmatch_db_io PUBLIC SQLite::SQLite3 PRIVATE ${HDF5_C_LIBRARIES})
 

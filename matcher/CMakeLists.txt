@@ -5,15 +5,15 @@ find_package(Torch REQUIRED GLOBAL)
 
 # The safetensors format itself needs no torch: a small library the sanitizer job covers.
 add_library(cgmatch_safetensors STATIC safetensors.cc)
-target_include_directories(cgmatch_safetensors PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(cgmatch_safetensors PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 
 # Quarter-turn image rotations for rotation search: plain C++, covered by the sanitizer job.
 add_library(cgmatch_image_rotation STATIC image_rotation.cc)
-target_include_directories(cgmatch_image_rotation PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(cgmatch_image_rotation PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 
 # Lucas–Kanade refinement of matches on the intensities: plain C++, covered by the sanitizer job.
 add_library(cgmatch_patch_refinement STATIC patch_refinement.cc)
-target_include_directories(cgmatch_patch_refinement PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(cgmatch_patch_refinement PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 
 add_library(cgmatch_matcher STATIC
   backbone.cc
@@ -29,7 +29,7 @@ add_library(cgmatch_matcher STATIC
 )
 # PRIVATE: dependents get the torch libraries at link time but never its headers.
 target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement PRIVATE ${TORCH_LIBRARIES})
-target_include_directories(cgmatch_matcher PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(cgmatch_matcher PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
 # Training: data generation needs OpenCV, the rest libtorch.

@@ -24,22 +24,17 @@ add_executable(cgmatch
   training_plot.cc
   version_command.cc
   visualization.cc
+  weights_search.cc
 )
-target_compile_definitions(cgmatch PRIVATE CGMATCH_VERSION="${PROJECT_VERSION}"
-  CGMATCH_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")
+target_compile_definitions(cgmatch PRIVATE CGMATCH_VERSION="${PROJECT_VERSION}")
 target_link_libraries(cgmatch PRIVATE cgmatch_localization cgmatch_training ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
 
 # The Python module `cgmatch` (pybind11 from Debian's pybind11-dev), built into
 # build/python/ and tested with Debian's python3 (NumPy, PyTorch and h5py are Debian's).
-if(EXISTS /usr/bin/python3)
-  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module is built for and tested with")
-endif()
-find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
 find_package(pybind11 CONFIG REQUIRED)
 # NO_EXTRAS: no link-time optimization (a minute of serial LTO on 2 cores, for a thin binding).
-pybind11_add_module(cgmatch_python NO_EXTRAS python/cgmatch_python.cc)
+pybind11_add_module(cgmatch_python NO_EXTRAS python/cgmatch_python.cc weights_search.cc)
 set_target_properties(cgmatch_python PROPERTIES OUTPUT_NAME cgmatch LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
-target_compile_definitions(cgmatch_python PRIVATE CGMATCH_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")
 target_link_libraries(cgmatch_python PRIVATE cgmatch_localization cgmatch_matcher)
 foreach(test cgmatch_python cgmatch_hloc)
   add_test(NAME python.${test}

@@ -8,14 +8,12 @@
 
 #include "matcher/config.h"
 #include "matcher/matcher.h"
+#include "plugin/weights_search.h"
 
 namespace cgmatch {
 
-// The shipped weights, when the tree has them (weights/ in the source tree).
-inline std::string DefaultWeights() {
-  const std::string path = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
-  return std::filesystem::exists(path) ? path : std::string();
-}
+// The shipped weights, found on the weights search path (plugin/weights_search.h).
+inline std::string DefaultWeights() { return FindShippedWeights("cgmatch_tiny.safetensors"); }
 
 inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
   std::string names;

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <string>
 
-#include "db_io/colmap_database.h"
+#include "db_io/sqlite_handle.h"
 
 namespace cgmatch {
 
@@ -19,15 +19,20 @@ class NewDatabaseGuard {
   explicit NewDatabaseGuard(std::string path) : path_(std::move(path)), created_(!std::filesystem::exists(path_)) {}
   ~NewDatabaseGuard() {
     if (!created_ || std::uncaught_exceptions() == 0) return;
+    bool has_progress = false;
     try {
-      {
-        ColmapDatabase db(path_, ColmapDatabase::Mode::kOpenExisting);
-        if (db.connection().TableExists("cgmatch_pair_state") && db.CountRows("cgmatch_pair_state") > 0) return;
+      SqliteConnection db(path_, /*create=*/false);
+      if (db.TableExists("cgmatch_pair_state")) {
+        SqliteStatement count(db, "SELECT count(*) FROM cgmatch_pair_state;");
+        has_progress = count.Step() && count.ColumnInt64(0) > 0;
       }
-      for (const char* suffix : {"", "-journal", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
     } catch (...) {
-      // Leave whatever is there; the command's own error is the one to report.
+      // Not even a readable database (e.g. the disk filled before the schema was written):
+      // nothing in it to keep.
     }
+    if (has_progress) return;
+    std::error_code ignored;
+    for (const char* suffix : {"", "-journal", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix, ignored);
   }
 
  private:

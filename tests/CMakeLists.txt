@@ -22,3 +22,7 @@ add_test(NAME ConvertEloftrCheckpoint
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_ckpt_test.sh $<TARGET_FILE:cgmatch>
           ${CMAKE_SOURCE_DIR}/../shared/parity ${CMAKE_SOURCE_DIR})
 set_tests_properties(ConvertEloftrCheckpoint PROPERTIES LABELS "integration" SKIP_REGULAR_EXPRESSION "SKIP:")
+
+add_test(NAME InstallAndBuildAConsumer
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(InstallAndBuildAConsumer PROPERTIES LABELS "integration")

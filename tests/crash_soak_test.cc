@@ -202,12 +202,8 @@ std::string HlocDump(const std::string& folder, const std::vector<std::string>& 
 
 TEST(CrashSoak, ExportHloc) {
   TempDir dir;
-  ASSERT_EQ(RunCommand(Cgmatch("example --output_path " + dir.File("ex") + " --num_images 12 --num_points 6000")).exit_code, 0);
-  const std::string db = dir.File("db.db");
-  ASSERT_EQ(RunCommand(Cgmatch("import-matches --database_path " + db + " --image_path " + dir.File("ex/images") +
-                               " --matches_path " + dir.File("ex/matches.txt")))
-                .exit_code,
-            0);
+  const std::string db = testing::ImportedExample(dir.path().string(), 12, 6000);
+  ASSERT_FALSE(::testing::Test::HasFailure());
   std::vector<std::string> names;
   for (const auto& image : ColmapDatabase(db, ColmapDatabase::Mode::kOpenExisting).ReadImages()) names.push_back(image.name);
   const double full = Seconds([&] {

@@ -283,12 +283,8 @@ std::string Limited(const std::string& command, int kilobytes) {
 
 TEST(HostileInput, AFullDiskIsAnErrorAndLeavesNoHalfFile) {
   TempDir dir;
-  ASSERT_EQ(RunCommand(Cgmatch("example --output_path " + dir.File("ex") + " --num_images 6")).exit_code, 0);
-  const std::string db = dir.File("db.db");
-  ASSERT_EQ(RunCommand(Cgmatch("import-matches --database_path " + db + " --image_path " + dir.File("ex/images") +
-                               " --matches_path " + dir.File("ex/matches.txt")))
-                .exit_code,
-            0);
+  const std::string db = testing::ImportedExample(dir.path().string(), 6);
+  ASSERT_FALSE(::testing::Test::HasFailure());
   // export-hloc: exit 139 and half h5 files before.
   auto r = RunCommand(Limited(Cgmatch("export-hloc --database_path " + db + " --output_path " + dir.File("hloc")), 8));
   ExpectOneLineError(r, "hloc/");
@@ -302,6 +298,12 @@ TEST(HostileInput, AFullDiskIsAnErrorAndLeavesNoHalfFile) {
                          4));
   ExpectOneLineError(r, dir.File("m.txt") + ": write error");
   EXPECT_FALSE(fs::exists(dir.File("m.txt")));
+  // import-matches into a new database: SQLite's error, one line, and no database left.
+  r = RunCommand(Limited(Cgmatch("import-matches --database_path " + dir.File("full.db") + " --image_path " +
+                                 dir.File("ex/images") + " --matches_path " + dir.File("ex/matches.txt")),
+                         40));
+  ExpectOneLineError(r, dir.File("full.db") + ": ");
+  EXPECT_FALSE(fs::exists(dir.File("full.db")));
 }
 
 }  // namespace

@@ -30,6 +30,19 @@ inline CommandResult RunCommand(const std::string& command) {
 
 inline std::string Cgmatch(const std::string& args) { return std::string(CGMATCH_BIN) + " " + args; }
 
+// `cgmatch example` written to folder/ex and its raw matches imported into folder/db.db
+// (the database path is returned); failures are reported as test failures.
+inline std::string ImportedExample(const std::string& folder, int num_images, int num_points = 3000) {
+  const std::string ex = folder + "/ex", db = folder + "/db.db";
+  auto r = RunCommand(Cgmatch("example --output_path " + ex + " --num_images " + std::to_string(num_images) +
+                              " --num_points " + std::to_string(num_points)));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  r = RunCommand(Cgmatch("import-matches --database_path " + db + " --image_path " + ex + "/images --matches_path " + ex +
+                         "/matches.txt"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  return db;
+}
+
 // CGMATCH_SHARED_DATA overrides ../shared/data; empty when neither exists.
 inline std::string SharedData() {
   const char* env = std::getenv("CGMATCH_SHARED_DATA");

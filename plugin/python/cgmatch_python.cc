@@ -10,7 +10,6 @@
 #include <c10/util/Exception.h>
 
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <set>
 #include <string>
@@ -22,6 +21,7 @@
 #include "db_io/match_import_job.h"
 #include "localization/image_files.h"
 #include "matcher/matcher.h"
+#include "plugin/weights_search.h"
 
 namespace py = pybind11;
 
@@ -70,9 +70,12 @@ FloatArray Points(const std::vector<Point2f>& points) {
 }
 
 std::string ShippedWeights() {
-  const std::string path = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
-  if (!std::ifstream(path)) {
-    throw std::invalid_argument(path + " is missing: pass weights=<file> (or weights='random')");
+  const std::string path = FindShippedWeights("cgmatch_tiny.safetensors");
+  if (path.empty()) {
+    std::string searched;
+    for (const auto& folder : WeightsSearchPath()) searched += (searched.empty() ? "" : ", ") + folder;
+    throw std::invalid_argument("cgmatch_tiny.safetensors is in none of " + searched +
+                                ": pass weights=<file> (or weights='random'), or set CGMATCH_WEIGHTS_DIR");
   }
   return path;
 }

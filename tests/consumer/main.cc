@@ -1,0 +1,73 @@
+// Uses the installed cgmatch as a library: the network on two generated images, its matches
+// quantized into a new COLMAP database, and the database exported to hloc's files.
+// Exit code 0 only when every step gave what it should.
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "db_io/camera_models.h"
+#include "db_io/colmap_database.h"
+#include "db_io/hloc_export.h"
+#include "db_io/match_import_job.h"
+#include "matcher/matcher.h"
+
+namespace {
+
+cgmatch::GrayImage Texture(int width, int height, double shift) {
+  cgmatch::GrayImage image;
+  image.width = width;
+  image.height = height;
+  image.pixels.resize(static_cast<size_t>(width) * height);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const double u = x + shift;
+      const double v = 127 + 60 * std::sin(u * 0.21) * std::cos(y * 0.17) + 50 * std::sin((u + 2 * y) * 0.05);
+      image.pixels[static_cast<size_t>(y) * width + x] = static_cast<uint8_t>(std::lround(v));
+    }
+  }
+  return image;
+}
+
+class NetworkSource : public cgmatch::MatchSource {
+ public:
+  explicit NetworkSource(const cgmatch::MatchResult& result) : result_(result) {}
+  std::vector<cgmatch::RawMatch> Load(const cgmatch::ImagePair&) override {
+    std::vector<cgmatch::RawMatch> raw;
+    for (size_t i = 0; i < result_.scores.size(); ++i) {
+      raw.push_back({result_.keypoints0[i].x, result_.keypoints0[i].y, result_.keypoints1[i].x,
+                     result_.keypoints1[i].y, result_.scores[i]});
+    }
+    return raw;
+  }
+
+ private:
+  const cgmatch::MatchResult& result_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: consumer OUTPUT_DIR\n");
+    return 2;
+  }
+  const std::string out = argv[1];
+  cgmatch::MatcherOptions options;
+  options.weights = CGMATCH_WEIGHTS;
+  const cgmatch::Matcher matcher(options);
+  const cgmatch::MatchResult result = matcher.Match(Texture(320, 240, 0), Texture(320, 240, 6.5));
+  std::printf("matches: %zu (%s)\n", result.scores.size(), matcher.Describe().c_str());
+  cgmatch::ColmapDatabase db(out + "/db.db", cgmatch::ColmapDatabase::Mode::kCreateIfMissing);
+  const auto camera = db.AddCamera(cgmatch::CameraFromImageSize("SIMPLE_RADIAL", 320, 240, std::nullopt));
+  db.AddImage("a.png", camera);
+  db.AddImage("b.png", camera);
+  NetworkSource source(result);
+  cgmatch::MatchImportJob job(&db, {{"a.png", "b.png"}}, {});
+  const cgmatch::MatchImportStats stats = job.Run(source);
+  const cgmatch::HlocExportResult hloc = cgmatch::ExportHloc(out + "/db.db", out + "/hloc");
+  std::printf("keypoints written for %zu images, %zu matches; hloc: %zu images, %zu pairs\n", stats.num_images_written,
+              stats.num_matches_written, hloc.num_images, hloc.num_pairs);
+  const bool ok = result.scores.size() > 50 && stats.num_images_written == 2 && stats.num_matches_written > 50 &&
+                  hloc.num_images == 2 && hloc.num_pairs == 1;
+  return ok ? 0 : 1;
+}
