@@ -49,7 +49,8 @@ void RenameOver(const std::string& temporary, const std::string& path) {
   std::error_code error;
   std::filesystem::rename(temporary, path, error);
   if (error) {
-    std::filesystem::remove(temporary, error);
+    std::error_code ignored;
+    std::filesystem::remove(temporary, ignored);
     throw std::runtime_error(path + ": cannot move the finished file into place (" + error.message() + ")");
   }
 }

@@ -75,8 +75,11 @@ void CheckReferences(const ModelContents& model, const std::string& source, Mode
       }
     }
   }
+  // (image, point index) -> 3D point, from the tracks, for the check the other way round.
+  std::map<std::pair<uint32_t, uint32_t>, uint64_t> observed;
   for (const auto& [point_id, track] : model.tracks) {
     for (const auto& [image_id, idx] : track) {
+      observed[{image_id, idx}] = point_id;
       const auto image = model.images.find(image_id);
       if (image == model.images.end()) {
         throw ModelFileError(source + ": 3D point " + std::to_string(point_id) + " is seen in image " +
@@ -88,6 +91,17 @@ void CheckReferences(const ModelContents& model, const std::string& source, Mode
                              ", which does not refer back to it");
       }
       ++summary->num_observations;
+    }
+  }
+  for (const auto& [image_id, image] : model.images) {
+    for (size_t k = 0; k < image.point3D_ids.size(); ++k) {
+      if (image.point3D_ids[k] == kNoPoint) continue;
+      const auto it = observed.find({image_id, static_cast<uint32_t>(k)});
+      if (it == observed.end() || it->second != image.point3D_ids[k]) {
+        throw ModelFileError(source + ": image " + std::to_string(image_id) + ", point " + std::to_string(k) +
+                             " refers to 3D point " + std::to_string(image.point3D_ids[k]) +
+                             ", whose track does not list it");
+      }
     }
   }
   summary->num_cameras = model.cameras.size();

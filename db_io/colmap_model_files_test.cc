@@ -110,6 +110,8 @@ TEST(ColmapModelFiles, RejectsWhatCrashesColmapsTextReader) {
             "m: 3D point 1 is seen at point 1 of image 1, which does not refer back to it");
   EXPECT_EQ(TextError(kCameras, kImages, "2 0 0 5 255 0 0 0.5 1 0 2 0\n"),
             "m: image 1, point 0 refers to 3D point 1, which points3D does not hold");
+  EXPECT_EQ(TextError(kCameras, kImages, "1 0 0 5 255 0 0 0.5 1 0\n"),
+            "m: image 2, point 0 refers to 3D point 1, whose track does not list it");
   EXPECT_EQ(TextError(kCameras, kImages, "1 0 x 5 255 0 0 0.5 1 0 2 0\n"),
             "m/points3D.txt:1: coordinate 'x' is not a finite number");
 }

@@ -70,7 +70,7 @@ class Mutator {
     static const std::vector<std::string> kTokens = {
         "-1", "0", "-0", "1e30", "-1e30", "1e-320", "nan", "inf", "-inf", "4294967295", "4294967296",
         "18446744073709551615", "9223372036854775808", "-9223372036854775809", "0x10", "1.5",
-        " ", "  ", "\t", "\n", "\r\n", "#", "\0", "\xff", "a b", "PINHOLE", "SIMPLE_RADIAL", "FOV", "99"};
+        " ", "  ", "\t", "\n", "\r\n", "#", std::string(1, '\0'), "\xff", "a b", "PINHOLE", "SIMPLE_RADIAL", "FOV", "99"};
     const size_t pos = Below(s.size() + 1);
     switch (rng_() % 9) {
       case 0:  // Flip a byte.

@@ -31,6 +31,10 @@ HlocExportResult ExportHloc(const std::string& database_path, const std::string&
       features.Write(images[i].name, f);
     }
   }
+  auto num_keypoints_of = [&](image_t id) {
+    const auto it = num_keypoints.find(id);
+    return it == num_keypoints.end() ? size_t{0} : it->second;
+  };
   HlocMatchesFile matches(matches_path, HlocMatchesFile::Mode::kWrite);
   const auto pairs = db.ReadMatchedPairs();
   for (size_t i = 0; i < pairs.size(); ++i) {
@@ -39,10 +43,10 @@ HlocExportResult ExportHloc(const std::string& database_path, const std::string&
     auto scores = ReadMatchScores(db, a, b);
     if (scores.size() != m.size()) scores.assign(m.size(), 1.0f);
     HlocMatches out;
-    out.matches0.assign(num_keypoints[a], -1);
-    out.scores0.assign(num_keypoints[a], 0.0f);
+    out.matches0.assign(num_keypoints_of(a), -1);
+    out.scores0.assign(num_keypoints_of(a), 0.0f);
     for (size_t k = 0; k < m.size(); ++k) {
-      if (m[k].idx1 >= out.matches0.size()) {
+      if (m[k].idx1 >= out.matches0.size() || m[k].idx2 >= num_keypoints_of(b)) {
         throw std::runtime_error(database_path + ": match " + std::to_string(k) + " of pair '" + names[a] + " " +
                                  names[b] + "' refers to a missing keypoint");
       }
@@ -51,9 +55,12 @@ HlocExportResult ExportHloc(const std::string& database_path, const std::string&
     }
     matches.Write(names[a], names[b], out);
   }
-  // Both complete before either replaces an earlier export.
-  features.Commit();
-  matches.Commit();
+  // Both written to the disk before either replaces an earlier export: only the two
+  // renames lie between the old pair of files and the new one.
+  features.Finish();
+  matches.Finish();
+  features.Publish();
+  matches.Publish();
   return {features_path, matches_path, num_keypoints.size(), pairs.size()};
 }
 

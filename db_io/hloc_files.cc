@@ -1,6 +1,8 @@
 #include "db_io/hloc_files.h"
 
+#include <fcntl.h>
 #include <hdf5.h>
+#include <unistd.h>
 
 #include "db_io/atomic_file.h"
 
@@ -47,14 +49,23 @@ class Hdf5File {
     }
   }
 
-  void Commit() {
-    if (temporary_.empty()) return;
+  // Flushes and closes the temporary file, checked, and syncs it to the disk.
+  void Finish() {
+    if (temporary_.empty() || id_ < 0) return;
     const bool flushed = H5Fflush(id_, H5F_SCOPE_GLOBAL) >= 0;
     const bool closed = H5Fclose(id_) >= 0;
     id_ = -1;
-    if (!flushed || !closed) {
+    const int fd = ::open(temporary_.c_str(), O_RDONLY);
+    const bool synced = fd >= 0 && ::fsync(fd) == 0;
+    if (fd >= 0) ::close(fd);
+    if (!flushed || !closed || !synced) {
       throw std::runtime_error(path_ + ": write error (disk full?); the file was not written");
     }
+  }
+  // Moves the finished file over the final name.
+  void Publish() {
+    if (temporary_.empty()) return;
+    Finish();
     RenameOver(temporary_, path_);
     temporary_.clear();
   }
@@ -175,7 +186,9 @@ void HlocFeaturesFile::Write(const std::string& image_name, const HlocFeatures& 
   }
 }
 
-void HlocFeaturesFile::Commit() { file_->Commit(); }
+void HlocFeaturesFile::Finish() { file_->Finish(); }
+void HlocFeaturesFile::Publish() { file_->Publish(); }
+void HlocFeaturesFile::Commit() { file_->Publish(); }
 
 bool HlocFeaturesFile::Contains(const std::string& image_name) const {
   return file_->Exists(image_name + "/keypoints");
@@ -207,7 +220,9 @@ void HlocMatchesFile::Write(const std::string& name0, const std::string& name1, 
   }
 }
 
-void HlocMatchesFile::Commit() { file_->Commit(); }
+void HlocMatchesFile::Finish() { file_->Finish(); }
+void HlocMatchesFile::Publish() { file_->Publish(); }
+void HlocMatchesFile::Commit() { file_->Publish(); }
 
 std::optional<HlocMatches> HlocMatchesFile::ReadKey(const std::string& key) const {
   auto m0 = file_->ReadDataset<int32_t>(key + "/matches0", 0, H5T_NATIVE_INT32);

@@ -45,7 +45,9 @@ class HlocFeaturesFile {
   HlocFeaturesFile(const std::string& path, Mode mode);
   ~HlocFeaturesFile();
   void Write(const std::string& image_name, const HlocFeatures& features);
-  void Commit();
+  void Commit();   // Finish(), then Publish().
+  void Finish();   // Flush, close and sync the temporary file (throws on a write error).
+  void Publish();  // Rename it over the final name.
   HlocFeatures Read(const std::string& image_name) const;
   bool Contains(const std::string& image_name) const;
 
@@ -59,7 +61,9 @@ class HlocMatchesFile {
   HlocMatchesFile(const std::string& path, Mode mode);
   ~HlocMatchesFile();
   void Write(const std::string& name0, const std::string& name1, const HlocMatches& matches);
-  void Commit();
+  void Commit();   // Finish(), then Publish().
+  void Finish();
+  void Publish();
   // Finds the pair as hloc does: "name0/name1", then reversed, then the old flat
   // "name0_name1" keys. A reversed pair is returned as index pairs already swapped.
   std::optional<std::vector<std::pair<uint32_t, uint32_t>>> ReadPairs(

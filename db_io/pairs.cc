@@ -70,8 +70,8 @@ std::vector<ImagePair> ReadPairsFile(const std::string& path, const std::set<std
 void WritePairsFile(const std::string& path, const std::vector<ImagePair>& pairs) {
   AtomicFile file(path);
   for (const auto& p : pairs) {
-    CheckNameForTextFormats(p.name0);
-    CheckNameForTextFormats(p.name1);
+    CheckNameForTextFormats(p.name0, path);
+    CheckNameForTextFormats(p.name1, path);
     file.Write(p.name0 + ' ' + p.name1 + '\n');
   }
   file.Commit();

@@ -117,7 +117,7 @@ void WriteQueryList(const std::string& path, const std::vector<QueryWithIntrinsi
   std::ostringstream text;
   text << std::setprecision(17);
   for (const auto& q : queries) {
-    CheckNameForTextFormats(q.name);
+    CheckNameForTextFormats(q.name, path);
     text << q.name << ' ' << CameraModelById(q.camera.model_id).name << ' ' << q.camera.width << ' '
          << q.camera.height;
     for (double p : q.camera.params) text << ' ' << p;
@@ -152,7 +152,7 @@ void WritePoses(const std::string& path, const std::vector<std::pair<std::string
   std::ostringstream text;
   text << std::setprecision(17);
   for (const auto& [name, pose] : poses) {
-    CheckNameForTextFormats(name);
+    CheckNameForTextFormats(name, path);
     text << name;
     for (double q : pose.qvec) text << ' ' << q;
     for (double t : pose.tvec) text << ' ' << t;

@@ -67,8 +67,8 @@ void WriteRawMatchesText(const std::string& path, const std::vector<PairMatches>
   std::FILE* f = file.stream();
   std::fprintf(f, "# cgmatch raw matches: x0 y0 x1 y1 score, COLMAP pixels (first pixel centre 0.5,0.5)\n");
   for (const auto& block : pairs) {
-    CheckNameForTextFormats(block.pair.name0);
-    CheckNameForTextFormats(block.pair.name1);
+    CheckNameForTextFormats(block.pair.name0, path);
+    CheckNameForTextFormats(block.pair.name1, path);
     std::fprintf(f, "%s %s\n", block.pair.name0.c_str(), block.pair.name1.c_str());
     for (const auto& m : block.matches) {
       std::fprintf(f, "%.9g %.9g %.9g %.9g %.9g\n", m.x0, m.y0, m.x1, m.y1, m.score);

@@ -43,9 +43,10 @@ inline std::string WhyNameIsNotAField(const std::string& name) {
   return "";
 }
 
-inline void CheckNameForTextFormats(const std::string& name) {
+// Throws std::invalid_argument naming `file` (the file to be written) and the image.
+inline void CheckNameForTextFormats(const std::string& name, const std::string& file) {
   const std::string why = WhyNameIsNotAField(name);
-  if (!why.empty()) throw std::invalid_argument("image name '" + name + "' " + why);
+  if (!why.empty()) throw std::invalid_argument(file + ": cannot write image name '" + name + "': it " + why);
 }
 
 }  // namespace cgmatch

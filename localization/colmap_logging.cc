@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
+#include <string>
 
 namespace cgmatch {
 namespace {
@@ -15,10 +16,15 @@ class OneLineSink : public google::LogSink {
   void send(google::LogSeverity severity, const char* /*full_filename*/, const char* base_filename, int line,
             const google::LogMessageTime& /*time*/, const char* message, size_t message_len) override {
     if (severity < google::GLOG_WARNING) return;
-    const int n = static_cast<int>(message_len);
+    // One line each: a message's own line breaks become "; ".
+    std::string text(message, message_len);
+    for (size_t at = text.find('\n'); at != std::string::npos; at = text.find('\n', at)) text.replace(at, 1, "; ");
+    message = text.c_str();
+    const int n = static_cast<int>(text.size());
     if (severity == google::GLOG_FATAL) {
       // Exit here rather than in the failure function: glog writes its "Check failure
-      // stack trace" banner between the two.
+      // stack trace" banner between the two. (_exit runs no destructors: committed database
+      // state is kept as after a kill, and --resume continues from it.)
       std::fprintf(stderr, "cgmatch: error: the COLMAP library stopped on an input it cannot handle: %.*s (%s:%d)\n", n,
                    message, base_filename, line);
       std::fflush(stderr);

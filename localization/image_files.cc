@@ -38,25 +38,55 @@ std::vector<std::string> ListImages(const std::string& image_path) {
 
 namespace {
 
-std::string ReadTail(const std::string& path, size_t max_bytes, uint64_t* file_size) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  const auto size = static_cast<uint64_t>(in.tellg());
-  *file_size = size;
-  const uint64_t n = std::min<uint64_t>(size, max_bytes);
-  std::string tail(n, '\0');
-  in.seekg(static_cast<std::streamoff>(size - n));
-  in.read(tail.data(), static_cast<std::streamsize>(n));
-  return tail;
+std::string ReadBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
-// The end of image marker (FF D9) after the start of the last scan (FF DA). An EXIF
-// thumbnail is a complete JPEG inside the header, so an EOI anywhere would not do.
-bool JpegIsComplete(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  size_t last_scan = std::string::npos;
-  for (size_t i = bytes.find("\xFF\xDA"); i != std::string::npos; i = bytes.find("\xFF\xDA", i + 2)) last_scan = i;
-  return last_scan != std::string::npos && bytes.find("\xFF\xD9", last_scan) != std::string::npos;
+// Walks the JPEG's segments from the start-of-image marker, skipping each scan's entropy-coded
+// data, up to the end-of-image marker. Data appended after it (a phone's motion-photo video,
+// say) is not looked at, and an EXIF thumbnail is inside a segment, so its own markers are
+// skipped with it.
+bool JpegIsComplete(const std::string& bytes) {
+  const auto at = [&](size_t i) { return static_cast<unsigned char>(bytes[i]); };
+  const size_t n = bytes.size();
+  if (n < 4 || at(0) != 0xFF || at(1) != 0xD8) return false;
+  size_t pos = 2;
+  while (true) {
+    if (pos >= n || at(pos) != 0xFF) return false;
+    while (pos < n && at(pos) == 0xFF) ++pos;  // Fill bytes.
+    if (pos >= n) return false;
+    const unsigned marker = at(pos++);
+    if (marker == 0xD9) return true;
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) continue;  // No length field.
+    if (pos + 2 > n) return false;
+    const size_t length = (static_cast<size_t>(at(pos)) << 8) | at(pos + 1);
+    if (length < 2 || pos + length > n) return false;
+    pos += length;
+    if (marker != 0xDA) continue;
+    // Entropy-coded data runs to the next marker: 0xFF not followed by 0x00 (a stuffed
+    // byte), a restart marker or another fill byte.
+    while (true) {
+      if (pos + 1 >= n) return false;
+      const unsigned next = at(pos + 1);
+      if (at(pos) == 0xFF && next != 0x00 && next != 0xFF && !(next >= 0xD0 && next <= 0xD7)) break;
+      ++pos;
+    }
+  }
+}
+
+// Walks the PNG's chunks up to IEND.
+bool PngIsComplete(const std::string& bytes) {
+  const auto at = [&](size_t i) { return static_cast<unsigned char>(bytes[i]); };
+  size_t pos = 8;  // The signature.
+  while (pos + 12 <= bytes.size()) {
+    const size_t length = (static_cast<size_t>(at(pos)) << 24) | (static_cast<size_t>(at(pos + 1)) << 16) |
+                          (static_cast<size_t>(at(pos + 2)) << 8) | at(pos + 3);
+    if (bytes.compare(pos + 4, 4, "IEND") == 0) return true;
+    if (length > bytes.size() - pos - 12) return false;
+    pos += 12 + length;
+  }
+  return false;
 }
 
 }  // namespace
@@ -81,12 +111,11 @@ ImageHeader CheckImageFile(const std::string& path) {
     throw std::runtime_error(path + ": image of " + std::to_string(result.width) + " x " + std::to_string(result.height) +
                              " pixels is over the limit of " + std::to_string(kMaxImagePixels) + " pixels");
   }
-  uint64_t size = 0;
-  if (format == FIF_JPEG && !JpegIsComplete(path)) {
-    throw std::runtime_error(path + ": truncated JPEG (no end-of-image marker after the last scan)");
+  if (format == FIF_JPEG && !JpegIsComplete(ReadBytes(path))) {
+    throw std::runtime_error(path + ": truncated JPEG (its segments end before the end-of-image marker)");
   }
-  if (format == FIF_PNG && ReadTail(path, 4096, &size).find("IEND") == std::string::npos) {
-    throw std::runtime_error(path + ": truncated PNG (no IEND chunk)");
+  if (format == FIF_PNG && !PngIsComplete(ReadBytes(path))) {
+    throw std::runtime_error(path + ": truncated PNG (its chunks end before IEND)");
   }
   return result;
 }

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <iterator>
+
+#include <util/bitmap.h>
 
 #include "db_io/testing.h"
 #include "localization/synthetic_scene.h"
@@ -43,6 +46,47 @@ TEST(ImageFiles, ReadsSizeAndReportsBadFiles) {
   std::ofstream(s.images + "/corrupt.png") << "\x89PNG garbage";
   EXPECT_THROW(ReadImageFileInfo(s.images, "corrupt.png"), std::runtime_error);
   EXPECT_THROW(ReadImageFileInfo(s.images, "missing.png"), std::runtime_error);
+}
+
+std::string Bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+TEST(ImageFiles, TruncatedFilesAreRefusedAndAppendedDataIsNot) {
+  Scene s;
+  colmap::Bitmap bitmap;
+  bitmap.Allocate(64, 48, /*as_rgb=*/false);
+  for (int y = 0; y < 48; ++y) {
+    for (int x = 0; x < 64; ++x) bitmap.SetPixel(x, y, colmap::BitmapColor<uint8_t>((x * 7 + y * 13) % 256));
+  }
+  const std::string jpeg = s.dir.File("a.jpg");
+  ASSERT_TRUE(bitmap.Write(jpeg));
+  EXPECT_EQ(CheckImageFile(jpeg).width, 64u);
+  const std::string whole = Bytes(jpeg), png = Bytes(s.images + "/view_00.png");
+  auto write = [&](const std::string& name, const std::string& bytes) {
+    std::ofstream(s.dir.File(name), std::ios::binary) << bytes;
+    return s.dir.File(name);
+  };
+  // A motion photo: a video appended after the end-of-image marker, with scan markers in it.
+  std::string video(20000, '\x11');
+  for (size_t i = 0; i < video.size(); i += 997) video.replace(i, 2, "\xFF\xDA");
+  EXPECT_NO_THROW(CheckImageFile(write("motion.jpg", whole + video)));
+  EXPECT_NO_THROW(CheckImageFile(write("tail.png", png + std::string(10000, 'x'))));
+  for (size_t cut : {whole.size() - 2, whole.size() / 2}) {  // (Cut inside the header: "cannot decode".)
+    try {
+      CheckImageFile(write("cut.jpg", whole.substr(0, cut)));
+      ADD_FAILURE() << "accepted a JPEG cut at " << cut;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("truncated JPEG"), std::string::npos) << e.what();
+    }
+  }
+  try {
+    CheckImageFile(write("cut.png", png.substr(0, png.size() - 12)));  // Without its IEND chunk.
+    ADD_FAILURE() << "accepted a PNG without IEND";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated PNG"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ImageFiles, AddsImagesWithCamerasByMode) {

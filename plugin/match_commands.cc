@@ -4,6 +4,7 @@
 
 #include "db_io/pairs.h"
 #include "db_io/raw_matches_text.h"
+#include "db_io/text_fields.h"
 #include "localization/image_files.h"
 #include "plugin/commands.h"
 #include "plugin/image_loading.h"
@@ -22,6 +23,10 @@ struct MatchPairFlags {
 };
 
 void RunMatchPair(const MatchPairFlags& flags) {
+  // The raw-matches file names the pair by the paths given: refuse what it cannot hold
+  // before the network runs.
+  CheckNameForTextFormats(flags.image0, flags.output);
+  CheckNameForTextFormats(flags.image1, flags.output);
   MatcherOptions options = ResolveMatcherOptions(flags.matcher);
   options.confidence_maps = !flags.visualize.empty();
   const Matcher matcher(options);

@@ -160,10 +160,13 @@ TEST(HostileInput, MalformedReferenceModelsAreOneLineErrorsInEveryCommand) {
         RunCommand(Cgmatch("database create --database_path " + dir.File("db.db") + " --reference_path " + model)),
         c.what);
     EXPECT_FALSE(fs::exists(dir.File("db.db")));
+    // A valid query list, so that localize gets as far as the model.
+    std::ofstream(dir.File("q.txt")) << "q.png PINHOLE 640 480 500 500 320 240\n";
+    std::ofstream(dir.File("p.txt")) << "q.png a.png\n";
     ExpectOneLineError(RunCommand(Cgmatch("localize --reference_path " + model + " --queries " + dir.File("q.txt") +
                                           " --pairs " + dir.File("p.txt") + " --image_path " + dir.path().string() +
                                           " --output_path " + dir.File("poses.txt"))),
-                       "");
+                       c.what);
   }
 }
 

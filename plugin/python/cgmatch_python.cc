@@ -141,8 +141,17 @@ py::dict ImportMatches(const std::string& database_path, const py::dict& matches
       throw std::invalid_argument("pair '" + key.first + " " + key.second +
                                   "': expected (keypoints0, keypoints1, scores)");
     }
-    source.Add(key.first, key.second, FloatArray::ensure(value[0]), FloatArray::ensure(value[1]),
-               FloatArray::ensure(value[2]));
+    const std::string pair = "pair '" + key.first + " " + key.second + "'";
+    const char* names[3] = {"keypoints0", "keypoints1", "scores"};
+    FloatArray arrays[3];
+    for (int k = 0; k < 3; ++k) {
+      arrays[k] = FloatArray::ensure(value[static_cast<size_t>(k)]);
+      if (!arrays[k]) {
+        PyErr_Clear();
+        throw std::invalid_argument(pair + ": " + names[k] + " is not an array of numbers");
+      }
+    }
+    source.Add(key.first, key.second, arrays[0], arrays[1], arrays[2]);
   }
   MatchImportOptions job;
   job.quantizer.cell_size = cell_size;

@@ -1,8 +1,11 @@
 """The `cgmatch` Python module against the `cgmatch` CLI on the same inputs (ctest runs this
 with PYTHONPATH set to build/python and CGMATCH_BIN to the CLI)."""
+import json
 import os
+import struct
 import sqlite3
 import subprocess
+from pathlib import Path
 
 import cv2
 import h5py
@@ -72,8 +75,16 @@ def test_bad_arguments_raise_with_one_line_messages(tmp_path):
         matcher.match(np.zeros((64, 64), np.float32), np.full((64, 64), 2.0, np.float32))
     with pytest.raises(RuntimeError, match="missing.safetensors"):
         cgmatch.Matcher(weights=str(tmp_path / "missing.safetensors"))
-    (tmp_path / "nan.safetensors").write_bytes(b"\x08\x00\x00\x00\x00\x00\x00\x00{}      ")
-    with pytest.raises(Exception) as error:
+    # The shipped weights with one NaN in the first tensor's bytes.
+    shipped = Path(cgmatch.Matcher().describe().split("(", 1)[1].split(",", 1)[0])
+    data = bytearray(shipped.read_bytes())
+    header_length = struct.unpack("<Q", data[:8])[0]
+    header = json.loads(data[8:8 + header_length])
+    name, entry = next((k, v) for k, v in sorted(header.items()) if k != "__metadata__" and v["dtype"] == "F32")
+    start = 8 + header_length + entry["data_offsets"][0]
+    data[start:start + 4] = struct.pack("<f", float("nan"))
+    (tmp_path / "nan.safetensors").write_bytes(bytes(data))
+    with pytest.raises(RuntimeError, match=f"tensor '{name}' holds NaN or infinite values") as error:
         cgmatch.Matcher(weights=str(tmp_path / "nan.safetensors"))
     assert "\n" not in str(error.value)
 
@@ -116,6 +127,9 @@ def test_import_errors_are_exceptions_not_crashes(example, tmp_path):
         cgmatch.import_matches(str(tmp_path / "a.db"), {("view_00.png", "view_01.png"): (k, k, s)})
     with pytest.raises(ValueError, match=r"pair 'view_00.png view_01.png': expected keypoints0 and keypoints1 of shape"):
         cgmatch.import_matches(str(tmp_path / "b.db"), {("view_00.png", "view_01.png"): (k, k, np.ones(2, np.float32))},
+                               image_path=str(example / "images"))
+    with pytest.raises(ValueError, match=r"pair 'view_00.png view_01.png': keypoints0 is not an array of numbers"):
+        cgmatch.import_matches(str(tmp_path / "e.db"), {("view_00.png", "view_01.png"): ("x", k, s)},
                                image_path=str(example / "images"))
     outside = np.full((3, 2), 5000, np.float32)
     with pytest.raises(RuntimeError, match="lies outside the images"):
