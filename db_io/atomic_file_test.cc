@@ -17,13 +17,6 @@
 namespace cgmatch {
 namespace {
 
-std::string Contents(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 TEST(AtomicFile, CommitReplacesTheFileWhole) {
   testing::TempDir dir;
   const std::string path = dir.File("out.txt");
@@ -33,12 +26,12 @@ TEST(AtomicFile, CommitReplacesTheFileWhole) {
     EXPECT_FALSE(std::filesystem::exists(path));  // Nothing under the final name yet.
     file.Commit();
   }
-  EXPECT_EQ(Contents(path), "first\n");
+  EXPECT_EQ(testing::ReadFileBytes(path), "first\n");
   {
     AtomicFile file(path);
     file.Write("second, never committed\n");
   }
-  EXPECT_EQ(Contents(path), "first\n");
+  EXPECT_EQ(testing::ReadFileBytes(path), "first\n");
   EXPECT_FALSE(std::filesystem::exists(TemporaryPathFor(path)));
 }
 
@@ -80,7 +73,7 @@ TEST(AtomicFile, AFullDiskLeavesThePreviousFileAndNoTemporary) {
   waitpid(pid, &status, 0);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
-  EXPECT_EQ(Contents(path), "previous\n");
+  EXPECT_EQ(testing::ReadFileBytes(path), "previous\n");
   EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
 }
 
@@ -104,7 +97,7 @@ TEST(AtomicFile, AKilledWritersTemporaryIsRemovedByTheNextWriter) {
   waitpid(zombie, nullptr, 0);
   EXPECT_FALSE(std::filesystem::exists(stale));
   EXPECT_TRUE(std::filesystem::exists(alive));
-  EXPECT_EQ(Contents(path), "whole\n");
+  EXPECT_EQ(testing::ReadFileBytes(path), "whole\n");
 }
 
 }  // namespace

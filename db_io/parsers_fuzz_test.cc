@@ -52,13 +52,6 @@ TEST(ParserFuzz, PoseFiles) {
                                   [](const std::string& text) { ParsePoses(text, "poses.txt"); });
 }
 
-std::string ReadBytes(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // Models are three files: each case mutates one of them.
 void FuzzModels(bool binary, size_t iterations) {
   const std::filesystem::path root = std::filesystem::path(CGMATCH_FUZZ_CORPUS) / "colmap_model";
@@ -66,9 +59,9 @@ void FuzzModels(bool binary, size_t iterations) {
   const char* ext = binary ? ".bin" : ".txt";
   for (const auto& entry : std::filesystem::directory_iterator(root)) {
     if (!std::filesystem::exists(entry.path() / (std::string("cameras") + ext))) continue;
-    seeds.push_back({ReadBytes(entry.path() / (std::string("cameras") + ext)),
-                     ReadBytes(entry.path() / (std::string("images") + ext)),
-                     ReadBytes(entry.path() / (std::string("points3D") + ext))});
+    seeds.push_back({testing::ReadFileBytes(entry.path() / (std::string("cameras") + ext)),
+                     testing::ReadFileBytes(entry.path() / (std::string("images") + ext)),
+                     testing::ReadFileBytes(entry.path() / (std::string("points3D") + ext))});
   }
   std::sort(seeds.begin(), seeds.end());
   ASSERT_FALSE(seeds.empty());

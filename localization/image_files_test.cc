@@ -48,11 +48,6 @@ TEST(ImageFiles, ReadsSizeAndReportsBadFiles) {
   EXPECT_THROW(ReadImageFileInfo(s.images, "missing.png"), std::runtime_error);
 }
 
-std::string Bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
 TEST(ImageFiles, TruncatedFilesAreRefusedAndAppendedDataIsNot) {
   Scene s;
   colmap::Bitmap bitmap;
@@ -63,7 +58,7 @@ TEST(ImageFiles, TruncatedFilesAreRefusedAndAppendedDataIsNot) {
   const std::string jpeg = s.dir.File("a.jpg");
   ASSERT_TRUE(bitmap.Write(jpeg));
   EXPECT_EQ(CheckImageFile(jpeg).width, 64u);
-  const std::string whole = Bytes(jpeg), png = Bytes(s.images + "/view_00.png");
+  const std::string whole = testing::ReadFileBytes(jpeg), png = testing::ReadFileBytes(s.images + "/view_00.png");
   auto write = [&](const std::string& name, const std::string& bytes) {
     std::ofstream(s.dir.File(name), std::ios::binary) << bytes;
     return s.dir.File(name);

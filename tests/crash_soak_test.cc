@@ -139,13 +139,6 @@ TEST(CrashSoak, MatchWithTheNetwork) {
   EXPECT_GT(counts.killed_while_running, 0);
 }
 
-std::string FileText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 TEST(CrashSoak, Localize) {
   CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
   TempDir dir;
@@ -173,7 +166,7 @@ TEST(CrashSoak, Localize) {
                            "/queries_with_intrinsics.txt --pairs " + split + "/pairs_loc.txt --matches_path " +
                            dir.File("loc.txt") + " --output_path ";
   const double full = Seconds([&] { run(base + dir.File("full_poses.txt")); });
-  const std::string expected = FileText(dir.File("full_poses.txt"));
+  const std::string expected = testing::ReadFileBytes(dir.File("full_poses.txt"));
   ASSERT_FALSE(expected.empty());
   const std::string poses = dir.File("poses.txt");
   Soak(
@@ -182,7 +175,7 @@ TEST(CrashSoak, Localize) {
         fs::remove(poses);
         fs::remove(poses + "_log.csv");
       },
-      [] {}, [&] { EXPECT_EQ(FileText(poses), expected); });
+      [] {}, [&] { EXPECT_EQ(testing::ReadFileBytes(poses), expected); });
 }
 
 std::string HlocDump(const std::string& folder, const std::vector<std::string>& names) {
