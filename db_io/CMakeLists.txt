@@ -4,17 +4,23 @@ add_library(cgmatch_db_io STATIC
   atomic_file.cc
   blob.cc
   camera_models.cc
+  centroid_quantizer.cc
   colmap_database.cc
   colmap_model_files.cc
   hloc_export.cc
   hloc_files.cc
+  hloc_import.cc
   match_import_job.cc
   pairs.cc
   quantizer.cc
   query_list.cc
   raw_matches_text.cc
+  scipy_kdtree.cc
   sqlite_handle.cc
 )
+# hloc's float32 steps must round after every operation, as NumPy does: no fused multiply-add
+# even where a -march flag would allow it.
+set_source_files_properties(quantizer.cc scipy_kdtree.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_include_directories(cgmatch_db_io PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_include_directories(cgmatch_db_io PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(cgmatch_db_io PUBLIC SQLite::SQLite3 PRIVATE ${HDF5_C_LIBRARIES})
@@ -23,6 +29,7 @@ add_executable(db_io_tests
   atomic_file_test.cc
   blob_test.cc
   camera_models_test.cc
+  centroid_quantizer_test.cc
   colmap_database_test.cc
   colmap_model_files_test.cc
   hloc_files_test.cc

@@ -1,5 +1,8 @@
 #include "db_io/hloc_files.h"
 
+#include <cmath>
+#include <cstring>
+
 #include <fcntl.h>
 #include <hdf5.h>
 #include <unistd.h>
@@ -150,6 +153,26 @@ hid_t Float16Type() {
   return type;
 }
 
+// Round to nearest, ties to even, as NumPy's astype(np.float16) does (HDF5's own
+// conversion does not promise that rounding).
+uint16_t FloatToHalfBits(float value) {
+  uint32_t f;
+  std::memcpy(&f, &value, 4);
+  const auto sign = static_cast<uint16_t>((f >> 16) & 0x8000u);
+  const uint32_t magnitude = f & 0x7fffffffu;
+  if (magnitude > 0x7f800000u) return sign | 0x7e00u;  // NaN
+  if (magnitude >= 0x477ff000u) return sign | 0x7c00u;  // >= 65520 rounds to infinity
+  if (magnitude < 0x38800000u) {                        // Below 2^-14: subnormal or zero.
+    float scaled;
+    std::memcpy(&scaled, &magnitude, 4);
+    return sign | static_cast<uint16_t>(std::nearbyint(scaled * 16777216.0f));  // Exact scaling by 2^24.
+  }
+  uint32_t half = (magnitude >> 13) - (112u << 10);
+  const uint32_t rest = magnitude & 0x1fffu;
+  if (rest > 0x1000u || (rest == 0x1000u && (half & 1u))) ++half;
+  return sign | static_cast<uint16_t>(half);
+}
+
 std::string Dashed(std::string name) {
   for (auto& c : name) {
     if (c == '/') c = '-';
@@ -182,7 +205,9 @@ void HlocFeaturesFile::Write(const std::string& image_name, const HlocFeatures& 
     if (features.scores.size() != features.keypoints.size()) {
       throw std::invalid_argument(image_name + ": scores and keypoints differ in length");
     }
-    file_->WriteDataset(image_name + "/scores", features.scores, 0, H5T_NATIVE_FLOAT, H5T_IEEE_F32LE);
+    // hloc's match_dense names it "score" (its extractors "scores"); both are read.
+    // float64, as NumPy 1.x leaves hloc's sums.
+    file_->WriteDataset(image_name + "/score", features.scores, 0, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE);
   }
 }
 
@@ -199,11 +224,14 @@ HlocFeatures HlocFeaturesFile::Read(const std::string& image_name) const {
   if (!xy) throw PairSourceError(file_->path() + ": no keypoints for image '" + image_name + "'");
   HlocFeatures features;
   for (size_t i = 0; i + 1 < xy->size(); i += 2) features.keypoints.push_back({(*xy)[i], (*xy)[i + 1]});
-  if (auto scores = file_->ReadDataset<float>(image_name + "/scores", 0, H5T_NATIVE_FLOAT)) {
+  for (const char* dataset : {"/scores", "/score"}) {
+    auto scores = file_->ReadDataset<double>(image_name + dataset, 0, H5T_NATIVE_DOUBLE);
+    if (!scores) continue;
     if (scores->size() != features.keypoints.size()) {
-      throw std::runtime_error(file_->path() + ": " + image_name + "/scores has the wrong length");
+      throw std::runtime_error(file_->path() + ": " + image_name + dataset + " has the wrong length");
     }
     features.scores = std::move(*scores);
+    break;
   }
   return features;
 }
@@ -215,8 +243,12 @@ HlocMatchesFile::~HlocMatchesFile() = default;
 void HlocMatchesFile::Write(const std::string& name0, const std::string& name1, const HlocMatches& matches) {
   const std::string key = HlocPairKey(name0, name1);
   file_->WriteDataset(key + "/matches0", matches.matches0, 0, H5T_NATIVE_INT32, H5T_STD_I32LE);
-  if (!matches.scores0.empty()) {
-    file_->WriteDataset(key + "/matching_scores0", matches.scores0, 0, H5T_NATIVE_FLOAT, Float16Type());
+  // A pair without matches gets empty scores too: hloc's get_matches reads both.
+  if (!matches.scores0.empty() || matches.matches0.empty()) {
+    std::vector<uint16_t> halves;
+    halves.reserve(matches.scores0.size());
+    for (float v : matches.scores0) halves.push_back(FloatToHalfBits(v));
+    file_->WriteDataset(key + "/matching_scores0", halves, 0, Float16Type(), Float16Type());
   }
 }
 
@@ -263,32 +295,5 @@ std::optional<std::vector<std::pair<uint32_t, uint32_t>>> HlocMatchesFile::ReadP
   return std::nullopt;
 }
 
-HlocMatchSource::HlocMatchSource(const std::string& features_path, const std::string& matches_path)
-    : features_(features_path, HlocFeaturesFile::Mode::kRead),
-      matches_(matches_path, HlocMatchesFile::Mode::kRead) {}
-
-std::vector<RawMatch> HlocMatchSource::Load(const ImagePair& pair) {
-  std::vector<float> scores;
-  const auto index_pairs = matches_.ReadPairs(pair.name0, pair.name1, &scores);
-  if (!index_pairs) {
-    throw PairSourceError("hloc matches: no entry for pair '" + pair.name0 + " " + pair.name1 + "'");
-  }
-  const HlocFeatures f0 = features_.Read(pair.name0);
-  const HlocFeatures f1 = features_.Read(pair.name1);
-  std::vector<RawMatch> raw;
-  raw.reserve(index_pairs->size());
-  for (size_t i = 0; i < index_pairs->size(); ++i) {
-    const auto [a, b] = (*index_pairs)[i];
-    if (a >= f0.keypoints.size() || b >= f1.keypoints.size()) {
-      throw PairSourceError("hloc matches of pair '" + pair.name0 + " " + pair.name1 +
-                            "' refer to keypoint " + std::to_string(a) + "/" + std::to_string(b) +
-                            " beyond the keypoints in features file");
-    }
-    const Keypoint k0 = HlocToColmap(f0.keypoints[a]);
-    const Keypoint k1 = HlocToColmap(f1.keypoints[b]);
-    raw.push_back({k0.x, k0.y, k1.x, k1.y, scores[i]});
-  }
-  return raw;
-}
 
 }  // namespace cgmatch

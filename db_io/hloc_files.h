@@ -27,7 +27,7 @@ Keypoint ColmapToHloc(const Keypoint& colmap);
 
 struct HlocFeatures {
   std::vector<Keypoint> keypoints;  // hloc convention.
-  std::vector<float> scores;        // Empty when the file has none.
+  std::vector<double> scores;       // Empty when the file has none.
 };
 
 struct HlocMatches {
@@ -74,15 +74,5 @@ class HlocMatchesFile {
   std::unique_ptr<Hdf5File> file_;
 };
 
-// hloc features + matches as raw matches for the import job (COLMAP coordinates).
-class HlocMatchSource : public MatchSource {
- public:
-  HlocMatchSource(const std::string& features_path, const std::string& matches_path);
-  std::vector<RawMatch> Load(const ImagePair& pair) override;
-
- private:
-  HlocFeaturesFile features_;
-  HlocMatchesFile matches_;
-};
 
 }  // namespace cgmatch

@@ -1,4 +1,5 @@
 #include "db_io/hloc_files.h"
+#include "db_io/hloc_import.h"
 
 #include <gtest/gtest.h>
 
@@ -26,7 +27,7 @@ TEST(HlocFiles, FeaturesAndMatchesRoundTrip) {
   TempDir dir;
   {
     HlocFeaturesFile features(dir.File("features.h5"), HlocFeaturesFile::Mode::kWrite);
-    features.Write("db/a.jpg", {{{1, 2}, {3, 4}, {5, 6}}, {0.1f, 0.2f, 0.3f}});
+    features.Write("db/a.jpg", {{{1, 2}, {3, 4}, {5, 6}}, {0.1, 0.2, 0.3}});
     features.Write("b.jpg", {{{7, 8}}, {}});
     HlocMatchesFile matches(dir.File("matches.h5"), HlocMatchesFile::Mode::kWrite);
     matches.Write("db/a.jpg", "b.jpg", {{-1, 0, -1}, {0, 0.333f, 0}});
@@ -39,7 +40,7 @@ TEST(HlocFiles, FeaturesAndMatchesRoundTrip) {
   const auto a = features.Read("db/a.jpg");
   ASSERT_EQ(a.keypoints.size(), 3u);
   EXPECT_EQ(a.keypoints[2].x, 5);
-  EXPECT_EQ(a.scores[1], 0.2f);
+  EXPECT_EQ(a.scores[1], 0.2);
   EXPECT_TRUE(features.Read("b.jpg").scores.empty());
 
   HlocMatchesFile matches(dir.File("matches.h5"), HlocMatchesFile::Mode::kRead);
@@ -55,12 +56,11 @@ TEST(HlocFiles, FeaturesAndMatchesRoundTrip) {
   EXPECT_EQ((*reversed)[0], std::make_pair(0u, 1u));
   EXPECT_FALSE(matches.ReadPairs("b.jpg", "c.jpg", nullptr));
 
-  HlocMatchSource source(dir.File("features.h5"), dir.File("matches.h5"));
-  const auto raw = source.Load({"db/a.jpg", "b.jpg"});
-  ASSERT_EQ(raw.size(), 1u);
-  EXPECT_EQ(raw[0].x0, 3.5f);  // hloc (3, 4) -> COLMAP (3.5, 4.5).
-  EXPECT_EQ(raw[0].y1, 8.5f);
-  EXPECT_THROW(source.Load({"b.jpg", "c.jpg"}), PairSourceError);
+  const auto read = ReadHlocPairMatches(matches, {"b.jpg", "db/a.jpg"}, 1, 3);
+  ASSERT_EQ(read.matches.size(), 1u);
+  EXPECT_EQ(read.matches[0], (FeatureMatch{0, 1}));
+  EXPECT_THROW(ReadHlocPairMatches(matches, {"b.jpg", "c.jpg"}, 1, 1), PairSourceError);
+  EXPECT_THROW(ReadHlocPairMatches(matches, {"db/a.jpg", "b.jpg"}, 3, 0), PairSourceError);  // Beyond b's keypoints.
 }
 
 TEST(HlocFiles, RewritingAnImageReplacesItsDatasets) {

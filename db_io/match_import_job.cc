@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstring>
 #include <sstream>
+#include <tuple>
+
+#include "db_io/hloc_files.h"
 
 namespace cgmatch {
 namespace {
@@ -22,6 +25,10 @@ CREATE TABLE IF NOT EXISTS cgmatch_keypoint_scores
   (image_id INTEGER PRIMARY KEY NOT NULL, data BLOB NOT NULL);
 CREATE TABLE IF NOT EXISTS cgmatch_match_scores
   (pair_id INTEGER PRIMARY KEY NOT NULL, data BLOB NOT NULL);
+CREATE TABLE IF NOT EXISTS cgmatch_hloc_keypoints
+  (image_id INTEGER PRIMARY KEY NOT NULL, data BLOB NOT NULL);
+CREATE TABLE IF NOT EXISTS cgmatch_pair_orientation
+  (pair_id INTEGER PRIMARY KEY NOT NULL, image_id0 INTEGER NOT NULL);
 )SQL";
 
 std::vector<uint8_t> FloatsToBytes(const float* values, size_t n) {
@@ -41,6 +48,33 @@ std::vector<RawMatch> RawMatchesFromBytes(const std::vector<uint8_t>& bytes) {
   std::vector<RawMatch> matches(bytes.size() / sizeof(RawMatch));
   if (!matches.empty()) std::memcpy(matches.data(), bytes.data(), matches.size() * sizeof(RawMatch));
   return matches;
+}
+
+// Keypoints in hloc's convention exactly as the quantizer made them: COLMAP's table holds
+// x + 0.5 in float32, which does not always give x back.
+// Stored as (x float32, y float32, score float64) records.
+std::vector<ScoredKeypoint> HlocKeypointsFromBytes(const std::vector<uint8_t>& bytes) {
+  constexpr size_t kRecord = 2 * sizeof(float) + sizeof(double);
+  std::vector<ScoredKeypoint> keypoints(bytes.size() / kRecord);
+  for (size_t i = 0; i < keypoints.size(); ++i) {
+    const uint8_t* r = bytes.data() + i * kRecord;
+    std::memcpy(&keypoints[i].x, r, 4);
+    std::memcpy(&keypoints[i].y, r + 4, 4);
+    std::memcpy(&keypoints[i].score, r + 8, 8);
+  }
+  return keypoints;
+}
+
+std::vector<uint8_t> HlocKeypointsToBytes(const std::vector<ScoredKeypoint>& keypoints) {
+  constexpr size_t kRecord = 2 * sizeof(float) + sizeof(double);
+  std::vector<uint8_t> bytes(keypoints.size() * kRecord);
+  for (size_t i = 0; i < keypoints.size(); ++i) {
+    uint8_t* r = bytes.data() + i * kRecord;
+    std::memcpy(r, &keypoints[i].x, 4);
+    std::memcpy(r + 4, &keypoints[i].y, 4);
+    std::memcpy(r + 8, &keypoints[i].score, 8);
+  }
+  return bytes;
 }
 
 uint64_t Fnv1a(const std::string& text, uint64_t hash = 1469598103934665603ull) {
@@ -83,13 +117,34 @@ MatchImportJob::MatchImportJob(ColmapDatabase* database, std::vector<ImagePair> 
     if (p.name0 == p.name1) throw std::invalid_argument("self-pair " + PairName(p));
     pair_ids_.push_back({lookup(p.name0), lookup(p.name1)});
   }
+  RankPairsAsHloc();
+}
+
+// aggregate_matches visits pairs sorted by (the smaller of the two images' pair counts,
+// name0, name1); an image's cells are numbered, and its bins summed, in that order.
+void MatchImportJob::RankPairsAsHloc() {
+  std::map<std::string, size_t> count;
+  for (const auto& p : pairs_) {
+    ++count[p.name0];
+    ++count[p.name1];
+  }
+  std::vector<size_t> order(pairs_.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  auto key = [&](size_t i) {
+    return std::make_tuple(std::min(count[pairs_[i].name0], count[pairs_[i].name1]), std::cref(pairs_[i].name0),
+                           std::cref(pairs_[i].name1));
+  };
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key(a) < key(b); });
+  hloc_rank_.assign(pairs_.size(), 0);
+  for (size_t r = 0; r < order.size(); ++r) hloc_rank_[order[r]] = r;
 }
 
 void MatchImportJob::CreateJobTables() { db_->connection().Execute(kJobSchema); }
 
 std::string MatchImportJob::Fingerprint() const {
   std::ostringstream s;
-  s << "cell=" << options_.quantizer.cell_size << " max_error=" << options_.quantizer.max_error
+  s << "rule=" << (options_.quantizer.rule == QuantizationRule::kHloc ? "hloc" : "centroid")
+    << " cell=" << options_.quantizer.cell_size << " max_error=" << options_.quantizer.max_error
     << " max_kps=" << options_.quantizer.max_keypoints;
   uint64_t hash = Fnv1a("pairs");
   for (const auto& p : pairs_) hash = Fnv1a(p.name0 + '\n' + p.name1 + '\n', hash);
@@ -145,9 +200,11 @@ void MatchImportJob::StartOrResume() {
                                "pass --overwrite to replace them and their matches");
     }
     db_->DeleteFeatures(image_id);
-    SqliteStatement del(conn, "DELETE FROM cgmatch_keypoint_scores WHERE image_id = ?;");
-    del.BindInt64(1, image_id);
-    del.Step();
+    for (const char* table : {"cgmatch_keypoint_scores", "cgmatch_hloc_keypoints"}) {
+      SqliteStatement del(conn, std::string("DELETE FROM ") + table + " WHERE image_id = ?;");
+      del.BindInt64(1, image_id);
+      del.Step();
+    }
   }
   SqliteStatement insert(conn, "INSERT INTO cgmatch_job(id, fingerprint, complete) VALUES(1, ?, 0);");
   insert.BindText(1, fingerprint);
@@ -194,8 +251,9 @@ void MatchImportJob::ValidateMatches(size_t index, const std::vector<RawMatch>& 
     const auto& m = matches[i];
     const bool finite = std::isfinite(m.x0) && std::isfinite(m.y0) && std::isfinite(m.x1) &&
                         std::isfinite(m.y1) && std::isfinite(m.score) && m.score >= 0;
-    const bool inside = m.x0 >= 0 && m.y0 >= 0 && m.x0 <= w0 && m.y0 <= h0 && m.x1 >= 0 &&
-                        m.y1 >= 0 && m.x1 <= w1 && m.y1 <= h1;
+    // hloc's convention: the image spans [-0.5, size - 0.5].
+    auto within = [](float v, uint64_t size) { return v >= -0.5f && v <= static_cast<double>(size) - 0.5; };
+    const bool inside = within(m.x0, w0) && within(m.y0, h0) && within(m.x1, w1) && within(m.y1, h1);
     if (!finite || !inside) {
       std::ostringstream s;
       s << "pair " << PairName(pair) << ", match " << i << " (" << m.x0 << ", " << m.y0 << ") -> ("
@@ -237,48 +295,52 @@ void MatchImportJob::MarkFailed(size_t index) {
 void MatchImportJob::FinalizeImage(image_t image_id) {
   auto& conn = db_->connection();
   SqliteTransaction txn(conn);
-  // Staged pairs in the order of the partner's image id, so the sums do not depend on
-  // the order of the pair list.
-  SqliteStatement stmt(conn,
-                       "SELECT image_id0, image_id1, data FROM cgmatch_staged_matches "
-                       "WHERE image_id0 = ?1 OR image_id1 = ?1 "
-                       "ORDER BY CASE WHEN image_id0 = ?1 THEN image_id1 ELSE image_id0 END;");
-  stmt.BindInt64(1, image_id);
-  CellAccumulator cells(options_.quantizer);
-  std::vector<std::pair<Keypoint, float>> points;
-  const bool raw = mode_.at(image_id) == ImageMode::kRaw;
-  while (stmt.Step()) {
-    const bool first = static_cast<image_t>(stmt.ColumnInt64(0)) == image_id;
-    for (const auto& m : RawMatchesFromBytes(stmt.ColumnBlob(2))) {
-      const Keypoint p = first ? Keypoint{m.x0, m.y0} : Keypoint{m.x1, m.y1};
-      if (raw) {
-        points.push_back({p, m.score});
+  struct Side {
+    size_t rank;
+    bool first;
+    std::vector<RawMatch> matches;
+  };
+  std::vector<Side> sides;
+  {
+    SqliteStatement stmt(conn,
+                         "SELECT pair_index, image_id0, data FROM cgmatch_staged_matches "
+                         "WHERE image_id0 = ?1 OR image_id1 = ?1;");
+    stmt.BindInt64(1, image_id);
+    while (stmt.Step()) {
+      sides.push_back({hloc_rank_.at(static_cast<size_t>(stmt.ColumnInt64(0))),
+                       static_cast<image_t>(stmt.ColumnInt64(1)) == image_id, RawMatchesFromBytes(stmt.ColumnBlob(2))});
+    }
+  }
+  std::sort(sides.begin(), sides.end(), [](const Side& a, const Side& b) { return a.rank < b.rank; });
+  const auto binner = MakeKeypointBinner(options_.quantizer, mode_.at(image_id) == ImageMode::kRaw);
+  for (const Side& side : sides) {
+    for (const auto& m : side.matches) {
+      if (side.first) {
+        binner->Add(m.x0, m.y0, m.score);
       } else {
-        cells.Add(p.x, p.y, m.score);
+        binner->Add(m.x1, m.y1, m.score);
       }
     }
   }
-  const std::vector<ScoredKeypoint> scored = raw ? DistinctPoints(points) : cells.Finalize();
-  std::vector<Keypoint> keypoints;
-  std::vector<float> scores;
-  for (const auto& k : scored) {
-    keypoints.push_back(k.point);
-    scores.push_back(k.score);
-  }
-  db_->WriteKeypoints(image_id, keypoints);
-  SqliteStatement save(conn, "INSERT OR REPLACE INTO cgmatch_keypoint_scores(image_id, data) VALUES(?, ?);");
-  save.BindInt64(1, image_id);
-  const auto bytes = FloatsToBytes(scores.data(), scores.size());
-  save.BindBlob(2, bytes.data(), bytes.size());
-  save.Step();
+  WriteImageKeypoints(*db_, image_id, binner->Finalize());
   txn.Commit();
   final_.insert(image_id);
   ++stats_.num_images_written;
 }
 
+std::vector<ScoredKeypoint> MatchImportJob::HlocKeypointsOf(image_t image_id) const {
+  if (mode_.at(image_id) != ImageMode::kFixed) return ReadHlocKeypoints(*db_, image_id);
+  std::vector<ScoredKeypoint> keypoints;
+  for (const auto& k : db_->ReadKeypoints(image_id)) {
+    const Keypoint p = ColmapToHloc(k);
+    keypoints.push_back({p.x, p.y, 0.0});
+  }
+  return keypoints;
+}
+
 void MatchImportJob::FinalizePair(size_t index) {
   auto& conn = db_->connection();
-  auto [id0, id1] = pair_ids_[index];
+  const auto [id0, id1] = pair_ids_[index];
   SqliteTransaction txn(conn);
   std::vector<RawMatch> raw;
   {
@@ -287,30 +349,17 @@ void MatchImportJob::FinalizePair(size_t index) {
     if (!stmt.Step()) return;
     raw = RawMatchesFromBytes(stmt.ColumnBlob(0));
   }
-  // Assign in the orientation of ascending image ids, so that the one-to-one tie-breaks
-  // do not depend on how the pair list orders the pair.
-  if (id0 > id1) {
-    std::swap(id0, id1);
-    for (auto& m : raw) {
-      std::swap(m.x0, m.x1);
-      std::swap(m.y0, m.y1);
-    }
-  }
-  const KeypointIndex index0(db_->ReadKeypoints(id0), options_.quantizer.max_error);
-  const KeypointIndex index1(db_->ReadKeypoints(id1), options_.quantizer.max_error);
-  const AssignedMatches assigned = AssignMatches(raw, index0, index1);
-  db_->WriteMatches(id0, id1, assigned.matches);
-  SqliteStatement save(conn, "INSERT OR REPLACE INTO cgmatch_match_scores(pair_id, data) VALUES(?, ?);");
-  save.BindInt64(1, static_cast<int64_t>(ImagePairToPairId(id0, id1)));
-  const auto bytes = FloatsToBytes(assigned.scores.data(), assigned.scores.size());
-  save.BindBlob(2, bytes.data(), bytes.size());
-  save.Step();
+  const double max_error = options_.quantizer.max_error;
+  AssignedMatches assigned = AssignMatches(raw, HlocKeypointAssigner(HlocKeypointsOf(id0), max_error),
+                                           HlocKeypointAssigner(HlocKeypointsOf(id1), max_error),
+                                           options_.quantizer.rule);
+  stats_.num_matches_written += assigned.matches.size();
+  WritePairMatches(*db_, id0, id1, std::move(assigned));
   SqliteStatement del(conn, "DELETE FROM cgmatch_staged_matches WHERE pair_index = ?;");
   del.BindInt64(1, static_cast<int64_t>(index));
   del.Step();
   SetPairState(index, kWritten);
   txn.Commit();
-  stats_.num_matches_written += assigned.matches.size();
 }
 
 void MatchImportJob::FinalizeReadyPairs(image_t image_id) {
@@ -366,11 +415,77 @@ MatchImportStats MatchImportJob::Run(MatchSource& source, const ProgressFn& prog
   return stats_;
 }
 
+void CreateSideTables(ColmapDatabase& database) { database.connection().Execute(kJobSchema); }
+
+void WriteImageKeypoints(ColmapDatabase& database, image_t image_id, const std::vector<ScoredKeypoint>& scored) {
+  auto& conn = database.connection();
+  std::vector<Keypoint> keypoints;
+  std::vector<float> scores;
+  for (const auto& k : scored) {
+    keypoints.push_back(HlocToColmap({k.x, k.y}));
+    scores.push_back(static_cast<float>(k.score));
+  }
+  database.WriteKeypoints(image_id, keypoints);
+  const auto score_bytes = FloatsToBytes(scores.data(), scores.size());
+  const auto hloc_bytes = HlocKeypointsToBytes(scored);
+  for (const auto& [table, bytes] : {std::make_pair("cgmatch_keypoint_scores", &score_bytes),
+                                     std::make_pair("cgmatch_hloc_keypoints", &hloc_bytes)}) {
+    SqliteStatement save(conn, std::string("INSERT OR REPLACE INTO ") + table + "(image_id, data) VALUES(?, ?);");
+    save.BindInt64(1, image_id);
+    save.BindBlob(2, bytes->data(), bytes->size());
+    save.Step();
+  }
+}
+
+void WritePairMatches(ColmapDatabase& database, image_t image_id0, image_t image_id1, AssignedMatches matches) {
+  auto& conn = database.connection();
+  // COLMAP keeps a pair with the smaller image id first.
+  if (image_id0 > image_id1) {
+    std::vector<size_t> order(matches.matches.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(),
+              [&](size_t a, size_t b) { return matches.matches[a].idx2 < matches.matches[b].idx2; });
+    AssignedMatches swapped;
+    for (size_t i : order) {
+      swapped.matches.push_back({matches.matches[i].idx2, matches.matches[i].idx1});
+      swapped.scores.push_back(matches.scores[i]);
+    }
+    matches = std::move(swapped);
+  }
+  const image_t low = std::min(image_id0, image_id1), high = std::max(image_id0, image_id1);
+  database.WriteMatches(low, high, matches.matches);
+  const auto pair_id = static_cast<int64_t>(ImagePairToPairId(low, high));
+  SqliteStatement save(conn, "INSERT OR REPLACE INTO cgmatch_match_scores(pair_id, data) VALUES(?, ?);");
+  save.BindInt64(1, pair_id);
+  const auto bytes = FloatsToBytes(matches.scores.data(), matches.scores.size());
+  save.BindBlob(2, bytes.data(), bytes.size());
+  save.Step();
+  SqliteStatement orient(conn, "INSERT OR REPLACE INTO cgmatch_pair_orientation(pair_id, image_id0) VALUES(?, ?);");
+  orient.BindInt64(1, pair_id);
+  orient.BindInt64(2, image_id0);
+  orient.Step();
+}
+
 std::vector<float> ReadKeypointScores(const ColmapDatabase& database, image_t image_id) {
   if (!database.connection().TableExists("cgmatch_keypoint_scores")) return {};
   SqliteStatement stmt(database.connection(), "SELECT data FROM cgmatch_keypoint_scores WHERE image_id = ?;");
   stmt.BindInt64(1, image_id);
   return stmt.Step() ? FloatsFromBytes(stmt.ColumnBlob(0)) : std::vector<float>{};
+}
+
+std::vector<ScoredKeypoint> ReadHlocKeypoints(const ColmapDatabase& database, image_t image_id) {
+  if (!database.connection().TableExists("cgmatch_hloc_keypoints")) return {};
+  SqliteStatement stmt(database.connection(), "SELECT data FROM cgmatch_hloc_keypoints WHERE image_id = ?;");
+  stmt.BindInt64(1, image_id);
+  return stmt.Step() ? HlocKeypointsFromBytes(stmt.ColumnBlob(0)) : std::vector<ScoredKeypoint>{};
+}
+
+std::optional<image_t> ReadPairImage0(const ColmapDatabase& database, image_t image_id1, image_t image_id2) {
+  if (!database.connection().TableExists("cgmatch_pair_orientation")) return std::nullopt;
+  SqliteStatement stmt(database.connection(), "SELECT image_id0 FROM cgmatch_pair_orientation WHERE pair_id = ?;");
+  stmt.BindInt64(1, static_cast<int64_t>(ImagePairToPairId(image_id1, image_id2)));
+  if (!stmt.Step()) return std::nullopt;
+  return static_cast<image_t>(stmt.ColumnInt64(0));
 }
 
 std::vector<float> ReadMatchScores(const ColmapDatabase& database, image_t image_id1, image_t image_id2) {

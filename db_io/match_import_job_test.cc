@@ -261,7 +261,10 @@ TEST(MatchImportJob, LocalizationModeKeepsQueriesExactAndSnapsToFixedKeypoints) 
   EXPECT_GT(matches.size(), 30u);
   for (const auto& m : matches) {
     bool exact = false;
-    for (const auto& p : source.positions_["c.png"]) exact |= (p.x == query[m.idx1].x && p.y == query[m.idx1].y);
+    // The source's positions are hloc's convention, the database COLMAP's.
+    for (const auto& p : source.positions_["c.png"]) {
+      exact |= (p.x + 0.5f == query[m.idx1].x && p.y + 0.5f == query[m.idx1].y);
+    }
     EXPECT_TRUE(exact);
   }
 }

@@ -14,6 +14,7 @@
 #include "db_io/colmap_model_files.h"
 #include "db_io/fuzzing.h"
 #include "db_io/hloc_files.h"
+#include "db_io/hloc_import.h"
 #include "db_io/pairs.h"
 #include "db_io/query_list.h"
 #include "db_io/raw_matches_text.h"
@@ -169,8 +170,10 @@ TEST(ParserFuzz, HlocFilesByStructure) {
     H5Fclose(f);
     H5Fclose(m);
     try {
-      HlocMatchSource source(features, matches);
-      source.Load({"a.jpg", "b.jpg"});
+      const HlocFeaturesFile features_file(features, HlocFeaturesFile::Mode::kRead);
+      const HlocMatchesFile matches_file(matches, HlocMatchesFile::Mode::kRead);
+      const size_t num0 = features_file.Read("a.jpg").keypoints.size();
+      ReadHlocPairMatches(matches_file, {"a.jpg", "b.jpg"}, num0, features_file.Read("b.jpg").keypoints.size());
       ++loaded;
     } catch (const std::runtime_error& e) {
       const std::string message = e.what();

@@ -2,168 +2,196 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
-#include <numeric>
+#include <cstring>
 #include <stdexcept>
-#include <string>
+
+#include "db_io/centroid_quantizer.h"
+#include "db_io/numpy_argsort.h"
 
 namespace cgmatch {
 
+QuantizationRule ParseQuantizationRule(const std::string& name) {
+  if (name == "hloc") return QuantizationRule::kHloc;
+  if (name == "centroid") return QuantizationRule::kCentroid;
+  throw std::invalid_argument("unknown quantization rule '" + name + "' (known: hloc, centroid)");
+}
+
 void QuantizerOptions::Check() const {
-  if (!(cell_size >= 1.0)) throw std::invalid_argument("cell_size must be >= 1 px");
-  if (!(max_error > 0.0)) throw std::invalid_argument("max_error must be > 0 px");
-  if (max_error > cell_size) throw std::invalid_argument("max_error must not exceed cell_size");
+  if (!(cell_size > 0) || !std::isfinite(cell_size)) throw std::invalid_argument("cell_size must be > 0 px");
+  if (!(max_error > 0) || !std::isfinite(max_error)) throw std::invalid_argument("max_error must be > 0 px");
   if (max_keypoints < 0) throw std::invalid_argument("max_keypoints must be >= 0 (0: unlimited)");
+  if (rule == QuantizationRule::kCentroid && max_error > cell_size) {
+    throw std::invalid_argument("the centroid rule needs max_error <= cell_size");
+  }
 }
 
-CellAccumulator::CellAccumulator(const QuantizerOptions& options)
-    : options_(options),
-      sub_bins_per_side_(static_cast<int>(std::ceil(options.cell_size / options.max_error - 1e-9))) {
-  options_.Check();
+std::unique_ptr<KeypointBinner> MakeKeypointBinner(const QuantizerOptions& options, bool exact_positions) {
+  if (options.rule == QuantizationRule::kCentroid && !exact_positions) {
+    return std::make_unique<CentroidKeypointBinner>(options);
+  }
+  return std::make_unique<HlocKeypointBinner>(options, exact_positions);
 }
 
-void CellAccumulator::Add(float x, float y, float score) {
-  const auto col = static_cast<int64_t>(std::floor(x / options_.cell_size));
-  const auto row = static_cast<int64_t>(std::floor(y / options_.cell_size));
-  auto sub = [&](double v, int64_t cell) {
-    const auto s = static_cast<int64_t>(std::floor((v - cell * options_.cell_size) / options_.max_error));
-    return std::clamp<int64_t>(s, 0, sub_bins_per_side_ - 1);
+const std::vector<QuantizerPreset>& QuantizerPresets() {
+  static const std::vector<QuantizerPreset> presets = {
+      {"cgmatch", 8, 4},
+      {"loftr", 1, 1},
+      {"loftr_aachen", 8, 2},
+      {"loftr_superpoint", 4, 4},
   };
-  Cell& cell = cells_[{row, col}];
-  Bin& bin = cell.bins[sub(y, row) * sub_bins_per_side_ + sub(x, col)];
-  const double w = std::max(0.0f, score);
-  cell.score += w;
-  bin.weight += w;
-  bin.wx += w * x;
-  bin.wy += w * y;
-  bin.x += x;
-  bin.y += y;
-  ++bin.count;
+  return presets;
 }
 
-std::vector<ScoredKeypoint> CellAccumulator::Finalize() const {
-  std::vector<const std::pair<const std::pair<int64_t, int64_t>, Cell>*> kept;
-  kept.reserve(cells_.size());
-  for (const auto& entry : cells_) kept.push_back(&entry);
-  if (options_.max_keypoints > 0 && kept.size() > static_cast<size_t>(options_.max_keypoints)) {
-    // Best total score first; the cell order breaks ties so the choice is deterministic.
-    std::stable_sort(kept.begin(), kept.end(),
-                     [](const auto* a, const auto* b) { return a->second.score > b->second.score; });
-    kept.resize(static_cast<size_t>(options_.max_keypoints));
-    std::sort(kept.begin(), kept.end(), [](const auto* a, const auto* b) { return a->first < b->first; });
+const QuantizerPreset& FindQuantizerPreset(const std::string& name) {
+  std::string known;
+  for (const auto& preset : QuantizerPresets()) {
+    if (preset.name == name) return preset;
+    known += (known.empty() ? "" : ", ") + preset.name;
   }
-  std::vector<ScoredKeypoint> keypoints;
-  keypoints.reserve(kept.size());
-  for (const auto* entry : kept) {
-    const Cell& cell = entry->second;
-    const Bin* best = nullptr;
-    for (const auto& [key, bin] : cell.bins) {
-      if (!best || bin.weight > best->weight ||
-          (bin.weight == best->weight && bin.count > best->count)) {
-        best = &bin;
-      }
-    }
-    ScoredKeypoint kp;
-    if (best->weight > 0) {
-      kp.point = {static_cast<float>(best->wx / best->weight), static_cast<float>(best->wy / best->weight)};
-    } else {
-      kp.point = {static_cast<float>(best->x / best->count), static_cast<float>(best->y / best->count)};
-    }
-    kp.score = static_cast<float>(cell.score);
-    keypoints.push_back(kp);
-  }
-  return keypoints;
+  throw std::invalid_argument("unknown preset '" + name + "' (known: " + known + ")");
 }
 
-std::vector<ScoredKeypoint> DistinctPoints(const std::vector<std::pair<Keypoint, float>>& points) {
-  std::map<std::pair<float, float>, float> unique;  // (y, x) -> best score
-  for (const auto& [p, score] : points) {
-    auto [it, inserted] = unique.emplace(std::make_pair(p.y, p.x), score);
-    if (!inserted) it->second = std::max(it->second, score);
-  }
+// np.round(np.round((v + 0.5) / ps) * ps - 0.5, 2) on float32: every step rounds to
+// float32 (NumPy does not widen an array by a Python scalar), np.round is half-to-even,
+// and rounding to 2 decimals is multiply, rint, divide, all in float32. The file is
+// compiled without FMA contraction so that no step is fused.
+float HlocLatticeCoordinate(float v, float spacing) {
+  if (!(spacing > 0.0f)) return v;
+  const float cell = std::nearbyint((v + 0.5f) / spacing);
+  const float point = cell * spacing - 0.5f;
+  return std::nearbyint(point * 100.0f) / 100.0f + 0.0f;  // + 0: -0 and 0 are one key, as in Python.
+}
+
+size_t HlocKeypointBinner::PointHash::operator()(const PointKey& k) const {
+  uint32_t x, y;
+  std::memcpy(&x, &k.x, 4);
+  std::memcpy(&y, &k.y, 4);
+  return std::hash<uint64_t>()((static_cast<uint64_t>(x) << 32) | y);
+}
+
+size_t HlocKeypointBinner::BinHash::operator()(const BinKey& k) const {
+  return PointHash()(k.point) * 1000003u ^ k.cell;
+}
+
+HlocKeypointBinner::HlocKeypointBinner(const QuantizerOptions& options, bool exact_positions)
+    : options_(options), exact_positions_(exact_positions) {
+  options_.Check();
+  // hloc: ps = max(cell_size, max_error) for cells, int(max_error) for bins.
+  cell_spacing_ = exact_positions ? 0.0f : static_cast<float>(std::max(options.cell_size, options.max_error));
+  bin_spacing_ = exact_positions ? 0.0f : static_cast<float>(std::trunc(options.max_error));
+}
+
+void HlocKeypointBinner::Add(float x, float y, float score) {
+  const PointKey cell{HlocLatticeCoordinate(x, cell_spacing_) + 0.0f, HlocLatticeCoordinate(y, cell_spacing_) + 0.0f};
+  const auto [it, new_cell] = cells_.emplace(cell, static_cast<uint32_t>(bins_.size()));
+  if (new_cell) bins_.emplace_back();
+  const uint32_t cell_id = it->second;
+  const PointKey bin{HlocLatticeCoordinate(x, bin_spacing_) + 0.0f, HlocLatticeCoordinate(y, bin_spacing_) + 0.0f};
+  auto& cell_bins = bins_[cell_id];
+  const auto [bit, new_bin] = bin_index_.emplace(BinKey{cell_id, bin}, static_cast<uint32_t>(cell_bins.size()));
+  if (new_bin) cell_bins.push_back({bin, 0.0});
+  cell_bins[bit->second].score += static_cast<double>(score);
+}
+
+std::vector<ScoredKeypoint> HlocKeypointBinner::Finalize() const {
   std::vector<ScoredKeypoint> keypoints;
-  keypoints.reserve(unique.size());
-  for (const auto& [yx, score] : unique) keypoints.push_back({{yx.second, yx.first}, score});
-  return keypoints;
+  keypoints.reserve(bins_.size());
+  std::vector<double> scores;
+  scores.reserve(bins_.size());
+  for (const auto& cell_bins : bins_) {
+    // Counter.most_common(1): the first bin with the highest sum.
+    const Bin* best = &cell_bins[0];
+    for (const Bin& bin : cell_bins) {
+      if (bin.score > best->score) best = &bin;
+    }
+    keypoints.push_back({best->point.x, best->point.y, best->score});
+    scores.push_back(best->score);
+  }
+  // hloc ranks only when max_kps is set, and its localization queries never have it.
+  if (options_.max_keypoints == 0 || exact_positions_) return keypoints;
+  const std::vector<int64_t> ascending = NumpyArgsort(scores);
+  const size_t keep = std::min(ascending.size(), static_cast<size_t>(options_.max_keypoints));
+  std::vector<ScoredKeypoint> ranked;
+  ranked.reserve(keep);
+  for (size_t i = 0; i < keep; ++i) ranked.push_back(keypoints[ascending[ascending.size() - 1 - i]]);
+  return ranked;
 }
 
 namespace {
-int64_t GridKey(int64_t row, int64_t col) {
-  return static_cast<int64_t>((static_cast<uint64_t>(row) << 32) ^ static_cast<uint32_t>(col));
+std::vector<std::array<double, 2>> TreePoints(const std::vector<ScoredKeypoint>& keypoints) {
+  std::vector<std::array<double, 2>> points;
+  points.reserve(keypoints.size());
+  for (const auto& k : keypoints) points.push_back({k.x, k.y});
+  return points;
 }
 }  // namespace
 
-KeypointIndex::KeypointIndex(const std::vector<Keypoint>& keypoints, double radius)
-    : keypoints_(keypoints), radius_(radius) {
-  if (!(radius > 0)) throw std::invalid_argument("KeypointIndex radius must be > 0");
-  for (uint32_t i = 0; i < keypoints.size(); ++i) {
-    const auto [row, col] = CellOf(keypoints[i].x, keypoints[i].y);
-    grid_[GridKey(row, col)].push_back(i);
-  }
+HlocKeypointAssigner::HlocKeypointAssigner(const std::vector<ScoredKeypoint>& keypoints, double max_error)
+    : tree_(TreePoints(keypoints)), max_error_(max_error) {}
+
+int64_t HlocKeypointAssigner::Assign(float x, float y) const {
+  if (tree_.size() == 0) return -1;
+  const ScipyKdTree::Neighbor nearest = tree_.Nearest({x, y});
+  return nearest.distance <= max_error_ ? nearest.index : -1;
 }
 
-std::pair<int64_t, int64_t> KeypointIndex::CellOf(double x, double y) const {
-  return {static_cast<int64_t>(std::floor(y / radius_)), static_cast<int64_t>(std::floor(x / radius_))};
-}
+namespace {
 
-int64_t KeypointIndex::Nearest(float x, float y) const {
-  const auto [row, col] = CellOf(x, y);
-  int64_t best = -1;
-  double best_d2 = radius_ * radius_;
-  for (int64_t dr = -1; dr <= 1; ++dr) {
-    for (int64_t dc = -1; dc <= 1; ++dc) {
-      const auto it = grid_.find(GridKey(row + dr, col + dc));
-      if (it == grid_.end()) continue;
-      for (uint32_t i : it->second) {
-        const double dx = keypoints_[i].x - static_cast<double>(x);
-        const double dy = keypoints_[i].y - static_cast<double>(y);
-        const double d2 = dx * dx + dy * dy;
-        if (d2 < best_d2 || (d2 == best_d2 && (best < 0 || i < best))) {
-          best_d2 = d2;
-          best = i;
-        }
-      }
+// get_unique_matches' uid sets: for every keypoint id, the row with the highest score,
+// taking the first such row in the order np.argsort leaves the rows of one id.
+std::vector<int64_t> BestRowPerId(const std::vector<int64_t>& ids, const std::vector<float>& scores) {
+  const std::vector<int64_t> order = NumpyArgsort(ids);
+  std::vector<int64_t> best;
+  for (size_t i = 0; i < order.size();) {
+    size_t j = i;
+    int64_t winner = order[i];
+    for (; j < order.size() && ids[order[j]] == ids[order[i]]; ++j) {
+      if (scores[order[j]] > scores[winner]) winner = order[j];
     }
+    best.push_back(winner);
+    i = j;
   }
+  std::sort(best.begin(), best.end());
   return best;
 }
 
-AssignedMatches AssignMatches(const std::vector<RawMatch>& raw, const KeypointIndex& index0,
-                              const KeypointIndex& index1) {
-  struct Candidate {
-    uint32_t k0, k1;
-    float score;
-  };
-  std::vector<Candidate> candidates;
-  candidates.reserve(raw.size());
-  for (const auto& m : raw) {
-    const int64_t k0 = index0.Nearest(m.x0, m.y0);
-    if (k0 < 0) continue;
-    const int64_t k1 = index1.Nearest(m.x1, m.y1);
-    if (k1 < 0) continue;
-    candidates.push_back({static_cast<uint32_t>(k0), static_cast<uint32_t>(k1), m.score});
+}  // namespace
+
+AssignedMatches UniqueMatches(const std::vector<int64_t>& ids0, const std::vector<int64_t>& ids1,
+                              const std::vector<float>& scores) {
+  std::vector<int64_t> valid0, valid1;
+  std::vector<float> valid_scores;
+  for (size_t i = 0; i < ids0.size(); ++i) {
+    if (ids0[i] < 0 || ids1[i] < 0) continue;
+    valid0.push_back(ids0[i]);
+    valid1.push_back(ids1[i]);
+    valid_scores.push_back(scores[i]);
   }
-  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
-    if (a.score != b.score) return a.score > b.score;
-    if (a.k0 != b.k0) return a.k0 < b.k0;
-    return a.k1 < b.k1;
-  });
-  std::unordered_map<uint32_t, bool> used0, used1;
-  std::vector<Candidate> kept;
-  for (const auto& c : candidates) {
-    if (used0.count(c.k0) || used1.count(c.k1)) continue;
-    used0[c.k0] = used1[c.k1] = true;
-    kept.push_back(c);
-  }
-  std::sort(kept.begin(), kept.end(), [](const Candidate& a, const Candidate& b) { return a.k0 < b.k0; });
+  const std::vector<int64_t> best0 = BestRowPerId(valid0, valid_scores);
+  const std::vector<int64_t> best1 = BestRowPerId(valid1, valid_scores);
+  std::vector<int64_t> rows;
+  std::set_intersection(best0.begin(), best0.end(), best1.begin(), best1.end(), std::back_inserter(rows));
+  std::sort(rows.begin(), rows.end(), [&](int64_t a, int64_t b) { return valid0[a] < valid0[b]; });
   AssignedMatches out;
-  out.matches.reserve(kept.size());
-  out.scores.reserve(kept.size());
-  for (const auto& c : kept) {
-    out.matches.push_back({c.k0, c.k1});
-    out.scores.push_back(c.score);
+  out.matches.reserve(rows.size());
+  out.scores.reserve(rows.size());
+  for (int64_t r : rows) {
+    out.matches.push_back({static_cast<uint32_t>(valid0[r]), static_cast<uint32_t>(valid1[r])});
+    out.scores.push_back(valid_scores[r]);
   }
   return out;
+}
+
+AssignedMatches AssignMatches(const std::vector<RawMatch>& raw, const HlocKeypointAssigner& image0,
+                              const HlocKeypointAssigner& image1, QuantizationRule rule) {
+  std::vector<int64_t> ids0(raw.size()), ids1(raw.size());
+  std::vector<float> scores(raw.size());
+  for (size_t i = 0; i < raw.size(); ++i) {
+    ids0[i] = image0.Assign(raw[i].x0, raw[i].y0);
+    ids1[i] = image1.Assign(raw[i].x1, raw[i].y1);
+    scores[i] = raw[i].score;
+  }
+  return rule == QuantizationRule::kHloc ? UniqueMatches(ids0, ids1, scores) : GreedyUniqueMatches(ids0, ids1, scores);
 }
 
 }  // namespace cgmatch

@@ -1,88 +1,153 @@
-// Turning semi-dense matches into repeatable keypoints (hloc's match_dense semantics,
-// shared/docs/method.md §8): one keypoint per occupied cell per image, shared by every
-// pair of that image, so that matches chain into multi-view tracks.
+// Turning semi-dense matches into repeatable keypoints exactly as hloc's
+// `match_dense.match_and_assign` does (shared/docs/method.md §8): one keypoint per
+// occupied cell per image, shared by every pair of that image so that matches chain into
+// multi-view tracks.
+//
+// hloc's rule, step by step (`aggregate_matches`, then `assign_matches`):
+//  1. Every match end falls into a cell of side ps = max(cell_size, max_error), centred on
+//     multiples of ps (in COLMAP pixels: hloc rounds half-to-even, it does not floor), and
+//     into a sub-bin of the global lattice of spacing int(max_error), which straddles the
+//     cell borders. Cells are numbered in the order they first occur; each bin sums the
+//     scores that fall into it (in float64, in hloc's order).
+//  2. A cell's keypoint is its best bin's lattice point (the first such bin on ties), its
+//     score that bin's sum. With max_keypoints > 0 the keypoints are reordered by
+//     descending score (NumPy's argsort, reversed) and cut to max_keypoints.
+//  3. Every match end is re-assigned to the nearest keypoint (SciPy's KDTree) within
+//     max_error; a match survives if both ends found one and it is the best-scored match
+//     of its keypoint on both sides (`get_unique_matches`).
+// Everything here works in hloc's pixel convention (first pixel centre at (0, 0)) and in
+// float32 where hloc does, so that keypoints, scores and matches are bit-identical.
 #pragma once
 
 #include <cstdint>
-#include <map>
+#include <memory>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "db_io/blob.h"
+#include "db_io/scipy_kdtree.h"
 
 namespace cgmatch {
 
-// One correspondence in COLMAP pixel coordinates (first pixel centre at (0.5, 0.5)).
+// One correspondence in hloc's pixel convention (first pixel centre at (0, 0)).
 struct RawMatch {
   float x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   float score = 1;
 };
 
+// A match given in COLMAP's convention (first pixel centre at (0.5, 0.5)), as the network,
+// the raw-matches text format and COLMAP models give them.
+inline RawMatch RawMatchFromColmap(float x0, float y0, float x1, float y1, float score) {
+  return {x0 - 0.5f, y0 - 0.5f, x1 - 0.5f, y1 - 0.5f, score};
+}
+
+// hloc: exactly hloc's match_dense (above). centroid: cgmatch's earlier rule, kept because it
+// measures better on reprojection error (README): the keypoint at the score-weighted mean of
+// the best sub-bin of a floor-aligned cell, cells ranked by total score, matches made
+// one-to-one greedily by descending score (centroid_quantizer.h).
+enum class QuantizationRule { kHloc, kCentroid };
+QuantizationRule ParseQuantizationRule(const std::string& name);  // "hloc" or "centroid".
+
 struct QuantizerOptions {
-  double cell_size = 8.0;     // Side of the cells that share one keypoint id (px).
-  double max_error = 4.0;     // Sub-bin size and the radius of the final re-assignment (px).
-  int max_keypoints = 8192;   // Cells kept per image, best total score first; 0 keeps all.
+  QuantizationRule rule = QuantizationRule::kHloc;
+  double cell_size = 8.0;    // Side of the cells that share one keypoint (px); hloc's cell_size.
+  double max_error = 4.0;    // Sub-bin spacing and the re-assignment radius (px); hloc's max_error.
+  int max_keypoints = 8192;  // Keypoints kept per image, best first; 0 keeps all (hloc's max_kps).
   void Check() const;
 };
 
-// A keypoint together with the total match score of the cell it stands for.
+// hloc's presets (match_dense.confs) and cgmatch's default, by name. Their preprocessing
+// (resize_max 1024) is the matcher's default --resize_max; the network needs no dfactor.
+struct QuantizerPreset {
+  std::string name;
+  double cell_size, max_error;
+};
+const std::vector<QuantizerPreset>& QuantizerPresets();
+const QuantizerPreset& FindQuantizerPreset(const std::string& name);  // Throws invalid_argument.
+
+// hloc's to_cpts for one coordinate: the lattice point of spacing `spacing` that v falls
+// to, rounded to two decimals as hloc does; spacing 0 returns v.
+float HlocLatticeCoordinate(float v, float spacing);
+
+// A keypoint (hloc convention) with the score hloc writes for it: a float64 sum, because
+// NumPy 1.x promotes Counter's `0 + np.float32` to float64.
 struct ScoredKeypoint {
-  Keypoint point;
-  float score = 0;
+  float x = 0, y = 0;
+  double score = 0;
 };
 
-// Collects the matches of one image over all its pairs, cell by cell.
-class CellAccumulator {
+// Collects one image's match ends and turns them into its keypoints.
+class KeypointBinner {
  public:
-  explicit CellAccumulator(const QuantizerOptions& options);
-  void Add(float x, float y, float score);
-  bool empty() const { return cells_.empty(); }
-  // One keypoint per kept cell, at the score-weighted mean of the cell's best sub-bin,
-  // ordered by cell (row-major), so the result does not depend on the order of Add calls
-  // beyond floating-point rounding of the sums.
-  std::vector<ScoredKeypoint> Finalize() const;
+  virtual ~KeypointBinner() = default;
+  virtual void Add(float x, float y, float score) = 0;
+  virtual std::vector<ScoredKeypoint> Finalize() const = 0;
+};
+
+// The binner of options.rule; exact_positions: every distinct position is its own keypoint
+// (localization queries; hloc's max_error = cell_size = 0), whatever the rule.
+std::unique_ptr<KeypointBinner> MakeKeypointBinner(const QuantizerOptions& options, bool exact_positions);
+
+// One image's cells and bins. Add the image's match ends pair by pair in hloc's pair order
+// and each pair's matches in their order: cell numbers and float64 sums depend on it.
+class HlocKeypointBinner : public KeypointBinner {
+ public:
+  HlocKeypointBinner(const QuantizerOptions& options, bool exact_positions);
+  void Add(float x, float y, float score) override;
+  std::vector<ScoredKeypoint> Finalize() const override;
 
  private:
-  struct Bin {
-    double weight = 0, wx = 0, wy = 0, x = 0, y = 0;
-    int64_t count = 0;
+  struct PointKey {
+    float x, y;
+    bool operator==(const PointKey& o) const { return x == o.x && y == o.y; }
   };
-  struct Cell {
+  struct PointHash {
+    size_t operator()(const PointKey& k) const;
+  };
+  struct BinKey {
+    uint32_t cell;
+    PointKey point;
+    bool operator==(const BinKey& o) const { return cell == o.cell && point == o.point; }
+  };
+  struct BinHash {
+    size_t operator()(const BinKey& k) const;
+  };
+  struct Bin {
+    PointKey point;
     double score = 0;
-    std::map<int64_t, Bin> bins;
   };
   QuantizerOptions options_;
-  int sub_bins_per_side_;
-  std::map<std::pair<int64_t, int64_t>, Cell> cells_;  // (row, col) -> cell
+  bool exact_positions_;
+  float cell_spacing_, bin_spacing_;
+  std::unordered_map<PointKey, uint32_t, PointHash> cells_;
+  std::unordered_map<BinKey, uint32_t, BinHash> bin_index_;
+  std::vector<std::vector<Bin>> bins_;  // Per cell, in insertion order.
 };
 
-// Keypoints of an image whose coordinates are kept exactly (localization queries): the
-// distinct points among its matches, ordered by (y, x).
-std::vector<ScoredKeypoint> DistinctPoints(const std::vector<std::pair<Keypoint, float>>& points);
-
-// Nearest keypoint within a radius, by a uniform grid of that radius.
-class KeypointIndex {
+// hloc's assign_keypoints without update: the nearest keypoint within max_error, or -1.
+class HlocKeypointAssigner {
  public:
-  KeypointIndex(const std::vector<Keypoint>& keypoints, double radius);
-  // Index of the nearest keypoint within the radius (ties: lower index), or -1.
-  int64_t Nearest(float x, float y) const;
+  HlocKeypointAssigner(const std::vector<ScoredKeypoint>& keypoints, double max_error);
+  int64_t Assign(float x, float y) const;
 
  private:
-  std::pair<int64_t, int64_t> CellOf(double x, double y) const;
-  std::vector<Keypoint> keypoints_;
-  double radius_;
-  std::unordered_map<int64_t, std::vector<uint32_t>> grid_;
+  ScipyKdTree tree_;
+  double max_error_;
 };
 
 struct AssignedMatches {
-  std::vector<FeatureMatch> matches;  // Sorted by idx1.
+  std::vector<FeatureMatch> matches;  // (keypoint in image0, keypoint in image1), by idx1.
   std::vector<float> scores;
 };
 
-// Snaps both ends of every match to the nearest keypoint within max_error, drops those
-// that find none, and removes many-to-one matches greedily by descending score (ties by
-// keypoint ids) so that no keypoint is matched twice.
-AssignedMatches AssignMatches(const std::vector<RawMatch>& raw, const KeypointIndex& index0,
-                              const KeypointIndex& index1);
+// hloc's kpids_to_matches0 before the matches0 layout: pairs where both ends have a
+// keypoint, then only those that are the best-scored of their keypoint on both sides.
+AssignedMatches UniqueMatches(const std::vector<int64_t>& ids0, const std::vector<int64_t>& ids1,
+                              const std::vector<float>& scores);
+
+// Both ends of every match assigned, then made one-to-one by options.rule's rule.
+AssignedMatches AssignMatches(const std::vector<RawMatch>& raw, const HlocKeypointAssigner& image0,
+                              const HlocKeypointAssigner& image1, QuantizationRule rule = QuantizationRule::kHloc);
 
 }  // namespace cgmatch

@@ -1,3 +1,5 @@
+// hloc's rule, by hand-worked cases; the bit-for-bit comparison with hloc's own code on real
+// and adversarial inputs is plugin/python/hloc_quantization_test.py.
 #include "db_io/quantizer.h"
 
 #include <gtest/gtest.h>
@@ -7,178 +9,164 @@
 #include <random>
 #include <set>
 
+#include "db_io/numpy_argsort.h"
+
 namespace cgmatch {
 namespace {
 
-TEST(Quantizer, MatchesInOneCellShareOneKeypointAtTheBestSubBin) {
-  QuantizerOptions options;  // cell 8, sub-bins of 4.
-  CellAccumulator cells(options);
-  // Cell (0, 0) = [0, 8)^2. Sub-bin (0, 0) gets score 1, sub-bin (1, 1) gets 3 in total.
-  cells.Add(1.0f, 1.0f, 1.0f);
-  cells.Add(5.0f, 5.0f, 1.0f);
-  cells.Add(7.0f, 6.0f, 2.0f);
-  const auto kps = cells.Finalize();
+TEST(HlocLattice, CellsAreCentredOnMultiplesOfTheSpacingAndBordersRoundHalfToEven) {
+  // hloc x + 0.5 is the COLMAP coordinate; cells of 8 are centred on 0, 8, 16, ... there.
+  EXPECT_EQ(HlocLatticeCoordinate(3.4f, 8), -0.5f);   // 3.9 / 8 = 0.4875 -> 0
+  EXPECT_EQ(HlocLatticeCoordinate(3.5f, 8), -0.5f);   // 4 / 8 = 0.5 -> 0 (half to even)
+  EXPECT_EQ(HlocLatticeCoordinate(3.6f, 8), 7.5f);    // 4.1 / 8 -> 1
+  EXPECT_EQ(HlocLatticeCoordinate(11.5f, 8), 15.5f);  // 12 / 8 = 1.5 -> 2 (half to even)
+  EXPECT_EQ(HlocLatticeCoordinate(19.5f, 8), 15.5f);  // 20 / 8 = 2.5 -> 2
+  EXPECT_EQ(HlocLatticeCoordinate(2.25f, 0), 2.25f);  // Spacing 0: the position itself.
+  EXPECT_EQ(HlocLatticeCoordinate(0.1f, 1), 0.5f);    // 0.6 -> 1
+}
+
+TEST(HlocBinner, TheKeypointIsTheBestBinsLatticePointAndItsScoreThatBinsSum) {
+  QuantizerOptions options;  // cell 8, bins 4.
+  options.max_keypoints = 0;
+  HlocKeypointBinner binner(options, false);
+  // All in the cell centred on (7.5, 7.5) (COLMAP 8, 8): x + 0.5 in (4, 12).
+  binner.Add(5.0f, 5.0f, 1.0f);   // bin (3.5, 3.5)
+  binner.Add(9.0f, 9.0f, 0.75f);  // bin (7.5, 7.5)
+  binner.Add(8.0f, 7.0f, 0.5f);   // bin (7.5, 7.5)
+  const auto kps = binner.Finalize();
   ASSERT_EQ(kps.size(), 1u);
-  // Score-weighted mean of the best sub-bin: x = (5 + 2*7)/3, y = (5 + 2*6)/3.
-  EXPECT_FLOAT_EQ(kps[0].point.x, 19.0f / 3);
-  EXPECT_FLOAT_EQ(kps[0].point.y, 17.0f / 3);
-  EXPECT_FLOAT_EQ(kps[0].score, 4.0f);
+  EXPECT_EQ(kps[0].x, 7.5f);
+  EXPECT_EQ(kps[0].y, 7.5f);
+  EXPECT_EQ(kps[0].score, 1.25f);
 }
 
-TEST(Quantizer, KeypointsAreOrderedRowMajorByCell) {
-  CellAccumulator cells(QuantizerOptions{});
-  cells.Add(20, 1, 1);   // row 0, col 2
-  cells.Add(1, 9, 1);    // row 1, col 0
-  cells.Add(9, 1, 1);    // row 0, col 1
-  const auto kps = cells.Finalize();
-  ASSERT_EQ(kps.size(), 3u);
-  EXPECT_EQ(kps[0].point.x, 9);
-  EXPECT_EQ(kps[1].point.x, 20);
-  EXPECT_EQ(kps[2].point.y, 9);
+TEST(HlocBinner, TiedBinsKeepTheFirstInserted) {
+  QuantizerOptions options;
+  options.max_keypoints = 0;
+  HlocKeypointBinner binner(options, false);
+  binner.Add(9.0f, 9.0f, 1.0f);  // bin (7.5, 7.5) first
+  binner.Add(5.0f, 5.0f, 1.0f);  // bin (3.5, 3.5), same sum
+  const auto kps = binner.Finalize();
+  ASSERT_EQ(kps.size(), 1u);
+  EXPECT_EQ(kps[0].x, 7.5f);
 }
 
-TEST(Quantizer, MaxKeypointsKeepsTheBestCells) {
+TEST(HlocBinner, NeighbouringCellsCanShareABinPointSoKeypointsCanRepeat) {
+  QuantizerOptions options;
+  options.max_keypoints = 0;
+  HlocKeypointBinner binner(options, false);
+  // Bin lattice point 11.5 (COLMAP 12) lies on the border between cells 7.5 and 15.5.
+  binner.Add(11.4f, 7.5f, 1.0f);  // cell x 7.5 (11.9 / 8 -> 1), bin x 11.5
+  binner.Add(11.6f, 7.5f, 1.0f);  // cell x 15.5 (12.1 / 8 -> 2), bin x 11.5
+  const auto kps = binner.Finalize();
+  ASSERT_EQ(kps.size(), 2u);
+  EXPECT_EQ(kps[0].x, 11.5f);
+  EXPECT_EQ(kps[1].x, 11.5f);
+}
+
+TEST(HlocBinner, MaxKeypointsRanksByDescendingScoreAndCuts) {
   QuantizerOptions options;
   options.max_keypoints = 2;
-  CellAccumulator cells(options);
-  cells.Add(1, 1, 0.5f);
-  cells.Add(17, 1, 3.0f);
-  cells.Add(33, 1, 1.0f);
-  cells.Add(34, 2, 1.0f);  // Cell col 4 totals 2.0.
-  const auto kps = cells.Finalize();
+  HlocKeypointBinner binner(options, false);
+  binner.Add(0.0f, 0.0f, 0.5f);
+  binner.Add(16.0f, 0.0f, 3.0f);
+  binner.Add(32.0f, 0.0f, 1.0f);
+  const auto kps = binner.Finalize();
   ASSERT_EQ(kps.size(), 2u);
-  EXPECT_EQ(kps[0].point.x, 17);
-  EXPECT_FLOAT_EQ(kps[1].point.x, 33.5f);
+  EXPECT_EQ(kps[0].x, 15.5f);
+  EXPECT_EQ(kps[1].x, 31.5f);
 }
 
-TEST(Quantizer, OptionsAreChecked) {
+TEST(HlocBinner, ExactPositionsKeepEveryDistinctPointInFirstSeenOrder) {
+  HlocKeypointBinner binner(QuantizerOptions{}, true);
+  binner.Add(3.25f, 1.0f, 0.5f);
+  binner.Add(1.0f, 2.0f, 0.25f);
+  binner.Add(3.25f, 1.0f, 0.5f);
+  const auto kps = binner.Finalize();
+  ASSERT_EQ(kps.size(), 2u);
+  EXPECT_EQ(kps[0].x, 3.25f);
+  EXPECT_EQ(kps[0].score, 1.0f);
+  EXPECT_EQ(kps[1].y, 2.0f);
+}
+
+TEST(HlocAssigner, NearestWithinMaxErrorInclusive) {
+  const HlocKeypointAssigner assigner({{10, 10, 1}, {13, 10, 1}, {30, 30, 1}}, 4.0);
+  EXPECT_EQ(assigner.Assign(11, 10), 0);
+  EXPECT_EQ(assigner.Assign(12.6f, 10), 1);
+  EXPECT_EQ(assigner.Assign(30, 34), 2);
+  EXPECT_EQ(assigner.Assign(30, 34.5f), -1);
+  EXPECT_EQ(HlocKeypointAssigner({}, 4.0).Assign(1, 1), -1);
+}
+
+TEST(UniqueMatches, AMatchSurvivesOnlyIfItIsTheBestOfBothItsKeypoints) {
+  // Keypoint 0 of image0 is matched to 0 (0.9) and 1 (0.5); keypoint 1 of image1 has a
+  // better match from keypoint 2 (0.8); keypoint 1 of image0 is unassigned.
+  const auto out = UniqueMatches({0, 0, 2, 1, -1}, {0, 1, 1, -1, 3}, {0.9f, 0.5f, 0.8f, 1.0f, 1.0f});
+  ASSERT_EQ(out.matches.size(), 2u);
+  EXPECT_EQ(out.matches[0], (FeatureMatch{0, 0}));
+  EXPECT_EQ(out.matches[1], (FeatureMatch{2, 1}));
+  EXPECT_EQ(out.scores[1], 0.8f);
+  // A row that is best for its image0 keypoint but not for its image1 keypoint is dropped.
+  const auto lost = UniqueMatches({0, 1}, {5, 5}, {0.9f, 0.95f});
+  ASSERT_EQ(lost.matches.size(), 1u);
+  EXPECT_EQ(lost.matches[0], (FeatureMatch{1, 5}));
+  EXPECT_TRUE(UniqueMatches({}, {}, {}).matches.empty());
+}
+
+TEST(QuantizerOptions, AreChecked) {
   QuantizerOptions bad;
-  bad.max_error = 16;
+  bad.cell_size = 0;
   EXPECT_THROW(bad.Check(), std::invalid_argument);
   bad = QuantizerOptions{};
-  bad.cell_size = 0;
+  bad.max_error = -1;
   EXPECT_THROW(bad.Check(), std::invalid_argument);
   bad = QuantizerOptions{};
   bad.max_keypoints = -1;
   EXPECT_THROW(bad.Check(), std::invalid_argument);
+  EXPECT_EQ(FindQuantizerPreset("loftr_aachen").max_error, 2);
+  EXPECT_THROW(FindQuantizerPreset("sift"), std::invalid_argument);
 }
 
-TEST(KeypointIndex, FindsTheNearestWithinTheRadiusOnly) {
-  const std::vector<Keypoint> kps = {{10, 10}, {13, 10}, {30, 30}};
-  const KeypointIndex index(kps, 4.0);
-  EXPECT_EQ(index.Nearest(11, 10), 0);
-  EXPECT_EQ(index.Nearest(12.6f, 10), 1);
-  EXPECT_EQ(index.Nearest(11.5f, 10), 0);  // Tie: lower index.
-  EXPECT_EQ(index.Nearest(30, 34), 2);     // Exactly at the radius.
-  EXPECT_EQ(index.Nearest(30, 34.5f), -1);
-  EXPECT_EQ(index.Nearest(100, 100), -1);
+TEST(NumpyArgsortProperty, IsASortingPermutationForAnyInput) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 300; ++trial) {
+    const size_t n = std::uniform_int_distribution<size_t>(0, trial < 150 ? 40 : 3000)(rng);
+    std::vector<int64_t> values(n);
+    const int64_t range = std::uniform_int_distribution<int64_t>(1, 50)(rng);
+    for (auto& v : values) v = std::uniform_int_distribution<int64_t>(0, range)(rng);
+    if (trial % 7 == 0) std::sort(values.begin(), values.end());
+    if (trial % 11 == 0) std::reverse(values.begin(), values.end());
+    const auto order = NumpyArgsort(values);
+    ASSERT_EQ(order.size(), n);
+    std::vector<int64_t> seen(order);
+    std::sort(seen.begin(), seen.end());
+    for (size_t i = 0; i < n; ++i) ASSERT_EQ(seen[i], static_cast<int64_t>(i));
+    for (size_t i = 1; i < n; ++i) ASSERT_LE(values[order[i - 1]], values[order[i]]);
+  }
 }
 
-TEST(AssignMatches, RemovesManyToOneKeepingTheBestScore) {
-  const std::vector<Keypoint> k0 = {{4, 4}, {20, 4}};
-  const std::vector<Keypoint> k1 = {{4, 4}, {20, 4}};
-  const KeypointIndex i0(k0, 4), i1(k1, 4);
-  const std::vector<RawMatch> raw = {
-      {4, 4, 4, 4, 0.5f},    // k0=0 -> k1=0
-      {5, 4, 20, 4, 0.9f},   // k0=0 -> k1=1 (better, wins k0=0)
-      {20, 4, 21, 4, 0.7f},  // k0=1 -> k1=1 (k1=1 taken)
-      {20, 5, 4, 5, 0.6f},   // k0=1 -> k1=0
-      {50, 50, 4, 4, 1.0f},  // no keypoint near (50, 50)
-  };
-  const auto out = AssignMatches(raw, i0, i1);
-  ASSERT_EQ(out.matches.size(), 2u);
-  EXPECT_EQ(out.matches[0], (FeatureMatch{0, 1}));
-  EXPECT_EQ(out.matches[1], (FeatureMatch{1, 0}));
-  EXPECT_FLOAT_EQ(out.scores[0], 0.9f);
-  EXPECT_FLOAT_EQ(out.scores[1], 0.6f);
-}
-
-TEST(DistinctPoints, KeepsExactCoordinates) {
-  const auto kps = DistinctPoints({{{3.25f, 1}, 0.1f}, {{3.25f, 1}, 0.7f}, {{1, 2}, 0.2f}});
-  ASSERT_EQ(kps.size(), 2u);
-  EXPECT_EQ(kps[0].point.x, 3.25f);
-  EXPECT_FLOAT_EQ(kps[0].score, 0.7f);
-  EXPECT_EQ(kps[1].point.y, 2);
-}
-
-// Property tests on random matches.
-std::vector<RawMatch> RandomMatches(std::mt19937& rng, int n, float w, float h) {
-  std::uniform_real_distribution<float> ux(0, w), uy(0, h), us(0.01f, 1);
-  std::vector<RawMatch> m(static_cast<size_t>(n));
-  for (auto& r : m) r = {ux(rng), uy(rng), ux(rng), uy(rng), us(rng)};
-  return m;
-}
-
-TEST(QuantizerProperty, EveryKeypointLiesInsideItsCell) {
-  std::mt19937 rng(1);
-  for (double cell : {8.0, 5.0, 16.0}) {
-    QuantizerOptions options;
-    options.cell_size = cell;
-    options.max_error = std::min(4.0, cell);
-    CellAccumulator cells(options);
-    std::vector<RawMatch> matches = RandomMatches(rng, 5000, 200, 150);
-    std::set<std::pair<int64_t, int64_t>> occupied;
-    for (const auto& m : matches) {
-      cells.Add(m.x0, m.y0, m.score);
-      occupied.insert({static_cast<int64_t>(std::floor(m.y0 / cell)), static_cast<int64_t>(std::floor(m.x0 / cell))});
+TEST(ScipyKdTreeProperty, FindsAPointAtTheSmallestDistance) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 200; ++trial) {
+    const size_t n = std::uniform_int_distribution<size_t>(1, 400)(rng);
+    std::vector<std::array<double, 2>> points(n);
+    const int grid = std::uniform_int_distribution<int>(2, 30)(rng);  // Many duplicates and ties.
+    for (auto& p : points) {
+      p = {double(std::uniform_int_distribution<int>(0, grid)(rng)), double(std::uniform_int_distribution<int>(0, grid)(rng))};
     }
-    const auto kps = cells.Finalize();
-    EXPECT_EQ(kps.size(), occupied.size());
-    std::set<std::pair<int64_t, int64_t>> seen;
-    for (const auto& k : kps) {
-      const auto key = std::make_pair(static_cast<int64_t>(std::floor(k.point.y / cell)),
-                                      static_cast<int64_t>(std::floor(k.point.x / cell)));
-      EXPECT_TRUE(occupied.count(key)) << k.point.x << "," << k.point.y;
-      EXPECT_TRUE(seen.insert(key).second) << "two keypoints in one cell";
+    const ScipyKdTree tree(points);
+    for (int q = 0; q < 20; ++q) {
+      const std::array<double, 2> x{std::uniform_real_distribution<double>(-2, grid + 2)(rng),
+                                    std::uniform_int_distribution<int>(0, 2 * grid)(rng) * 0.5};
+      double best = INFINITY;
+      for (const auto& p : points) best = std::min(best, (p[0] - x[0]) * (p[0] - x[0]) + (p[1] - x[1]) * (p[1] - x[1]));
+      const auto found = tree.Nearest(x);
+      ASSERT_GE(found.index, 0);
+      const auto& p = points[found.index];
+      ASSERT_EQ((p[0] - x[0]) * (p[0] - x[0]) + (p[1] - x[1]) * (p[1] - x[1]), best);
+      ASSERT_EQ(found.distance, std::sqrt(best));
     }
   }
-}
-
-TEST(QuantizerProperty, NoKeypointIsMatchedTwiceWithinAPair) {
-  std::mt19937 rng(2);
-  QuantizerOptions options;
-  options.max_keypoints = 300;
-  CellAccumulator c0(options), c1(options);
-  const auto matches = RandomMatches(rng, 4000, 160, 120);
-  for (const auto& m : matches) {
-    c0.Add(m.x0, m.y0, m.score);
-    c1.Add(m.x1, m.y1, m.score);
-  }
-  std::vector<Keypoint> k0, k1;
-  for (const auto& k : c0.Finalize()) k0.push_back(k.point);
-  for (const auto& k : c1.Finalize()) k1.push_back(k.point);
-  EXPECT_EQ(k0.size(), 300u);
-  const auto out = AssignMatches(matches, KeypointIndex(k0, 4), KeypointIndex(k1, 4));
-  EXPECT_GT(out.matches.size(), 50u);
-  std::set<uint32_t> used0, used1;
-  for (const auto& m : out.matches) {
-    EXPECT_TRUE(used0.insert(m.idx1).second);
-    EXPECT_TRUE(used1.insert(m.idx2).second);
-    EXPECT_LT(m.idx1, k0.size());
-    EXPECT_LT(m.idx2, k1.size());
-  }
-}
-
-TEST(QuantizerProperty, AssignedKeypointsAreWithinMaxErrorOfTheirMatch) {
-  std::mt19937 rng(3);
-  CellAccumulator c0(QuantizerOptions{}), c1(QuantizerOptions{});
-  const auto matches = RandomMatches(rng, 3000, 100, 100);
-  for (const auto& m : matches) {
-    c0.Add(m.x0, m.y0, m.score);
-    c1.Add(m.x1, m.y1, m.score);
-  }
-  std::vector<Keypoint> k0, k1;
-  for (const auto& k : c0.Finalize()) k0.push_back(k.point);
-  for (const auto& k : c1.Finalize()) k1.push_back(k.point);
-  const KeypointIndex i0(k0, 4), i1(k1, 4);
-  size_t assigned = 0;
-  for (const auto& m : matches) {
-    const auto a = i0.Nearest(m.x0, m.y0);
-    if (a < 0) continue;
-    ++assigned;
-    EXPECT_LE(std::hypot(k0[a].x - m.x0, k0[a].y - m.y0), 4.0 + 1e-4);
-  }
-  EXPECT_GT(assigned, matches.size() / 2);
 }
 
 }  // namespace

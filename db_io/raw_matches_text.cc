@@ -57,7 +57,7 @@ std::vector<PairMatches> ParseRawMatchesText(const std::string& text, const std:
       }
     }
     if (v[4] < 0) fail("negative score " + tokens[4]);
-    blocks.back().matches.push_back({v[0], v[1], v[2], v[3], v[4]});
+    blocks.back().matches.push_back(RawMatchFromColmap(v[0], v[1], v[2], v[3], v[4]));
   }
   return blocks;
 }
@@ -71,7 +71,7 @@ void WriteRawMatchesText(const std::string& path, const std::vector<PairMatches>
     CheckNameForTextFormats(block.pair.name1, path);
     std::fprintf(f, "%s %s\n", block.pair.name0.c_str(), block.pair.name1.c_str());
     for (const auto& m : block.matches) {
-      std::fprintf(f, "%.9g %.9g %.9g %.9g %.9g\n", m.x0, m.y0, m.x1, m.y1, m.score);
+      std::fprintf(f, "%.9g %.9g %.9g %.9g %.9g\n", m.x0 + 0.5f, m.y0 + 0.5f, m.x1 + 0.5f, m.y1 + 0.5f, m.score);
     }
   }
   file.Commit();

@@ -4,7 +4,8 @@
 //   name0 name1            <- starts the block of a pair
 //   x0 y0 x1 y1 score      <- one match per line, COLMAP pixel coordinates
 //
-// Coordinates follow COLMAP: the centre of the first pixel is (0.5, 0.5).
+// Coordinates in the file follow COLMAP: the centre of the first pixel is (0.5, 0.5). In
+// memory they are RawMatch's (hloc's convention); reading and writing convert.
 #pragma once
 
 #include <map>

@@ -16,6 +16,7 @@ add_library(cgmatch_localization STATIC
   colmap_logging.cc
   homography_evaluation.cc
   image_files.cc
+  keypoint_index.cc
   localization_evaluation.cc
   localization_log.cc
   model_alignment.cc
@@ -33,6 +34,7 @@ add_executable(localization_tests
   colmap_logging_test.cc
   homography_evaluation_test.cc
   image_files_test.cc
+  keypoint_index_test.cc
   localization_evaluation_test.cc
   localization_log_test.cc
   model_alignment_test.cc

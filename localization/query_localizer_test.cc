@@ -83,14 +83,15 @@ struct Scene {
     std::vector<RawMatch> matches;
     for (const auto& p : points) {
       const Eigen::Vector2d q = Project(gt, query, p), d = Project(gt, db, p);
-      matches.push_back({static_cast<float>(q.x() + n(rng)), static_cast<float>(q.y() + n(rng)),
-                         static_cast<float>(d.x() + shift(rng)), static_cast<float>(d.y() + shift(rng)), 1});
+      // hloc's convention, shifted in double.
+      matches.push_back({static_cast<float>(q.x() - 0.5 + n(rng)), static_cast<float>(q.y() - 0.5 + n(rng)),
+                         static_cast<float>(d.x() - 0.5 + shift(rng)), static_cast<float>(d.y() - 0.5 + shift(rng)), 1});
     }
     const size_t num_outliers = static_cast<size_t>(outlier_ratio * static_cast<double>(points.size()));
     for (size_t k = 0; k < num_outliers; ++k) {
       const Eigen::Vector2d d = Project(gt, db, points[k]);
-      matches.push_back({static_cast<float>(ux(rng)), static_cast<float>(uy(rng)), static_cast<float>(d.x()),
-                         static_cast<float>(d.y()), 1});
+      matches.push_back({static_cast<float>(ux(rng) - 0.5), static_cast<float>(uy(rng) - 0.5),
+                         static_cast<float>(d.x() - 0.5), static_cast<float>(d.y() - 0.5), 1});
     }
     return matches;
   }

@@ -106,7 +106,8 @@ TEST(SyntheticScene, NoiseFreeMatchesObeyTheEpipolarGeometry) {
   tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
   const Eigen::Matrix3d F = K.inverse().transpose() * tx * R * K.inverse();
   for (const auto& m : blocks[0].matches) {
-    const Eigen::Vector3d x0(m.x0, m.y0, 1), x1(m.x1, m.y1, 1);
+    // Raw matches are in hloc's convention, the model in COLMAP's.
+    const Eigen::Vector3d x0(m.x0 + 0.5, m.y0 + 0.5, 1), x1(m.x1 + 0.5, m.y1 + 0.5, 1);
     const Eigen::Vector3d line1 = F * x0;
     EXPECT_LT(std::abs(x1.dot(line1)) / line1.head<2>().norm(), 1e-3);  // Distance in pixels.
   }

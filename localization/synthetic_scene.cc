@@ -83,14 +83,16 @@ std::vector<PairMatches> SynthesizeMatches(const std::string& model_path, const 
       Eigen::Vector2d a, b;
       if (!project(*it0->second, X, &a) || !project(*it1->second, X, &b)) continue;
       auto clampf = [](double v, double hi) { return static_cast<float>(std::clamp(v, 0.0, hi)); };
-      block.matches.push_back({clampf(a.x() + noise(rng), cam0.Width()), clampf(a.y() + noise(rng), cam0.Height()),
-                               clampf(b.x() + noise(rng), cam1.Width()), clampf(b.y() + noise(rng), cam1.Height()),
-                               1.0f});
+      block.matches.push_back(RawMatchFromColmap(
+          clampf(a.x() + noise(rng), cam0.Width()), clampf(a.y() + noise(rng), cam0.Height()),
+          clampf(b.x() + noise(rng), cam1.Width()), clampf(b.y() + noise(rng), cam1.Height()), 1.0f));
     }
     const auto num_outliers = static_cast<size_t>(options.outlier_ratio * static_cast<double>(block.matches.size()));
     std::uniform_real_distribution<float> ux0(0, cam0.Width()), uy0(0, cam0.Height());
     std::uniform_real_distribution<float> ux1(0, cam1.Width()), uy1(0, cam1.Height());
-    for (size_t i = 0; i < num_outliers; ++i) block.matches.push_back({ux0(rng), uy0(rng), ux1(rng), uy1(rng), 0.5f});
+    for (size_t i = 0; i < num_outliers; ++i) {
+      block.matches.push_back(RawMatchFromColmap(ux0(rng), uy0(rng), ux1(rng), uy1(rng), 0.5f));
+    }
     out.push_back(std::move(block));
   }
   return out;

@@ -36,7 +36,7 @@ find_package(pybind11 CONFIG REQUIRED)
 pybind11_add_module(cgmatch_python NO_EXTRAS python/cgmatch_python.cc weights_search.cc)
 set_target_properties(cgmatch_python PROPERTIES OUTPUT_NAME cgmatch LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(cgmatch_python PRIVATE cgmatch_localization cgmatch_matcher)
-foreach(test cgmatch_python cgmatch_hloc)
+foreach(test cgmatch_python cgmatch_hloc hloc_quantization)
   add_test(NAME python.${test}
     COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/${test}_test.py)
   set_tests_properties(python.${test} PROPERTIES LABELS "integration"

@@ -1,7 +1,7 @@
 #include <cstdio>
 #include <set>
 
-#include "db_io/hloc_files.h"
+#include "db_io/hloc_import.h"
 #include "db_io/pairs.h"
 #include "db_io/raw_matches_text.h"
 #include "localization/image_files.h"
@@ -25,15 +25,13 @@ struct ImportFlags {
 
 void RunImport(const ImportFlags& flags) {
   flags.job.Check();
-  std::unique_ptr<MatchSource> source;
+  std::unique_ptr<TextMatchSource> source;
   std::vector<ImagePair> pairs;
   if (!flags.matches_path.empty()) {
-    auto text = std::make_unique<TextMatchSource>(flags.matches_path);
-    pairs = text->Pairs();
-    source = std::move(text);
-  } else {
-    if (flags.pairs_path.empty()) throw std::invalid_argument("--hloc_matches needs --pairs");
-    source = std::make_unique<HlocMatchSource>(flags.hloc_features, flags.hloc_matches);
+    source = std::make_unique<TextMatchSource>(flags.matches_path);
+    pairs = source->Pairs();
+  } else if (flags.pairs_path.empty()) {
+    throw std::invalid_argument("--hloc_matches needs --pairs");
   }
   const NewDatabaseGuard guard(flags.database_path);
   ColmapDatabase db(flags.database_path, ColmapDatabase::Mode::kCreateIfMissing);
@@ -76,6 +74,12 @@ void RunImport(const ImportFlags& flags) {
       std::fprintf(stderr, "cgmatch: warning: %zu pairs dropped with their unreadable images\n", pairs.size() - kept.size());
     }
     pairs = std::move(kept);
+  }
+  if (!source) {  // hloc's files are already quantized: imported as they are.
+    PrintStats(RunWithProgress([&](const auto& progress, const auto& warn) {
+      return ImportHlocFiles(&db, flags.hloc_features, flags.hloc_matches, pairs, flags.job, progress, warn);
+    }));
+    return;
   }
   MatchImportJob job(&db, pairs, flags.job);
   PrintStats(RunMatchJob(job, *source));

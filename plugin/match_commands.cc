@@ -34,8 +34,8 @@ void RunMatchPair(const MatchPairFlags& flags) {
   const MatchResult result = matcher.Match(a, b);
   PairMatches block{{flags.image0, flags.image1}, {}};
   for (size_t i = 0; i < result.scores.size(); ++i) {
-    block.matches.push_back({result.keypoints0[i].x, result.keypoints0[i].y, result.keypoints1[i].x,
-                             result.keypoints1[i].y, result.scores[i]});
+    block.matches.push_back(RawMatchFromColmap(result.keypoints0[i].x, result.keypoints0[i].y,
+                                               result.keypoints1[i].x, result.keypoints1[i].y, result.scores[i]));
   }
   WriteRawMatchesText(flags.output, {block});
   if (!flags.visualize.empty()) WriteMatchVisualization(flags.visualize, a, b, result);

@@ -7,7 +7,10 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "db_io/match_import_job.h"
 #include "plugin/new_database_guard.h"
@@ -16,9 +19,35 @@
 namespace cgmatch {
 
 inline void AddMatchJobFlags(CLI::App* cmd, MatchImportOptions* options) {
-  cmd->add_option("--cell_size", options->quantizer.cell_size, "Quantization cell (px)")->capture_default_str();
-  cmd->add_option("--max_error", options->quantizer.max_error, "Sub-bin size and re-assignment radius (px)")
-      ->capture_default_str();
+  auto* cell = cmd->add_option("--cell_size", options->quantizer.cell_size, "Quantization cell (px), hloc's cell_size")
+                   ->capture_default_str();
+  auto* error = cmd->add_option("--max_error", options->quantizer.max_error,
+                                "Sub-bin spacing and re-assignment radius (px), hloc's max_error")
+                    ->capture_default_str();
+  cmd->add_option_function<std::string>(
+         "--quantization",
+         [options](const std::string& name) { options->quantizer.rule = ParseQuantizationRule(name); },
+         "hloc (default: exactly hloc's match_dense) or centroid (keypoints at their matches' weighted centre: "
+         "lower reprojection error, see README)")
+      ->check(CLI::IsMember({"hloc", "centroid"}));
+  std::vector<std::string> presets;
+  std::string described;
+  for (const auto& p : QuantizerPresets()) {
+    presets.push_back(p.name);
+    described += (described.empty() ? "" : ", ") + p.name + " (" + std::to_string(static_cast<int>(p.cell_size)) +
+                 "/" + std::to_string(static_cast<int>(p.max_error)) + ")";
+  }
+  cmd->add_option_function<std::string>(
+         "--preset",
+         [options](const std::string& name) {
+           const QuantizerPreset& preset = FindQuantizerPreset(name);
+           options->quantizer.cell_size = preset.cell_size;
+           options->quantizer.max_error = preset.max_error;
+         },
+         "hloc's match_dense preset by name, cell_size/max_error: " + described)
+      ->check(CLI::IsMember(presets))
+      ->excludes(cell)
+      ->excludes(error);
   cmd->add_option("--max_keypoints", options->quantizer.max_keypoints, "Keypoints kept per image (0: all)")
       ->capture_default_str();
   cmd->add_flag("--resume", options->resume, "Continue an interrupted job with the same pairs and options");
@@ -29,20 +58,27 @@ inline void AddMatchJobFlags(CLI::App* cmd, MatchImportOptions* options) {
 // Runs the job with a progress bar and warnings on stderr. CGMATCH_TEST_KILL_AFTER_PAIRS=N
 // makes the process SIGKILL itself after N pairs of this run: the crash-and-resume tests use
 // it to stop at an exact point without any cleanup code running.
-inline MatchImportStats RunMatchJob(MatchImportJob& job, MatchSource& source) {
+// `run(progress, warn)` is the job (MatchImportJob::Run or ImportHlocFiles).
+template <typename Run>
+MatchImportStats RunWithProgress(const Run& run) {
   ProgressBar bar("matching", "pairs");
   long kill_after = -1;
   if (const char* env = std::getenv("CGMATCH_TEST_KILL_AFTER_PAIRS")) kill_after = std::atol(env);
   long calls = -1;
-  const auto stats = job.Run(
-      source,
-      [&](size_t done, size_t total) {
-        bar.Update(done, total);
-        if (++calls == kill_after) raise(SIGKILL);
-      },
-      [&](const std::string& warning) { std::fprintf(stderr, "\ncgmatch: warning: %s\n", warning.c_str()); });
+  const std::function<void(size_t, size_t)> progress = [&](size_t done, size_t total) {
+    bar.Update(done, total);
+    if (++calls == kill_after) raise(SIGKILL);
+  };
+  const std::function<void(const std::string&)> warn = [](const std::string& warning) {
+    std::fprintf(stderr, "\ncgmatch: warning: %s\n", warning.c_str());
+  };
+  const MatchImportStats stats = run(progress, warn);
   bar.Finish();
   return stats;
+}
+
+inline MatchImportStats RunMatchJob(MatchImportJob& job, MatchSource& source) {
+  return RunWithProgress([&](const auto& progress, const auto& warn) { return job.Run(source, progress, warn); });
 }
 
 inline void PrintStats(const MatchImportStats& stats) {

@@ -39,11 +39,15 @@ std::vector<RawMatch> NetworkMatchSource::Load(const ImagePair& pair) {
   const auto f0 = Features(pair.name0);
   const auto f1 = Features(pair.name1);
   const MatchResult result = matcher_.Match(*f0, *f1);
+  // hloc's convention exactly as hloc's match_dense computes it from the same network
+  // output through cgmatch's hloc matcher: x - 0.5 there, then (x + 0.5) - 0.5 in float32
+  // (its rescaling, by 1), so that `cgmatch match` and hloc with cgmatch agree bit for bit.
+  auto hloc = [](float colmap) { return ((colmap - 0.5f) + 0.5f) - 0.5f; };
   std::vector<RawMatch> raw;
   raw.reserve(result.scores.size());
   for (size_t i = 0; i < result.scores.size(); ++i) {
-    raw.push_back({result.keypoints0[i].x, result.keypoints0[i].y, result.keypoints1[i].x, result.keypoints1[i].y,
-                   result.scores[i]});
+    raw.push_back({hloc(result.keypoints0[i].x), hloc(result.keypoints0[i].y), hloc(result.keypoints1[i].x),
+                   hloc(result.keypoints1[i].y), result.scores[i]});
   }
   return raw;
 }

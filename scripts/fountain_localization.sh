@@ -6,6 +6,7 @@
 # Usage: scripts/fountain_localization.sh [OUT] [extra matcher flags, e.g. --weights W]
 # FOUNTAIN_QUICK=1 (the test suite's setting) matches each map image with its next two
 # only and each query with its three nearest map images: 22 pairs instead of 52.
+# QUANTIZATION=centroid quantizes with cgmatch's centroid rule instead of hloc's.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/fountain}
@@ -24,7 +25,8 @@ if [ "${FOUNTAIN_QUICK:-0}" = 1 ]; then
 else
   $CGMATCH pairs exhaustive --database_path "$OUT/database.db" --output_path "$OUT/pairs.txt"
 fi
-$CGMATCH match --image_path "$DATA/images" --pairs "$OUT/pairs.txt" --database_path "$OUT/database.db" "$@"
+$CGMATCH match --image_path "$DATA/images" --pairs "$OUT/pairs.txt" --database_path "$OUT/database.db" \
+  --quantization "${QUANTIZATION:-hloc}" "$@"
 $CGMATCH verify --database_path "$OUT/database.db" --reference_path "$OUT/reference"
 $CGMATCH triangulate --database_path "$OUT/database.db" --reference_path "$OUT/reference" \
   --image_path "$DATA/images" --output_path "$OUT/map"

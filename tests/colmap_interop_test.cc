@@ -8,6 +8,7 @@
 #include <regex>
 
 #include "db_io/colmap_database.h"
+#include "db_io/match_import_job.h"
 #include "db_io/raw_matches_text.h"
 #include "db_io/testing.h"
 #include "localization/synthetic_scene.h"
@@ -27,41 +28,50 @@ using testing::TempleDatabase;
 TEST(ColmapInterop, PointTriangulatorWithGroundTruthPoses) {
   CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
   CGMATCH_REQUIRE_COLMAP();
-  TempleDatabase t(shared_dir);
-  {
-    ColmapDatabase db(t.db, ColmapDatabase::Mode::kOpenExisting);
-    EXPECT_GE(db.NumVerifiedPairs(), 40u);  // 16 images x 3 sequential partners = 42 pairs.
+  // Matches are GT projections with 0.5 px noise. hloc's rule puts keypoints on the
+  // int(max_error) = 4 px lattice, which bounds the rounding by 2 px per coordinate; the
+  // centroid rule keeps them at their matches' centre, about the noise.
+  for (const auto& [rule, bound] : {std::make_pair("hloc", 2.0), std::make_pair("centroid", 1.0)}) {
+    TempleDatabase t(shared_dir, true, rule);
+    {
+      ColmapDatabase db(t.db, ColmapDatabase::Mode::kOpenExisting);
+      EXPECT_GE(db.NumVerifiedPairs(), 40u);  // 16 images x 3 sequential partners = 42 pairs.
+    }
+    const std::string out = t.dir.File("triangulated");
+    std::filesystem::create_directories(out);
+    auto r = RunCommand("colmap point_triangulator --database_path " + t.db + " --image_path " + t.images +
+                        " --input_path " + t.model + " --output_path " + out);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    r = RunCommand("colmap model_analyzer --path " + out);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const double points = ModelStat(r.output, "Points");
+    const double error = ModelStat(r.output, "Mean reprojection error");
+    std::printf("point_triangulator (%s): %.0f points, track length %.2f, %.3f px mean reprojection error\n", rule,
+                points, ModelStat(r.output, "Mean track length"), error);
+    EXPECT_GT(points, 2000) << rule;
+    EXPECT_GT(error, 0) << rule;
+    EXPECT_LT(error, bound) << rule;
   }
-  const std::string out = t.dir.File("triangulated");
-  std::filesystem::create_directories(out);
-  auto r = RunCommand("colmap point_triangulator --database_path " + t.db + " --image_path " + t.images + " --input_path " +
-               t.model + " --output_path " + out);
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  r = RunCommand("colmap model_analyzer --path " + out);
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  const double points = ModelStat(r.output, "Points");
-  const double error = ModelStat(r.output, "Mean reprojection error");
-  std::printf("point_triangulator: %.0f points, %.3f px mean reprojection error\n", points, error);
-  EXPECT_GT(points, 2000);
-  EXPECT_GT(error, 0);
-  EXPECT_LT(error, 1.0);
 }
 
 TEST(ColmapInterop, MapperReconstructsFromScratch) {
   CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
   CGMATCH_REQUIRE_COLMAP();
-  TempleDatabase t(shared_dir);
-  const std::string out = t.dir.File("sparse");
-  std::filesystem::create_directories(out);
-  auto r = RunCommand("colmap mapper --database_path " + t.db + " --image_path " + t.images + " --output_path " + out +
-               " --Mapper.num_threads 2");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  r = RunCommand("colmap model_analyzer --path " + out + "/0");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  const double registered = ModelStat(r.output, "Registered images");
-  std::printf("mapper: %.0f registered images, %.3f px\n", registered, ModelStat(r.output, "Mean reprojection error"));
-  EXPECT_GE(registered, 14);
-  EXPECT_LT(ModelStat(r.output, "Mean reprojection error"), 1.0);
+  for (const auto& [rule, bound] : {std::make_pair("hloc", 2.0), std::make_pair("centroid", 1.0)}) {
+    TempleDatabase t(shared_dir, true, rule);
+    const std::string out = t.dir.File("sparse");
+    std::filesystem::create_directories(out);
+    auto r = RunCommand("colmap mapper --database_path " + t.db + " --image_path " + t.images + " --output_path " +
+                        out + " --Mapper.num_threads 2");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    r = RunCommand("colmap model_analyzer --path " + out + "/0");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const double registered = ModelStat(r.output, "Registered images");
+    std::printf("mapper (%s): %.0f registered images, track length %.2f, %.3f px\n", rule, registered,
+                ModelStat(r.output, "Mean track length"), ModelStat(r.output, "Mean reprojection error"));
+    EXPECT_GE(registered, 14) << rule;
+    EXPECT_LT(ModelStat(r.output, "Mean reprojection error"), bound) << rule;
+  }
 }
 
 TEST(ColmapInterop, LinkedLibraryAndBinaryReadIdenticalData) {
@@ -115,25 +125,29 @@ TEST(ColmapInterop, HlocExportImportRoundTrip) {
   r = RunCommand(Cgmatch("import-matches --database_path " + copy + " --hloc_features " + hloc + "/features.h5" +
                   " --hloc_matches " + hloc + "/matches.h5 --pairs " + t.pairs));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  // Matched keypoints re-quantize to themselves (one per cell), so every match comes back
-  // at the same coordinates, up to the float rounding of hloc's half-pixel shift;
-  // keypoints that no match uses are not in hloc's matches.
+  // hloc's files are imported as they are: the same keypoints, matches and scores, bit for
+  // bit (the exact hloc coordinates travel in cgmatch's side table and back).
   ColmapDatabase a(t.db, ColmapDatabase::Mode::kOpenExisting), b(copy, ColmapDatabase::Mode::kOpenExisting);
   const auto pairs = a.ReadMatchedPairs();
   ASSERT_EQ(pairs, b.ReadMatchedPairs());  // Same ids: both databases come from the model.
   size_t compared = 0;
+  for (const auto& image : a.ReadImages()) {
+    const auto ka = a.ReadKeypoints(image.image_id), kb = b.ReadKeypoints(image.image_id);
+    ASSERT_EQ(ka.size(), kb.size()) << image.name;
+    for (size_t i = 0; i < ka.size(); ++i) {
+      ASSERT_EQ(ka[i].x, kb[i].x) << image.name << " keypoint " << i;
+      ASSERT_EQ(ka[i].y, kb[i].y) << image.name << " keypoint " << i;
+    }
+    EXPECT_EQ(ReadKeypointScores(a, image.image_id), ReadKeypointScores(b, image.image_id)) << image.name;
+  }
   for (const auto& [id1, id2] : pairs) {
     const auto ma = a.ReadMatches(id1, id2), mb = b.ReadMatches(id1, id2);
-    ASSERT_EQ(ma.size(), mb.size());
-    const auto ka1 = a.ReadKeypoints(id1), ka2 = a.ReadKeypoints(id2);
-    const auto kb1 = b.ReadKeypoints(id1), kb2 = b.ReadKeypoints(id2);
-    for (size_t i = 0; i < ma.size(); ++i) {
-      EXPECT_NEAR(ka1[ma[i].idx1].x, kb1[mb[i].idx1].x, 1e-4);
-      EXPECT_NEAR(ka1[ma[i].idx1].y, kb1[mb[i].idx1].y, 1e-4);
-      EXPECT_NEAR(ka2[ma[i].idx2].x, kb2[mb[i].idx2].x, 1e-4);
-      EXPECT_NEAR(ka2[ma[i].idx2].y, kb2[mb[i].idx2].y, 1e-4);
-      ++compared;
-    }
+    ASSERT_EQ(ma, mb);
+    const auto sa = ReadMatchScores(a, id1, id2), sb = ReadMatchScores(b, id1, id2);
+    ASSERT_EQ(sa.size(), sb.size());
+    // Match scores pass through hloc's float16.
+    for (size_t i = 0; i < sa.size(); ++i) EXPECT_NEAR(sa[i], sb[i], 1e-3 * std::max(1.0f, sa[i]));
+    compared += ma.size();
   }
   EXPECT_GT(compared, 10000u);
 }

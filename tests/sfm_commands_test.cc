@@ -65,7 +65,7 @@ TEST(SfmCommands, KnownPoseVerificationThenTriangulationMatchesColmap) {
               a.mean_reprojection_error, b.num_points, b.mean_reprojection_error);
   EXPECT_EQ(a.num_registered, 16u);
   EXPECT_NEAR(static_cast<double>(a.num_points), static_cast<double>(b.num_points), 0.01 * b.num_points);
-  EXPECT_LT(a.mean_reprojection_error, 1.0);
+  EXPECT_LT(a.mean_reprojection_error, 2.0);  // hloc's 4 px keypoint lattice (ColmapInterop.PointTri*).
 }
 
 TEST(SfmCommands, MapRegistersEveryImage) {

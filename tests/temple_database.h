@@ -25,8 +25,10 @@ inline double ModelStat(const std::string& analyzer_output, const std::string& k
 struct TempleDatabase {
   TempDir dir;
   std::string images, model, db, pairs, matches;
-  // colmap_verify: let `colmap matches_importer` verify the pairs (else they stay unverified).
-  explicit TempleDatabase(const std::string& shared_dir, bool colmap_verify = true) {
+  // colmap_verify: let `colmap matches_importer` verify the pairs (else they stay unverified);
+  // quantization: import-matches' --quantization.
+  explicit TempleDatabase(const std::string& shared_dir, bool colmap_verify = true,
+                          const std::string& quantization = "hloc") {
     images = shared_dir;
     model = shared_dir + "/colmap_gt_model";
     db = dir.File("database.db");
@@ -42,7 +44,8 @@ struct TempleDatabase {
     options.outlier_ratio = 0.2;
     options.seed = 1;
     WriteRawMatchesText(matches, SynthesizeMatches(model, ReadPairsFile(pairs, {}), options));
-    r = RunCommand(Cgmatch("import-matches --database_path " + db + " --matches_path " + matches));
+    r = RunCommand(Cgmatch("import-matches --database_path " + db + " --matches_path " + matches + " --quantization " +
+                           quantization));
     EXPECT_EQ(r.exit_code, 0) << r.output;
     if (!colmap_verify) return;
     r = RunCommand("colmap matches_importer --database_path " + db + " --match_list_path " + pairs +

@@ -119,3 +119,55 @@ def test_match_dense_runs_cgmatch_and_sees_the_clis_matches(tmp_path):
     # hloc's files go back into a COLMAP database through cgmatch.
     run("import-matches", "--database_path", str(tmp_path / "db.db"), "--image_path", str(images), "--hloc_features",
         str(features), "--hloc_matches", str(matches), "--pairs", str(tmp_path / "pairs.txt"))
+
+
+def test_match_dense_with_cgmatch_writes_the_files_of_cgmatch_match_and_export_hloc(tmp_path):
+    """hloc's whole match_dense (network, aggregate_matches, assign_matches) with cgmatch as
+    its model, against `cgmatch match` + `export-hloc`: keypoints, their scores, matches0
+    and the float16 match scores are bit-identical; hloc's files imported back give
+    cgmatch's database."""
+    run("example", "--output_path", str(tmp_path / "ex"), "--num_images", "4")
+    images = tmp_path / "ex" / "images"
+    pairs = [("view_00.png", "view_01.png"), ("view_02.png", "view_01.png"), ("view_00.png", "view_02.png"),
+             ("view_03.png", "view_02.png")]
+    (tmp_path / "pairs.txt").write_text("".join(f"{a} {b}\n" for a, b in pairs))
+    cgmatch_hloc.register()
+    (tmp_path / "hloc").mkdir()
+    conf = {**match_dense.confs["loftr_aachen"], "output": "matches-cgmatch",
+            "model": {"name": "cgmatch", "match_threshold": 0.0}, "preprocessing": cgmatch_hloc.PREPROCESSING}
+    features, matches = match_dense.main(conf, tmp_path / "pairs.txt", images, export_dir=tmp_path / "hloc")
+    db = str(tmp_path / "db.db")
+    run("match", "--database_path", db, "--image_path", str(images), "--pairs", str(tmp_path / "pairs.txt"),
+        "--match_threshold", "0", "--preset", "loftr_aachen")
+    run("export-hloc", "--database_path", db, "--output_path", str(tmp_path / "out"))
+    with h5py.File(features, "r") as theirs, h5py.File(tmp_path / "out" / "features.h5", "r") as ours:
+        for name in sorted({n for p in pairs for n in p}):
+            for key in ("keypoints", "score"):
+                t, o = theirs[name][key][()], ours[name][key][()]
+                assert t.dtype == o.dtype and t.shape == o.shape, (name, key, t.dtype, o.dtype, t.shape, o.shape)
+                assert np.array_equal(t.view(np.uint8), o.view(np.uint8)), (name, key)
+    with h5py.File(matches, "r") as theirs, h5py.File(tmp_path / "out" / "matches.h5", "r") as ours:
+        for a, b in pairs:
+            for key in ("matches0", "matching_scores0"):
+                t, o = theirs[f"{a}/{b}"][key][()], ours[f"{a}/{b}"][key][()]
+                assert t.dtype == o.dtype and np.array_equal(t.view(np.uint8), o.view(np.uint8)), (a, b, key)
+            assert (theirs[f"{a}/{b}"]["matches0"][()] >= 0).sum() > 50
+    back = str(tmp_path / "back.db")
+    run("import-matches", "--database_path", back, "--image_path", str(images), "--hloc_features", str(features),
+        "--hloc_matches", str(matches), "--pairs", str(tmp_path / "pairs.txt"))
+    import sqlite3
+
+    def tables(path):
+        with sqlite3.connect(path) as c:
+            names = dict(c.execute("SELECT image_id, name FROM images"))
+            kps = {names[i]: (r, d) for i, r, d in c.execute("SELECT image_id, rows, data FROM keypoints")}
+            ms = {}
+            for pair_id, rows, data in c.execute("SELECT pair_id, rows, data FROM matches"):
+                n1, n2 = names[pair_id // 2147483647], names[pair_id % 2147483647]
+                m = np.frombuffer(data or b"", np.uint32).reshape(-1, 2)
+                if n1 > n2:  # Image ids may be given in another order: key by name.
+                    n1, n2, m = n2, n1, m[:, ::-1]
+                ms[(n1, n2)] = sorted(map(tuple, m.tolist()))
+        return kps, ms
+
+    assert tables(back) == tables(db)

@@ -113,9 +113,7 @@ class ArrayMatchSource : public MatchSource {
     }
     std::vector<RawMatch> raw(static_cast<size_t>(scores.shape(0)));
     for (size_t i = 0; i < raw.size(); ++i) {
-      const Keypoint p0 = HlocToColmap({k0.data()[2 * i], k0.data()[2 * i + 1]});
-      const Keypoint p1 = HlocToColmap({k1.data()[2 * i], k1.data()[2 * i + 1]});
-      raw[i] = {p0.x, p0.y, p1.x, p1.y, scores.data()[i]};
+      raw[i] = {k0.data()[2 * i], k0.data()[2 * i + 1], k1.data()[2 * i], k1.data()[2 * i + 1], scores.data()[i]};
     }
     if (!matches_.emplace(std::make_pair(name0, name1), std::move(raw)).second) {
       throw std::invalid_argument(pair + " is given twice");
@@ -132,7 +130,8 @@ class ArrayMatchSource : public MatchSource {
 
 py::dict ImportMatches(const std::string& database_path, const py::dict& matches, const std::string& image_path,
                        double cell_size, double max_error, int max_keypoints, bool resume, bool overwrite,
-                       bool skip_failed_pairs, const std::string& camera_model, bool skip_bad_images) {
+                       bool skip_failed_pairs, const std::string& camera_model, bool skip_bad_images,
+                       const std::string& preset, const std::string& quantization) {
   ArrayMatchSource source;
   for (const auto& item : matches) {
     const auto key = item.first.cast<std::pair<std::string, std::string>>();
@@ -154,8 +153,9 @@ py::dict ImportMatches(const std::string& database_path, const py::dict& matches
     source.Add(key.first, key.second, arrays[0], arrays[1], arrays[2]);
   }
   MatchImportOptions job;
-  job.quantizer.cell_size = cell_size;
-  job.quantizer.max_error = max_error;
+  job.quantizer.rule = ParseQuantizationRule(quantization);
+  job.quantizer.cell_size = preset.empty() ? cell_size : FindQuantizerPreset(preset).cell_size;
+  job.quantizer.max_error = preset.empty() ? max_error : FindQuantizerPreset(preset).max_error;
   job.quantizer.max_keypoints = max_keypoints;
   job.resume = resume;
   job.overwrite = overwrite;
@@ -261,9 +261,11 @@ PYBIND11_MODULE(cgmatch, m) {
   m.def("import_matches", &ImportMatches, py::arg("database_path"), py::arg("matches"), py::arg("image_path") = "",
         py::arg("cell_size") = 8.0, py::arg("max_error") = 4.0, py::arg("max_keypoints") = 8192,
         py::arg("resume") = false, py::arg("overwrite") = false, py::arg("skip_failed_pairs") = false,
-        py::arg("camera_model") = "SIMPLE_RADIAL", py::arg("skip_bad_images") = false,
+        py::arg("camera_model") = "SIMPLE_RADIAL", py::arg("skip_bad_images") = false, py::arg("preset") = "", py::arg("quantization") = "hloc",
         "Quantize raw matches {(name0, name1): (keypoints0, keypoints1, scores)} (hloc's pixel convention) into "
-        "keypoints and matches of a COLMAP database, as `cgmatch import-matches` does; returns the job's counts.");
+        "keypoints and matches of a COLMAP database exactly as hloc's match_dense does, as `cgmatch import-matches` "
+        "does; preset (hloc's conf name: loftr, loftr_aachen, loftr_superpoint, or cgmatch) overrides cell_size and "
+        "max_error; quantization 'centroid' selects cgmatch's centroid rule instead; returns the job's counts.");
   m.def("export_hloc", &ExportHlocFiles, py::arg("database_path"), py::arg("output_path"),
         "Write output_path/features.h5 and matches.h5 from a database, as `cgmatch export-hloc` does.");
 }

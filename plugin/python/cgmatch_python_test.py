@@ -135,7 +135,13 @@ def test_import_errors_are_exceptions_not_crashes(example, tmp_path):
     with pytest.raises(RuntimeError, match="lies outside the images"):
         cgmatch.import_matches(str(tmp_path / "c.db"), {("view_00.png", "view_01.png"): (outside, k, s)},
                                image_path=str(example / "images"))
-    with pytest.raises(ValueError, match="max_error must not exceed cell_size"):
-        cgmatch.import_matches(str(tmp_path / "d.db"), {}, cell_size=2, max_error=4)
+    with pytest.raises(ValueError, match="max_error must be > 0"):
+        cgmatch.import_matches(str(tmp_path / "d.db"), {}, max_error=-1)
+    with pytest.raises(ValueError, match="the centroid rule needs max_error <= cell_size"):
+        cgmatch.import_matches(str(tmp_path / "d.db"), {}, cell_size=2, max_error=4, quantization="centroid")
+    with pytest.raises(ValueError, match="unknown preset 'sift'"):
+        cgmatch.import_matches(str(tmp_path / "d.db"), {}, preset="sift")
+    with pytest.raises(ValueError, match="unknown quantization rule 'mean'"):
+        cgmatch.import_matches(str(tmp_path / "d.db"), {}, quantization="mean")
     with pytest.raises(RuntimeError, match="database does not exist"):
         cgmatch.export_hloc(str(tmp_path / "missing.db"), str(tmp_path / "out"))
