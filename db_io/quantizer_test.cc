@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <set>
@@ -13,6 +14,16 @@
 
 namespace cgmatch {
 namespace {
+
+// The keypoints hloc's rule makes of (x, y, score) match ends given in order.
+std::vector<ScoredKeypoint> Binned(const std::vector<std::array<float, 3>>& ends, int max_keypoints = 0,
+                                   bool exact_positions = false) {
+  QuantizerOptions options;  // cell 8, bins 4.
+  options.max_keypoints = max_keypoints;
+  HlocKeypointBinner binner(options, exact_positions);
+  for (const auto& [x, y, score] : ends) binner.Add(x, y, score);
+  return binner.Finalize();
+}
 
 TEST(HlocLattice, CellsAreCentredOnMultiplesOfTheSpacingAndBordersRoundHalfToEven) {
   // hloc x + 0.5 is the COLMAP coordinate; cells of 8 are centred on 0, 8, 16, ... there.
@@ -26,14 +37,9 @@ TEST(HlocLattice, CellsAreCentredOnMultiplesOfTheSpacingAndBordersRoundHalfToEve
 }
 
 TEST(HlocBinner, TheKeypointIsTheBestBinsLatticePointAndItsScoreThatBinsSum) {
-  QuantizerOptions options;  // cell 8, bins 4.
-  options.max_keypoints = 0;
-  HlocKeypointBinner binner(options, false);
-  // All in the cell centred on (7.5, 7.5) (COLMAP 8, 8): x + 0.5 in (4, 12).
-  binner.Add(5.0f, 5.0f, 1.0f);   // bin (3.5, 3.5)
-  binner.Add(9.0f, 9.0f, 0.75f);  // bin (7.5, 7.5)
-  binner.Add(8.0f, 7.0f, 0.5f);   // bin (7.5, 7.5)
-  const auto kps = binner.Finalize();
+  // All in the cell centred on (7.5, 7.5) (COLMAP 8, 8): x + 0.5 in (4, 12). Bins (3.5, 3.5)
+  // with 1, (7.5, 7.5) with 0.75 + 0.5.
+  const auto kps = Binned({{5.0f, 5.0f, 1.0f}, {9.0f, 9.0f, 0.75f}, {8.0f, 7.0f, 0.5f}});
   ASSERT_EQ(kps.size(), 1u);
   EXPECT_EQ(kps[0].x, 7.5f);
   EXPECT_EQ(kps[0].y, 7.5f);
@@ -41,48 +47,29 @@ TEST(HlocBinner, TheKeypointIsTheBestBinsLatticePointAndItsScoreThatBinsSum) {
 }
 
 TEST(HlocBinner, TiedBinsKeepTheFirstInserted) {
-  QuantizerOptions options;
-  options.max_keypoints = 0;
-  HlocKeypointBinner binner(options, false);
-  binner.Add(9.0f, 9.0f, 1.0f);  // bin (7.5, 7.5) first
-  binner.Add(5.0f, 5.0f, 1.0f);  // bin (3.5, 3.5), same sum
-  const auto kps = binner.Finalize();
+  const auto kps = Binned({{9.0f, 9.0f, 1.0f}, {5.0f, 5.0f, 1.0f}});  // Bin (7.5, 7.5) first, same sum.
   ASSERT_EQ(kps.size(), 1u);
   EXPECT_EQ(kps[0].x, 7.5f);
 }
 
 TEST(HlocBinner, NeighbouringCellsCanShareABinPointSoKeypointsCanRepeat) {
-  QuantizerOptions options;
-  options.max_keypoints = 0;
-  HlocKeypointBinner binner(options, false);
-  // Bin lattice point 11.5 (COLMAP 12) lies on the border between cells 7.5 and 15.5.
-  binner.Add(11.4f, 7.5f, 1.0f);  // cell x 7.5 (11.9 / 8 -> 1), bin x 11.5
-  binner.Add(11.6f, 7.5f, 1.0f);  // cell x 15.5 (12.1 / 8 -> 2), bin x 11.5
-  const auto kps = binner.Finalize();
+  // Bin lattice point 11.5 (COLMAP 12) lies on the border between cells 7.5 and 15.5:
+  // 11.4 falls to cell 7.5 (11.9 / 8 -> 1), 11.6 to cell 15.5 (12.1 / 8 -> 2), both to bin 11.5.
+  const auto kps = Binned({{11.4f, 7.5f, 1.0f}, {11.6f, 7.5f, 1.0f}});
   ASSERT_EQ(kps.size(), 2u);
   EXPECT_EQ(kps[0].x, 11.5f);
   EXPECT_EQ(kps[1].x, 11.5f);
 }
 
 TEST(HlocBinner, MaxKeypointsRanksByDescendingScoreAndCuts) {
-  QuantizerOptions options;
-  options.max_keypoints = 2;
-  HlocKeypointBinner binner(options, false);
-  binner.Add(0.0f, 0.0f, 0.5f);
-  binner.Add(16.0f, 0.0f, 3.0f);
-  binner.Add(32.0f, 0.0f, 1.0f);
-  const auto kps = binner.Finalize();
+  const auto kps = Binned({{0.0f, 0.0f, 0.5f}, {16.0f, 0.0f, 3.0f}, {32.0f, 0.0f, 1.0f}}, 2);
   ASSERT_EQ(kps.size(), 2u);
   EXPECT_EQ(kps[0].x, 15.5f);
   EXPECT_EQ(kps[1].x, 31.5f);
 }
 
 TEST(HlocBinner, ExactPositionsKeepEveryDistinctPointInFirstSeenOrder) {
-  HlocKeypointBinner binner(QuantizerOptions{}, true);
-  binner.Add(3.25f, 1.0f, 0.5f);
-  binner.Add(1.0f, 2.0f, 0.25f);
-  binner.Add(3.25f, 1.0f, 0.5f);
-  const auto kps = binner.Finalize();
+  const auto kps = Binned({{3.25f, 1.0f, 0.5f}, {1.0f, 2.0f, 0.25f}, {3.25f, 1.0f, 0.5f}}, 8192, true);
   ASSERT_EQ(kps.size(), 2u);
   EXPECT_EQ(kps[0].x, 3.25f);
   EXPECT_EQ(kps[0].score, 1.0f);

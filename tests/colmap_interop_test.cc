@@ -6,6 +6,7 @@
 
 #include <fstream>
 #include <regex>
+#include <set>
 
 #include "db_io/colmap_database.h"
 #include "db_io/match_import_job.h"
@@ -59,6 +60,17 @@ TEST(ColmapInterop, MapperReconstructsFromScratch) {
   CGMATCH_REQUIRE_COLMAP();
   for (const auto& [rule, bound] : {std::make_pair("hloc", 2.0), std::make_pair("centroid", 1.0)}) {
     TempleDatabase t(shared_dir, true, rule);
+    // hloc's rule repeats keypoint positions (a lattice point on a cell border serves two
+    // cells); the mapper must take such a database without aborting.
+    size_t repeated = 0;
+    {
+      ColmapDatabase db(t.db, ColmapDatabase::Mode::kOpenExisting);
+      for (const auto& image : db.ReadImages()) {
+        std::set<std::pair<float, float>> seen;
+        for (const auto& k : db.ReadKeypoints(image.image_id)) repeated += !seen.insert({k.x, k.y}).second;
+      }
+    }
+    if (std::string(rule) == "hloc") EXPECT_GT(repeated, 100u);
     const std::string out = t.dir.File("sparse");
     std::filesystem::create_directories(out);
     auto r = RunCommand("colmap mapper --database_path " + t.db + " --image_path " + t.images + " --output_path " +
@@ -67,8 +79,9 @@ TEST(ColmapInterop, MapperReconstructsFromScratch) {
     r = RunCommand("colmap model_analyzer --path " + out + "/0");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const double registered = ModelStat(r.output, "Registered images");
-    std::printf("mapper (%s): %.0f registered images, track length %.2f, %.3f px\n", rule, registered,
-                ModelStat(r.output, "Mean track length"), ModelStat(r.output, "Mean reprojection error"));
+    std::printf("mapper (%s): %zu repeated keypoint positions, %.0f registered images, track length %.2f, %.3f px\n",
+                rule, repeated, registered, ModelStat(r.output, "Mean track length"),
+                ModelStat(r.output, "Mean reprojection error"));
     EXPECT_GE(registered, 14) << rule;
     EXPECT_LT(ModelStat(r.output, "Mean reprojection error"), bound) << rule;
   }
