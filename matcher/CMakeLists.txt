@@ -82,3 +82,8 @@ gtest_discover_tests(matcher_tests PROPERTIES LABELS "unit;torch" DISCOVERY_TIME
 add_test(NAME MatcherTestsWithAvx2Kernels COMMAND matcher_tests --gtest_filter=EloftrParity.*:Model.*:Backbone.*:CoarseMatching.*:FineMatching.*:Matcher*)
 set_tests_properties(MatcherTestsWithAvx2Kernels PROPERTIES LABELS "unit;torch"
   ENVIRONMENT "ONEDNN_MAX_CPU_ISA=AVX2;DNNL_MAX_CPU_ISA=AVX2")
+
+# weights/ holds only the shipped files; SHA256SUMS pins their bytes.
+add_test(NAME WeightsMatchTheirChecksums COMMAND sha256sum --check --strict SHA256SUMS
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/weights)
+set_tests_properties(WeightsMatchTheirChecksums PROPERTIES LABELS "unit")

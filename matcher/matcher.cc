@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <mutex>
 
 #include "matcher/image_rotation.h"
 #include "matcher/model.h"
@@ -77,6 +78,19 @@ ConfidenceMap ToMap(const torch::Tensor& w) {
   return map;
 }
 
+// Restores torch's default CPU generator when it goes out of scope.
+class GeneratorStateGuard {
+ public:
+  GeneratorStateGuard() : generator_(at::detail::getDefaultCPUGenerator()), state_(generator_.get_state()) {}
+  ~GeneratorStateGuard() { generator_.set_state(state_); }
+  GeneratorStateGuard(const GeneratorStateGuard&) = delete;
+  GeneratorStateGuard& operator=(const GeneratorStateGuard&) = delete;
+
+ private:
+  at::Generator generator_;
+  at::Tensor state_;
+};
+
 }  // namespace
 
 struct Matcher::Impl {
@@ -85,7 +99,11 @@ struct Matcher::Impl {
   CgMatchModel model{nullptr};
   std::vector<int> quarter_turns;  // options.rotations, deduplicated, in the given order.
   bool patch_refinement = false;
+  // Match() may run on several threads at once: each call times into its own StageTimes and
+  // adds them here under the lock.
+  std::mutex times_mutex;
   StageTimes times;
+  void AddTimes(const StageTimes& call);
 
   FeatureView ExtractView(const GrayImage& image);
   MatchResult MatchViews(const FeatureView& a, const FeatureView& b);
@@ -101,8 +119,6 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
     }
   }
   if (options.num_threads > 0) torch::set_num_threads(options.num_threads);
-  // Without weights the model is randomly initialised from a fixed seed, so that runs
-  // (and a resumed run) see the same network.
   SafetensorsFile weights;
   std::string config_name = options.config;
   if (!options.weights.empty()) {
@@ -119,8 +135,6 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
                                     config_name + "' (leave --config out to use the weights' own)");
       }
     }
-  } else {
-    torch::manual_seed(0);
   }
   impl_->config = MatcherConfigByName(config_name.empty() ? "cgmatch_tiny" : config_name);
   if (options.threshold >= 0) impl_->config.coarse_matching.threshold = options.threshold;
@@ -159,6 +173,14 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
     }
     impl_->config.fine.local_regress_temperature = t;
   }
+  // Building (and fusing) the modules draws initial values from torch's generator: the
+  // process's generator is left as it was. Without weights the model is initialised from
+  // seed 0, so that runs (and a resumed run) see the same network.
+  const GeneratorStateGuard keep_generator;
+  if (options.weights.empty()) {
+    auto generator = at::detail::getDefaultCPUGenerator();
+    generator.set_current_seed(0);
+  }
   impl_->model = CgMatchModel(impl_->config);
   if (!options.weights.empty()) LoadWeights(*impl_->model, weights, options.weights);
   impl_->model->eval();
@@ -193,9 +215,17 @@ FeatureView Matcher::Impl::ExtractView(const GrayImage& image) {
   const auto start = std::chrono::steady_clock::now();
   const double peak_before = PeakRssMegabytes();
   view.features = model->ExtractFeatures(t);
-  times.ms["backbone"] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  times.peak_raise_mb["backbone"] += PeakRssMegabytes() - peak_before;
+  StageTimes call;
+  call.ms["backbone"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  call.peak_raise_mb["backbone"] = PeakRssMegabytes() - peak_before;
+  AddTimes(call);
   return view;
+}
+
+void Matcher::Impl::AddTimes(const StageTimes& call) {
+  const std::lock_guard<std::mutex> lock(times_mutex);
+  for (const auto& [stage, ms] : call.ms) times.ms[stage] += ms;
+  for (const auto& [stage, mb] : call.peak_raise_mb) times.peak_raise_mb[stage] += mb;
 }
 
 std::shared_ptr<const ImageFeatures> Matcher::Extract(const GrayImage& image) const {
@@ -221,7 +251,8 @@ MatchResult Matcher::Impl::MatchViews(const FeatureView& a, const FeatureView& b
   torch::InferenceMode guard;
   ForwardOptions forward;
   forward.confidence_maps = options.confidence_maps;
-  forward.times = &times;
+  StageTimes call;
+  forward.times = &call;
   const ModelOutput out = model->MatchFeatures(a.features, b.features, a.net_height, forward);
   MatchResult result;
   const int64_t m = out.fine.mkpts0_f.size(0);
@@ -241,8 +272,9 @@ MatchResult Matcher::Impl::MatchViews(const FeatureView& a, const FeatureView& b
   if (patch_refinement) {
     const auto start = std::chrono::steady_clock::now();
     RefineMatchesOnPatches(a.input, b.input, net0, &net1);
-    times.ms["refinement"] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    call.ms["refinement"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   }
+  AddTimes(call);
   for (int64_t i = 0; i < m; ++i) {
     if (fine_conf[i] < options.min_fine_confidence) continue;
     Point2f p0{(net0[i].x + 0.5f) * sx0, (net0[i].y + 0.5f) * sy0};
@@ -284,9 +316,15 @@ MatchResult Matcher::Match(const GrayImage& image0, const GrayImage& image1) con
   return Match(*Extract(image0), *Extract(image1));
 }
 
-std::map<std::string, double> Matcher::StageMilliseconds() const { return impl_->times.ms; }
+std::map<std::string, double> Matcher::StageMilliseconds() const {
+  const std::lock_guard<std::mutex> lock(impl_->times_mutex);
+  return impl_->times.ms;
+}
 
-std::map<std::string, double> Matcher::StagePeakRaiseMegabytes() const { return impl_->times.peak_raise_mb; }
+std::map<std::string, double> Matcher::StagePeakRaiseMegabytes() const {
+  const std::lock_guard<std::mutex> lock(impl_->times_mutex);
+  return impl_->times.peak_raise_mb;
+}
 
 std::string Matcher::Describe() const {
   int64_t params = 0;

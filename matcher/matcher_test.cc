@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <thread>
 #include <set>
 
 namespace cgmatch {
@@ -140,26 +141,15 @@ GrayImage Texture(int w, int h, double dx, double dy) {
   return image;
 }
 
-// The model card's claim: the shipped file is the stage-9 training output, tensor for tensor,
-// with the quadratic sub-pixel fit (already in stage 9's metadata) and patch refinement
-// selected by its metadata.
-TEST(ShippedWeights, AreStage9WithTheQuadraticFitAndPatchRefinement) {
-  const std::string dir = CGMATCH_WEIGHTS_DIR;
-  const SafetensorsFile shipped = ReadSafetensors(dir + "/cgmatch_tiny.safetensors");
-  const SafetensorsFile stage9 = ReadSafetensors(dir + "/cgmatch_tiny_stage9.safetensors");
-  ASSERT_EQ(shipped.tensors.size(), stage9.tensors.size());
-  for (const auto& [name, tensor] : stage9.tensors) {
-    ASSERT_EQ(shipped.tensors.count(name), 1u) << name;
-    EXPECT_TRUE(shipped.tensors.at(name).data == tensor.data) << name;
-    EXPECT_EQ(shipped.tensors.at(name).shape, tensor.shape) << name;
-  }
+// The shipped file's metadata selects the quadratic sub-pixel fit and the patch refinement
+// (its bytes are pinned by weights/SHA256SUMS, ctest WeightsMatchTheirChecksums).
+TEST(ShippedWeights, SelectTheQuadraticFitAndPatchRefinement) {
+  const SafetensorsFile shipped = ReadSafetensors(std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors");
   EXPECT_EQ(shipped.metadata.at("subpixel"), "quadratic");
   EXPECT_EQ(shipped.metadata.at("refinement"), "patch");
   EXPECT_EQ(shipped.metadata.at("config"), "cgmatch_tiny");
-  EXPECT_EQ(stage9.metadata.at("subpixel"), "quadratic");
-  EXPECT_EQ(stage9.metadata.count("refinement"), 0u);
   MatcherOptions options;
-  options.weights = dir + "/cgmatch_tiny.safetensors";
+  options.weights = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
   const std::string described = Matcher(options).Describe();
   EXPECT_NE(described.find("quadratic sub-pixel fit, patch refinement"), std::string::npos) << described;
 }
@@ -177,8 +167,14 @@ TEST(Matcher, PatchRefinementComesFromTheWeightsAndFindsTheShift) {
     std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
     return e.empty() ? 1e9 : e[e.size() / 2];
   };
+  // The shipped tensors without the metadata's refinement key: a fixture made here.
+  SafetensorsFile fixture = ReadSafetensors(std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors");
+  fixture.metadata.erase("refinement");
+  const std::string unrefined =
+      (std::filesystem::temp_directory_path() / "cgmatch_no_refinement_test.safetensors").string();
+  WriteSafetensors(unrefined, fixture);
   MatcherOptions options;
-  options.weights = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny_stage3.safetensors";  // No refinement key.
+  options.weights = unrefined;
   options.subpixel = "quadratic";
   const Matcher plain(options);
   EXPECT_EQ(plain.Describe().find("patch refinement"), std::string::npos);
@@ -241,16 +237,67 @@ TEST(Matcher, MinFineConfidenceKeepsASubsetOfTheMatches) {
   EXPECT_THROW(Matcher{options}, std::invalid_argument);
 }
 
-TEST(Matcher, CachedFeaturesGiveTheSameMatches) {
+MatcherOptions ShippedWeights() {
   MatcherOptions options;
-  options.threshold = 0;
-  Matcher matcher(options);
-  const GrayImage a = RandomImage(128, 96, 3), b = RandomImage(128, 96, 4);
+  options.weights = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
+  return options;
+}
+
+void ExpectSameMatches(const MatchResult& x, const MatchResult& y) {
+  ASSERT_EQ(x.keypoints0.size(), y.keypoints0.size());
+  for (size_t i = 0; i < x.keypoints0.size(); ++i) {
+    EXPECT_EQ(x.keypoints0[i].x, y.keypoints0[i].x);
+    EXPECT_EQ(x.keypoints0[i].y, y.keypoints0[i].y);
+    EXPECT_EQ(x.keypoints1[i].x, y.keypoints1[i].x);
+    EXPECT_EQ(x.keypoints1[i].y, y.keypoints1[i].y);
+    EXPECT_EQ(x.scores[i], y.scores[i]);
+  }
+}
+
+TEST(Matcher, CachedFeaturesGiveTheSameMatches) {
+  const Matcher matcher(ShippedWeights());
+  const GrayImage a = Texture(256, 192, 0, 0), b = Texture(256, 192, 2.3, 1.1);
   const auto fa = matcher.Extract(a), fb = matcher.Extract(b);
   EXPECT_GT(fa->NumBytes(), 0u);
   const MatchResult x = matcher.Match(*fa, *fb), y = matcher.Match(a, b);
-  ASSERT_EQ(x.keypoints0.size(), y.keypoints0.size());
-  for (size_t i = 0; i < x.keypoints0.size(); ++i) EXPECT_EQ(x.keypoints1[i].x, y.keypoints1[i].x);
+  ASSERT_GT(x.keypoints0.size(), 100u);
+  ExpectSameMatches(x, y);
+}
+
+// One Matcher shared by two threads gives each call the matches it gives alone.
+TEST(Matcher, MatchIsSafeFromTwoThreadsOnOneObject) {
+  const Matcher matcher(ShippedWeights());
+  const GrayImage a = Texture(256, 192, 0, 0), b = Texture(256, 192, 2.3, 1.1), c = Texture(256, 192, -1.7, 0.6);
+  const MatchResult ab = matcher.Match(a, b), ac = matcher.Match(a, c);
+  ASSERT_GT(ab.keypoints0.size(), 100u);
+  ASSERT_GT(ac.keypoints0.size(), 100u);
+  std::vector<MatchResult> first(3), second(3);
+  std::thread t1([&] {
+    for (auto& r : first) r = matcher.Match(a, b);
+  });
+  std::thread t2([&] {
+    for (auto& r : second) r = matcher.Match(a, c);
+  });
+  t1.join();
+  t2.join();
+  for (const auto& r : first) ExpectSameMatches(r, ab);
+  for (const auto& r : second) ExpectSameMatches(r, ac);
+  EXPECT_GT(matcher.StageMilliseconds().at("backbone"), 0.0);
+}
+
+// A randomly initialised Matcher is the same network every time, and building it leaves the
+// process's torch generator where it was.
+TEST(Matcher, RandomWeightsAreSeededWithoutTouchingTheTorchGenerator) {
+  torch::manual_seed(5);
+  const torch::Tensor expected = torch::rand({8});
+  torch::manual_seed(5);
+  MatcherOptions options;
+  options.threshold = 0;
+  const Matcher one(options);
+  EXPECT_TRUE(torch::equal(torch::rand({8}), expected));
+  const Matcher two(options);
+  const GrayImage a = Texture(128, 96, 0, 0), b = Texture(128, 96, 1.5, 0.5);
+  ExpectSameMatches(one.Match(a, b), two.Match(a, b));
 }
 
 MatcherOptions RotationOptions(std::vector<int> rotations) {

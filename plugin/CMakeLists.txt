@@ -1,5 +1,16 @@
-# plugin: the `cgmatch` command line. It wires the rooms together and holds no algorithms.
+# plugin: the public surface. cgmatch_plugin is the pipeline as library calls (pipeline.h:
+# match images into a database, localize queries) over the rooms; the `cgmatch` command line
+# parses flags into its Options and prints; the Python module binds it.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+add_library(cgmatch_plugin STATIC
+  image_loading.cc
+  network_match_source.cc
+  pipeline.cc
+  weights_search.cc
+)
+target_include_directories(cgmatch_plugin PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(cgmatch_plugin PUBLIC cgmatch_localization cgmatch_matcher PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
+
 add_executable(cgmatch
   bench_command.cc
   blas_info.cc
@@ -11,12 +22,10 @@ add_executable(cgmatch
   example_command.cc
   export_hloc_command.cc
   homography_benchmark.cc
-  image_loading.cc
   import_matches_command.cc
   localize_command.cc
   main.cc
   match_commands.cc
-  network_match_source.cc
   pairs_command.cc
   progress_bar.cc
   sfm_commands.cc
@@ -24,18 +33,17 @@ add_executable(cgmatch
   training_plot.cc
   version_command.cc
   visualization.cc
-  weights_search.cc
 )
 target_compile_definitions(cgmatch PRIVATE CGMATCH_VERSION="${PROJECT_VERSION}")
-target_link_libraries(cgmatch PRIVATE cgmatch_localization cgmatch_training ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
+target_link_libraries(cgmatch PRIVATE cgmatch_plugin cgmatch_training ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
 
 # The Python module `cgmatch` (pybind11 from Debian's pybind11-dev), built into
 # build/python/ and tested with Debian's python3 (NumPy, PyTorch and h5py are Debian's).
 find_package(pybind11 CONFIG REQUIRED)
 # NO_EXTRAS: no link-time optimization (a minute of serial LTO on 2 cores, for a thin binding).
-pybind11_add_module(cgmatch_python NO_EXTRAS python/cgmatch_python.cc weights_search.cc)
+pybind11_add_module(cgmatch_python NO_EXTRAS python/cgmatch_python.cc)
 set_target_properties(cgmatch_python PROPERTIES OUTPUT_NAME cgmatch LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
-target_link_libraries(cgmatch_python PRIVATE cgmatch_localization cgmatch_matcher)
+target_link_libraries(cgmatch_python PRIVATE cgmatch_plugin)
 foreach(test cgmatch_python cgmatch_hloc hloc_quantization)
   add_test(NAME python.${test}
     COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/${test}_test.py)

@@ -19,7 +19,8 @@
 #include "plugin/commands.h"
 #include "plugin/match_job_flags.h"
 #include "plugin/matcher_flags.h"
-#include "plugin/network_match_source.h"
+#include "plugin/cli_progress.h"
+#include "plugin/pipeline.h"
 
 namespace cgmatch {
 namespace {
@@ -95,17 +96,25 @@ void RunDemo(const DemoFlags& flags) {
   const std::string reference = (root / "reference").string(), database_path = (root / "database.db").string();
   const std::string images = (root / "images").string(), map = (root / "map").string();
 
-  const Matcher matcher(ResolveMatcherOptions(flags.matcher));
-  std::printf("matcher: %s\n", matcher.Describe().c_str());
-  NetworkMatchSource source(matcher, images, size_t{2} << 30);
+  MatchImagesOptions matching;
+  matching.database_path = database_path;
+  matching.image_path = images;
+  matching.matcher = flags.matcher;
   {
     ColmapDatabase db(database_path, ColmapDatabase::Mode::kCreateIfMissing);
     const ReferenceModel model = ReadReferenceModel(reference);
     AddModelToDatabase(&db, model);
     std::vector<std::string> db_names;
     for (const auto& image : model.images) db_names.push_back(image.record.name);
-    MatchImportJob job(&db, ExhaustivePairs(db_names), {});
-    PrintStats(RunMatchJob(job, source));
+    matching.pairs = ExhaustivePairs(db_names);
+  }
+  CliProgress progress;
+  const MatchImagesResult matched = MatchImagesIntoDatabase(matching, progress.Callbacks());
+  progress.Finish();
+  std::printf("matcher: %s\n", matched.matcher.c_str());
+  PrintStats(matched.stats);
+  {
+    ColmapDatabase db(database_path, ColmapDatabase::Mode::kOpenExisting);
     const VerificationStats v = VerifyPairsWithKnownPoses(&db, reference, {});
     std::printf("verified %zu/%zu pairs, %zu/%zu matches are inliers\n", v.num_verified, v.num_pairs, v.num_inliers,
                 v.num_matches);
@@ -114,17 +123,20 @@ void RunDemo(const DemoFlags& flags) {
   std::printf("map: %zu/%zu images registered, %zu points, mean track length %.3f, mean reprojection error %.3f px\n",
               m.num_registered, m.num_images, m.num_points, m.mean_track_length, m.mean_reprojection_error);
 
-  const auto queries = ReadQueryList((root / "queries_with_intrinsics.txt").string());
-  const QueryLocalizer localizer(map, {});
-  const auto retrieved =
-      RetrievedImages(queries, ReadPairsFile((root / "pairs_loc.txt").string(), {}), localizer, "pairs_loc.txt");
-  LocalizationLog log((root / "poses.txt_log.csv").string(), false);
+  LocalizeOptions localizing;
+  localizing.reference_path = map;
+  localizing.queries_path = (root / "queries_with_intrinsics.txt").string();
+  localizing.pairs_path = (root / "pairs_loc.txt").string();
+  localizing.image_path = images;
+  localizing.log_path = (root / "poses.txt_log.csv").string();
+  localizing.matcher = flags.matcher;
+  CliProgress localize_progress;
+  const LocalizeResult localized = LocalizeQueries(localizing, localize_progress.Callbacks());
+  localize_progress.Finish();
   std::map<std::string, CameraPose> estimates;
   std::vector<std::pair<std::string, CameraPose>> poses;
   const auto gt = ReadGroundTruthPoses((root / "gt_model").string());
-  for (size_t i = 0; i < queries.size(); ++i) {
-    const QueryResult r = localizer.Localize(queries[i], retrieved[i], source);
-    log.Append(r);
+  for (const QueryResult& r : localized.queries) {
     if (!r.has_pose) continue;
     estimates[r.name] = r.pose;
     poses.emplace_back(r.name, r.pose);

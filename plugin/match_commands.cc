@@ -9,7 +9,9 @@
 #include "plugin/commands.h"
 #include "plugin/image_loading.h"
 #include "plugin/image_options.h"
+#include "plugin/cli_progress.h"
 #include "plugin/match_job_flags.h"
+#include "plugin/pipeline.h"
 #include "plugin/matcher_flags.h"
 #include "plugin/network_match_source.h"
 #include "plugin/visualization.h"
@@ -53,29 +55,22 @@ struct MatchFlags {
 };
 
 void RunMatch(const MatchFlags& flags) {
-  flags.job.Check();
   const auto names = ListImages(flags.image_path);
-  const auto pairs = ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end()));
-  const NewDatabaseGuard guard(flags.database_path);
-  ColmapDatabase db(flags.database_path, ColmapDatabase::Mode::kCreateIfMissing);
-  std::set<std::string> needed;
-  for (const auto& p : pairs) needed.insert({p.name0, p.name1});
-  std::vector<std::string> missing;
-  for (const auto& name : needed) {
-    if (!db.FindImage(name)) missing.push_back(name);
-  }
-  const auto added = AddImagesWithProgress(&db, flags.image_path, missing, flags.image.ToOptions());
-  for (const auto& why : added.skipped) std::fprintf(stderr, "cgmatch: warning: skipped image %s\n", why.c_str());
-  std::vector<ImagePair> kept;
-  for (const auto& p : pairs) {
-    if (db.FindImage(p.name0) && db.FindImage(p.name1)) kept.push_back(p);
-  }
-  const Matcher matcher(ResolveMatcherOptions(flags.matcher));
-  std::printf("matcher: %s\n", matcher.Describe().c_str());
-  NetworkMatchSource source(matcher, flags.image_path, static_cast<size_t>(flags.cache_mb * (1 << 20)));
-  MatchImportJob job(&db, kept, flags.job);
-  PrintStats(RunMatchJob(job, source));
-  std::printf("backbone runs: %zu for %zu images\n", source.num_extracted(), needed.size());
+  MatchImagesOptions options;
+  options.database_path = flags.database_path;
+  options.image_path = flags.image_path;
+  options.pairs = ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end()));
+  options.cache_bytes = static_cast<size_t>(flags.cache_mb * (1 << 20));
+  options.images = flags.image.ToOptions();
+  options.job = flags.job;
+  options.matcher = flags.matcher;
+  CliProgress progress;
+  const MatchImagesResult result = MatchImagesIntoDatabase(options, progress.Callbacks());
+  progress.Finish();
+  for (const auto& why : result.skipped_images) std::fprintf(stderr, "cgmatch: warning: skipped image %s\n", why.c_str());
+  std::printf("matcher: %s\n", result.matcher.c_str());
+  PrintStats(result.stats);
+  std::printf("backbone runs: %zu for %zu images\n", result.num_backbone_runs, result.num_images);
 }
 
 }  // namespace

@@ -2,8 +2,6 @@
 // quantization, resume/overwrite and failure policy.
 #pragma once
 
-#include <signal.h>
-
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
@@ -14,7 +12,7 @@
 
 #include "db_io/match_import_job.h"
 #include "plugin/new_database_guard.h"
-#include "plugin/progress_bar.h"
+#include "plugin/cli_progress.h"
 
 namespace cgmatch {
 
@@ -55,25 +53,17 @@ inline void AddMatchJobFlags(CLI::App* cmd, MatchImportOptions* options) {
   cmd->add_flag("--skip_failed_pairs", options->skip_failed_pairs, "Report pairs that cannot be matched and go on");
 }
 
-// Runs the job with a progress bar and warnings on stderr. CGMATCH_TEST_KILL_AFTER_PAIRS=N
-// makes the process SIGKILL itself after N pairs of this run: the crash-and-resume tests use
-// it to stop at an exact point without any cleanup code running.
-// `run(progress, warn)` is the job (MatchImportJob::Run or ImportHlocFiles).
+// Runs `run(progress, warn)` — MatchImportJob::Run or ImportHlocFiles — with the command
+// line's progress bar and warnings (plugin/cli_progress.h).
 template <typename Run>
 MatchImportStats RunWithProgress(const Run& run) {
-  ProgressBar bar("matching", "pairs");
-  long kill_after = -1;
-  if (const char* env = std::getenv("CGMATCH_TEST_KILL_AFTER_PAIRS")) kill_after = std::atol(env);
-  long calls = -1;
+  CliProgress cli;
+  const StepCallbacks callbacks = cli.Callbacks();
   const std::function<void(size_t, size_t)> progress = [&](size_t done, size_t total) {
-    bar.Update(done, total);
-    if (++calls == kill_after) raise(SIGKILL);
+    callbacks.progress("matching", done, total);
   };
-  const std::function<void(const std::string&)> warn = [](const std::string& warning) {
-    std::fprintf(stderr, "\ncgmatch: warning: %s\n", warning.c_str());
-  };
-  const MatchImportStats stats = run(progress, warn);
-  bar.Finish();
+  const MatchImportStats stats = run(progress, callbacks.warn);
+  cli.Finish();
   return stats;
 }
 

@@ -8,12 +8,9 @@
 
 #include "matcher/config.h"
 #include "matcher/matcher.h"
-#include "plugin/weights_search.h"
+#include "plugin/pipeline.h"
 
 namespace cgmatch {
-
-// The shipped weights, found on the weights search path (plugin/weights_search.h).
-inline std::string DefaultWeights() { return FindShippedWeights("cgmatch_tiny.safetensors"); }
 
 inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
   std::string names;
@@ -45,15 +42,11 @@ inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
 }
 
 // Fills in the default weights; random weights only for configs without shipped ones.
+// The shipped weights where none are given, warning on stderr when there are none.
 inline MatcherOptions ResolveMatcherOptions(MatcherOptions options) {
-  if (options.weights.empty() && (options.config.empty() || options.config == "cgmatch_tiny")) {
-    options.weights = DefaultWeights();
-  }
-  if (options.weights.empty()) {
-    std::fprintf(stderr, "cgmatch: warning: no --weights: %s runs with random weights (matches are meaningless)\n",
-                 options.config.empty() ? "cgmatch_tiny" : options.config.c_str());
-  }
-  return options;
+  StepCallbacks callbacks;
+  callbacks.warn = [](const std::string& warning) { std::fprintf(stderr, "cgmatch: warning: %s\n", warning.c_str()); };
+  return WithShippedWeights(std::move(options), callbacks);
 }
 
 }  // namespace cgmatch

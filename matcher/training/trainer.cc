@@ -572,7 +572,8 @@ void Trainer::Run(bool resume, const std::function<void(const TrainProgress&)>& 
   auto validate_real = [&](int step) {
     const std::string weights = (fs::path(output_path_) / "validation.safetensors").string();
     SaveWeights(*model, weights, WeightsMetadata(config_, step));
-    // The benchmark's Matcher builds (randomly initialised) modules before loading the file.
+    // The hook is any benchmark and may draw from (or seed) torch's generator; training must
+    // not see it.
     at::Generator generator = at::detail::getDefaultCPUGenerator();
     const torch::Tensor state = generator.get_state();
     const std::string row = real_validation_.run(weights);

@@ -325,7 +325,8 @@ TEST(Trainer, ReadsEveryGeometricAugmentationKey) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(Trainer, ResumeGivesBitIdenticalParametersAndTheLossFalls) {
+// (That the loss falls is ShortRunOnOnePairLowersTheLoss.)
+TEST(Trainer, ResumeGivesBitIdenticalParameters) {
   REQUIRE_PHOTOS();
   const auto root = std::filesystem::temp_directory_path() / "cgmatch_train_test";
   std::filesystem::remove_all(root);

@@ -1,0 +1,130 @@
+#include "plugin/pipeline.h"
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+#include <stdexcept>
+
+#include "db_io/colmap_database.h"
+#include "db_io/query_list.h"
+#include "localization/localization_log.h"
+#include "plugin/network_match_source.h"
+#include "plugin/new_database_guard.h"
+#include "plugin/weights_search.h"
+
+namespace cgmatch {
+namespace {
+
+void Warn(const StepCallbacks& callbacks, const std::string& warning) {
+  if (callbacks.warn) callbacks.warn(warning);
+}
+
+// The network reads the query images; their size must be the one the intrinsics describe,
+// or every 2D-3D correspondence would be in the wrong pixel frame. Checked for all queries
+// before any matching (a bad list fails in seconds, not hours into a run).
+void CheckQueryImageSizes(const std::vector<QueryWithIntrinsics>& queries, const std::string& image_path) {
+  for (const auto& q : queries) {
+    const ImageFileInfo info = ReadImageFileInfo(image_path, q.name);
+    if (info.width != q.camera.width || info.height != q.camera.height) {
+      throw std::runtime_error("query '" + q.name + "': the image is " + std::to_string(info.width) + "x" +
+                               std::to_string(info.height) + " but the query list says " +
+                               std::to_string(q.camera.width) + "x" + std::to_string(q.camera.height));
+    }
+  }
+}
+
+}  // namespace
+
+MatcherOptions WithShippedWeights(MatcherOptions options, const StepCallbacks& callbacks) {
+  if (options.weights.empty() && (options.config.empty() || options.config == "cgmatch_tiny")) {
+    options.weights = FindShippedWeights("cgmatch_tiny.safetensors");
+  }
+  if (options.weights.empty()) {
+    Warn(callbacks, "no weights: " + (options.config.empty() ? std::string("cgmatch_tiny") : options.config) +
+                        " runs with random weights (matches are meaningless)");
+  }
+  return options;
+}
+
+MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, const StepCallbacks& callbacks) {
+  options.job.Check();
+  const NewDatabaseGuard guard(options.database_path);
+  ColmapDatabase db(options.database_path, ColmapDatabase::Mode::kCreateIfMissing);
+  std::set<std::string> needed;
+  for (const auto& p : options.pairs) needed.insert({p.name0, p.name1});
+  std::vector<std::string> missing;
+  for (const auto& name : needed) {
+    if (!db.FindImage(name)) missing.push_back(name);
+  }
+  MatchImagesResult result;
+  result.num_images = needed.size();
+  const auto added = AddImagesToDatabase(&db, options.image_path, missing, options.images, [&](size_t d, size_t t) {
+    if (callbacks.progress) callbacks.progress("reading images", d, t);
+  });
+  result.skipped_images = added.skipped;
+  std::vector<ImagePair> kept;
+  for (const auto& p : options.pairs) {
+    if (db.FindImage(p.name0) && db.FindImage(p.name1)) kept.push_back(p);
+  }
+  const Matcher matcher(WithShippedWeights(options.matcher, callbacks));
+  result.matcher = matcher.Describe();
+  NetworkMatchSource source(matcher, options.image_path, options.cache_bytes);
+  MatchImportJob job(&db, kept, options.job);
+  result.stats = job.Run(
+      source,
+      [&](size_t done, size_t total) {
+        if (callbacks.progress) callbacks.progress("matching", done, total);
+      },
+      callbacks.warn);
+  result.num_backbone_runs = source.num_extracted();
+  return result;
+}
+
+LocalizeResult LocalizeQueries(const LocalizeOptions& options, const StepCallbacks& callbacks) {
+  const auto queries = ReadQueryList(options.queries_path);
+  const QueryLocalizer localizer(options.reference_path, options.localizer);
+  std::set<std::string> known;
+  for (const auto& q : queries) known.insert(q.name);
+  for (const auto& name : localizer.ImageNames()) known.insert(name);
+  const auto retrieved =
+      RetrievedImages(queries, ReadPairsFile(options.pairs_path, known), localizer, options.pairs_path);
+
+  LocalizeResult result;
+  std::unique_ptr<Matcher> matcher;
+  std::unique_ptr<MatchSource> network;
+  MatchSource* source = options.matches;
+  if (!source) {
+    if (options.image_path.empty()) throw std::invalid_argument("an image path is needed to match with the network");
+    CheckQueryImageSizes(queries, options.image_path);
+    matcher = std::make_unique<Matcher>(WithShippedWeights(options.matcher, callbacks));
+    result.matcher = matcher->Describe();
+    network = std::make_unique<NetworkMatchSource>(*matcher, options.image_path, options.cache_bytes);
+    source = network.get();
+  }
+  std::map<std::string, QueryResult> done;
+  if (options.resume && std::filesystem::exists(options.log_path)) {
+    for (auto& r : LocalizationLog::Read(options.log_path)) done[r.name] = std::move(r);
+  }
+  LocalizationLog log(options.log_path, options.resume);
+  for (size_t i = 0; i < queries.size(); ++i) {
+    auto it = done.find(queries[i].name);
+    if (it == done.end()) {
+      QueryResult r = localizer.Localize(queries[i], retrieved[i], *source, callbacks.warn);
+      log.Append(r);
+      it = done.emplace(r.name, std::move(r)).first;
+    }
+    const QueryResult& r = it->second;
+    if (!r.has_pose) {
+      ++result.num_without_pose;
+      Warn(callbacks, "query '" + r.name + "' has no retrieved image: no pose");
+    } else {
+      (r.used_fallback ? result.num_fallback : result.num_localized) += 1;
+    }
+    result.queries.push_back(r);
+    if (callbacks.progress) callbacks.progress("localizing", i + 1, queries.size());
+  }
+  return result;
+}
+
+}  // namespace cgmatch

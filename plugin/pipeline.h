@@ -1,0 +1,75 @@
+// The pipeline steps the `cgmatch` commands run, as library calls (cgmatch::plugin): Options
+// in, a result struct out, progress and warnings through callbacks. The CLI parses flags
+// into these Options and prints the results; a C++ program calls the same functions.
+//   images -> MatchImagesIntoDatabase (matcher -> quantization -> database)
+//          -> verify / triangulate / map (localization/sfm.h)
+//          -> LocalizeQueries (matcher -> 2D-3D -> COLMAP's absolute pose)
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "db_io/match_import_job.h"
+#include "db_io/match_source.h"
+#include "db_io/pairs.h"
+#include "localization/image_files.h"
+#include "localization/query_localizer.h"
+#include "matcher/matcher.h"
+
+namespace cgmatch {
+
+struct StepCallbacks {
+  std::function<void(const std::string& stage, size_t done, size_t total)> progress;
+  std::function<void(const std::string& warning)> warn;
+};
+
+// The matcher options with the shipped weights filled in where none are given (the weights
+// search path, plugin/weights_search.h); warns when the network would run with random weights.
+MatcherOptions WithShippedWeights(MatcherOptions options, const StepCallbacks& callbacks = {});
+
+struct MatchImagesOptions {
+  std::string database_path;  // Created if missing (and removed if the run fails before its first pair).
+  std::string image_path;     // Image root; pair names are relative to it.
+  std::vector<ImagePair> pairs;
+  size_t cache_bytes = size_t{2} << 30;  // Cap of the per-image backbone feature cache.
+  ImageImportOptions images;              // Cameras of images not yet in the database.
+  MatchImportOptions job;                 // Quantization, resume, overwrite, failure policy.
+  MatcherOptions matcher;                 // No weights: the shipped ones.
+};
+
+struct MatchImagesResult {
+  std::string matcher;                      // Matcher::Describe().
+  std::vector<std::string> skipped_images;  // Unreadable images (with images.skip_bad_images), and why.
+  MatchImportStats stats;
+  size_t num_images = 0;          // Images named by the pairs.
+  size_t num_backbone_runs = 0;   // Backbone passes (cache misses).
+};
+
+// The network on every pair, streamed into the quantizer and the database; resumable.
+MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, const StepCallbacks& callbacks = {});
+
+struct LocalizeOptions {
+  std::string reference_path;  // Model with 3D points.
+  std::string queries_path;    // Query list with intrinsics.
+  std::string pairs_path;      // Retrieval pairs: query, database image; best first.
+  std::string image_path;      // For the network (not needed with `matches`).
+  MatchSource* matches = nullptr;  // Given raw matches instead of the network.
+  std::string log_path;        // One row per query; with resume, logged queries are not redone.
+  bool resume = false;
+  size_t cache_bytes = size_t{2} << 30;
+  LocalizerOptions localizer;
+  MatcherOptions matcher;
+};
+
+struct LocalizeResult {
+  std::string matcher;               // Empty with given matches.
+  std::vector<QueryResult> queries;  // In the query list's order.
+  size_t num_localized = 0, num_fallback = 0, num_without_pose = 0;
+};
+
+// hloc's localize_sfm through COLMAP's absolute pose estimator, query by query.
+LocalizeResult LocalizeQueries(const LocalizeOptions& options, const StepCallbacks& callbacks = {});
+
+}  // namespace cgmatch
