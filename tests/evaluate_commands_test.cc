@@ -24,7 +24,7 @@ const std::string kShippedWeights = std::string(CGMATCH_SOURCE_DIR) + "/weights/
 
 #define CGMATCH_REQUIRE_SHIPPED_WEIGHTS()                                                       \
   if (!std::filesystem::exists(kShippedWeights)) {                                              \
-    GTEST_SKIP() << kShippedWeights << " is missing: these checks need trained weights";       \
+    FAIL() << kShippedWeights << " is missing (weights/ is part of the tree)";       \
   }
 
 double Number(const std::string& text, const std::string& pattern) {
@@ -71,7 +71,7 @@ TEST(Examples, FountainHeldOutViewsAreLocalizedWithTheShippedWeights) {
 TEST(Examples, LiteWeightsRunWithTheConfigTheirMetadataNames) {
   CGMATCH_REQUIRE_SHARED("homography/oxford_graf");
   const std::string lite = std::string(CGMATCH_SOURCE_DIR) + "/weights/cgmatch_tiny_lite.safetensors";
-  if (!std::filesystem::exists(lite)) GTEST_SKIP() << lite << " is missing";
+  ASSERT_TRUE(std::filesystem::exists(lite)) << lite << " is missing (weights/ is part of the tree)";
   const auto r = RunCommand(Cgmatch("evaluate homography --dataset " + shared_dir + " --weights " + lite));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("cgmatch_tiny_lite ("), std::string::npos) << r.output;

@@ -50,10 +50,15 @@ inline std::string SharedData() {
   return std::filesystem::is_directory(path) ? path : std::string();
 }
 
+// Skips when there is no shared data at all; fails when it is there but incomplete (a
+// half-copied data folder must not turn the real-data tests into silent skips).
 #define CGMATCH_REQUIRE_SHARED(subdir)                                                                  \
   const std::string shared_dir = ::cgmatch::testing::SharedData() + "/" + (subdir);                    \
-  if (::cgmatch::testing::SharedData().empty() || !std::filesystem::exists(shared_dir)) {              \
+  if (::cgmatch::testing::SharedData().empty()) {                                                       \
     GTEST_SKIP() << "shared data not found (" << subdir << "): set CGMATCH_SHARED_DATA or provide ../shared/data"; \
+  }                                                                                                     \
+  if (!std::filesystem::exists(shared_dir)) {                                                           \
+    FAIL() << shared_dir << " is missing from the shared data folder";                                 \
   }
 
 #define CGMATCH_REQUIRE_COLMAP()                                                 \

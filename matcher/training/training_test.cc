@@ -22,8 +22,12 @@ std::string Photos() {
   return std::string(env ? env : CGMATCH_DEFAULT_SHARED_DATA) + "/train_photos/kodak24";
 }
 
-#define REQUIRE_PHOTOS()                                                                        \
-  if (!std::filesystem::exists(Photos())) GTEST_SKIP() << "training photos not found: " << Photos()
+// Skips without shared data, fails when the shared data lacks the photos.
+#define REQUIRE_PHOTOS()                                                                                 \
+  if (!std::filesystem::exists(std::filesystem::path(Photos()).parent_path().parent_path())) {             \
+    GTEST_SKIP() << "shared data not found: " << Photos();                                               \
+  }                                                                                                        \
+  if (!std::filesystem::exists(Photos())) FAIL() << "training photos missing from the shared data: " << Photos()
 
 HomographyPairOptions NoPhotometric() {
   HomographyPairOptions o;
