@@ -33,6 +33,7 @@ add_executable(db_io_tests
   colmap_database_test.cc
   colmap_model_files_test.cc
   hloc_files_test.cc
+  hloc_import_test.cc
   match_import_job_test.cc
   pairs_test.cc
   parsers_fuzz_test.cc

@@ -402,6 +402,21 @@ void ColmapDatabase::DeleteFeatures(image_t image_id) {
     stmt.BindInt64(1, image_id);
     stmt.Step();
   }
+  // cgmatch's rows beside them (db_io/match_import_job.h), which would otherwise outlive
+  // the keypoints and matches they describe.
+  for (const char* table : {"cgmatch_keypoint_scores", "cgmatch_hloc_keypoints"}) {
+    if (!db_.TableExists(table)) continue;
+    SqliteStatement stmt(db_, std::string("DELETE FROM ") + table + " WHERE image_id = ?;");
+    stmt.BindInt64(1, image_id);
+    stmt.Step();
+  }
+  for (const char* table : {"cgmatch_match_scores", "cgmatch_pair_orientation"}) {
+    if (!db_.TableExists(table)) continue;
+    SqliteStatement stmt(db_, std::string("DELETE FROM ") + table +
+                                  " WHERE pair_id % 2147483647 = ?1 OR pair_id / 2147483647 = ?1;");
+    stmt.BindInt64(1, image_id);
+    stmt.Step();
+  }
 }
 
 size_t ColmapDatabase::CountRows(const std::string& table) const {

@@ -115,8 +115,10 @@ class Hdf5File {
     const hid_t space = H5Dget_space(dset);
     const int rank = H5Sget_simple_extent_ndims(space);
     hsize_t dims[2] = {0, 0};
-    const bool shape_ok = rank == (cols ? 2 : 1) && H5Sget_simple_extent_dims(space, dims, nullptr) == rank &&
-                          (!cols || dims[1] == cols);
+    const bool dims_ok = rank >= 1 && rank <= 2 && H5Sget_simple_extent_dims(space, dims, nullptr) == rank;
+    // hloc writes an image without keypoints as shape (0,): an empty N x cols table too.
+    const bool shape_ok = dims_ok && ((rank == (cols ? 2 : 1) && (!cols || dims[1] == cols)) ||
+                                      (cols && rank == 1 && dims[0] == 0));
     H5Sclose(space);
     if (!shape_ok) {
       H5Dclose(dset);
@@ -220,6 +222,16 @@ bool HlocFeaturesFile::Contains(const std::string& image_name) const {
 }
 
 HlocFeatures HlocFeaturesFile::Read(const std::string& image_name) const {
+  try {
+    return ReadImage(image_name);
+  } catch (const PairSourceError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw PairSourceError(e.what());  // Bad content of one image: skippable as its pairs are.
+  }
+}
+
+HlocFeatures HlocFeaturesFile::ReadImage(const std::string& image_name) const {
   const auto xy = file_->ReadDataset<float>(image_name + "/keypoints", 2, H5T_NATIVE_FLOAT);
   if (!xy) throw PairSourceError(file_->path() + ": no keypoints for image '" + image_name + "'");
   HlocFeatures features;

@@ -52,6 +52,7 @@ class HlocFeaturesFile {
   bool Contains(const std::string& image_name) const;
 
  private:
+  HlocFeatures ReadImage(const std::string& image_name) const;
   std::unique_ptr<Hdf5File> file_;
 };
 

@@ -1,5 +1,6 @@
 #include "db_io/hloc_import.h"
 
+#include <algorithm>
 #include <map>
 #include <stdexcept>
 
@@ -26,6 +27,31 @@ AssignedMatches ReadHlocPairMatches(const HlocMatchesFile& file, const ImagePair
   return out;
 }
 
+namespace {
+
+bool SameKeypoints(const std::vector<ScoredKeypoint>& a, const std::vector<ScoredKeypoint>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (a[i].x != b[i].x || a[i].y != b[i].y || a[i].score != b[i].score) return false;
+  }
+  return true;
+}
+
+// `stored` as COLMAP keeps it (smaller image id first, by its keypoint); `file` in the pair's
+// orientation, swapped when image_id0 > image_id1.
+bool SameMatches(std::vector<FeatureMatch> stored, const AssignedMatches& file, bool swapped) {
+  std::vector<FeatureMatch> expected;
+  for (const auto& m : file.matches) expected.push_back(swapped ? FeatureMatch{m.idx2, m.idx1} : m);
+  auto by_ids = [](const FeatureMatch& a, const FeatureMatch& b) {
+    return a.idx1 != b.idx1 ? a.idx1 < b.idx1 : a.idx2 < b.idx2;
+  };
+  std::sort(stored.begin(), stored.end(), by_ids);
+  std::sort(expected.begin(), expected.end(), by_ids);
+  return stored == expected;
+}
+
+}  // namespace
+
 MatchImportStats ImportHlocFiles(ColmapDatabase* db, const std::string& features_path, const std::string& matches_path,
                                  const std::vector<ImagePair>& all_pairs, const MatchImportOptions& options,
                                  const std::function<void(size_t, size_t)>& progress,
@@ -49,17 +75,6 @@ MatchImportStats ImportHlocFiles(ColmapDatabase* db, const std::string& features
       const auto image = db->FindImage(*name);
       if (!image) throw std::invalid_argument("image '" + *name + "' is not in " + db->path());
       ids[*name] = image->image_id;
-      if (db->ExistsKeypoints(image->image_id)) {
-        if (options.resume && !options.overwrite) {
-          num_keypoints[*name] = db->NumKeypoints(image->image_id);
-          continue;
-        }
-        if (!options.overwrite) {
-          throw std::runtime_error(db->path() + ": image '" + *name +
-                                   "' already has keypoints; pass --overwrite to replace them and their matches, or "
-                                   "--resume to continue an interrupted import");
-        }
-      }
       HlocFeatures f;
       try {
         f = features.Read(*name);
@@ -72,11 +87,20 @@ MatchImportStats ImportHlocFiles(ColmapDatabase* db, const std::string& features
       for (size_t i = 0; i < keypoints.size(); ++i) {
         keypoints[i] = {f.keypoints[i].x, f.keypoints[i].y, f.scores.empty() ? 1.0 : f.scores[i]};
       }
+      num_keypoints[*name] = keypoints.size();
+      if (db->ExistsKeypoints(image->image_id)) {
+        // --resume keeps an image only when it holds exactly the file's keypoints (an
+        // interrupted import of the same files); anything else is replaced with --overwrite.
+        if (options.resume && SameKeypoints(ReadHlocKeypoints(*db, image->image_id), keypoints)) continue;
+        if (!options.overwrite) {
+          throw std::runtime_error(db->path() + ": image '" + *name + "' already has other keypoints than " +
+                                   features_path + "; pass --overwrite to replace them and their matches");
+        }
+      }
       SqliteTransaction txn(db->connection());
       if (db->ExistsKeypoints(image->image_id)) db->DeleteFeatures(image->image_id);
       WriteImageKeypoints(*db, image->image_id, keypoints);
       txn.Commit();
-      num_keypoints[*name] = keypoints.size();
       ++stats.num_images_written;
     }
   }
@@ -84,15 +108,21 @@ MatchImportStats ImportHlocFiles(ColmapDatabase* db, const std::string& features
     const ImagePair& p = pairs[i];
     const image_t id0 = ids.at(p.name0), id1 = ids.at(p.name1);
     if (progress) progress(i, pairs.size());
-    if (options.resume && !options.overwrite && db->ExistsMatches(id0, id1)) {
-      ++stats.num_pairs_resumed;
-      continue;
-    }
     try {
       for (const std::string* name : {&p.name0, &p.name1}) {
         if (unreadable.count(*name)) throw PairSourceError(unreadable.at(*name));
       }
       AssignedMatches m = ReadHlocPairMatches(matches, p, num_keypoints.at(p.name0), num_keypoints.at(p.name1));
+      if (db->ExistsMatches(id0, id1)) {
+        if (options.resume && SameMatches(db->ReadMatches(std::min(id0, id1), std::max(id0, id1)), m, id0 > id1)) {
+          ++stats.num_pairs_resumed;
+          continue;
+        }
+        if (!options.overwrite) {
+          throw std::runtime_error(db->path() + ": pair '" + p.name0 + " " + p.name1 + "' already has other matches than " +
+                                   matches_path + "; pass --overwrite to replace them");
+        }
+      }
       SqliteTransaction txn(db->connection());
       stats.num_matches_written += m.matches.size();
       WritePairMatches(*db, id0, id1, std::move(m));

@@ -3,8 +3,10 @@
 // and hloc's matches0, with their scores. This is what hloc's own COLMAP import does, so
 // `cgmatch match` + `export-hloc` + this import gives back the same database.
 //
-// One transaction per image and per pair; an image that has keypoints and a pair that has
-// matches are kept on --resume, so a killed import resumes to the same database.
+// One transaction per image and per pair. With --resume an image that already holds exactly
+// the file's keypoints, and a pair that holds exactly its matches, are kept (a killed import
+// resumes to the same database); anything else in the way is an error, or replaced with
+// --overwrite.
 #pragma once
 
 #include <functional>

@@ -170,9 +170,10 @@ void MatchImportJob::StartOrResume() {
   }
   // --resume of a job that was never registered (killed before its first commit, or a
   // retry loop's first run) starts it: a retry-with-resume loop must always finish.
-  if (options_.resume && have_job) {
+  if (options_.resume && have_job && (same || !complete)) {
     if (!same) {
-      throw std::runtime_error(db_->path() + ": --resume given but the database holds a job with other pairs or options");
+      throw std::runtime_error(db_->path() +
+                               ": --resume given but the database holds an interrupted job with other pairs or options");
     }
     txn.Commit();
     return;
@@ -189,8 +190,7 @@ void MatchImportJob::StartOrResume() {
       if (!has) throw std::runtime_error("fixed image " + std::to_string(image_id) + " has no keypoints");
       continue;
     }
-    if (!has) continue;
-    if (!options_.overwrite) {
+    if (has && !options_.overwrite) {
       std::string name;
       for (const auto& img : db_->ReadImages()) {
         if (img.image_id == image_id) name = img.name;
@@ -199,12 +199,9 @@ void MatchImportJob::StartOrResume() {
                                "' already has keypoints (from another extractor or an earlier job); "
                                "pass --overwrite to replace them and their matches");
     }
+    // Also when COLMAP's keypoints are gone: side rows left by an earlier job (keypoints
+    // removed by another tool) must not make the image look final.
     db_->DeleteFeatures(image_id);
-    for (const char* table : {"cgmatch_keypoint_scores", "cgmatch_hloc_keypoints"}) {
-      SqliteStatement del(conn, std::string("DELETE FROM ") + table + " WHERE image_id = ?;");
-      del.BindInt64(1, image_id);
-      del.Step();
-    }
   }
   SqliteStatement insert(conn, "INSERT INTO cgmatch_job(id, fingerprint, complete) VALUES(1, ?, 0);");
   insert.BindText(1, fingerprint);
@@ -233,11 +230,11 @@ void MatchImportJob::LoadState() {
     ++remaining_[pair_ids_[i].second];
   }
   final_.clear();
-  SqliteStatement scored(conn, "SELECT 1 FROM cgmatch_keypoint_scores WHERE image_id = ?;");
+  SqliteStatement scored(conn, "SELECT 1 FROM cgmatch_hloc_keypoints WHERE image_id = ?;");
   for (const auto& [image_id, mode] : mode_) {
     scored.Reset();
     scored.BindInt64(1, image_id);
-    if (mode == ImageMode::kFixed || scored.Step()) final_.insert(image_id);
+    if (mode == ImageMode::kFixed || (scored.Step() && db_->ExistsKeypoints(image_id))) final_.insert(image_id);
   }
 }
 
@@ -329,7 +326,9 @@ void MatchImportJob::FinalizeImage(image_t image_id) {
 }
 
 std::vector<ScoredKeypoint> MatchImportJob::HlocKeypointsOf(image_t image_id) const {
-  if (mode_.at(image_id) != ImageMode::kFixed) return ReadHlocKeypoints(*db_, image_id);
+  std::vector<ScoredKeypoint> exact = ReadHlocKeypoints(*db_, image_id);
+  if (mode_.at(image_id) != ImageMode::kFixed || exact.size() == db_->NumKeypoints(image_id)) return exact;
+  // Keypoints from another tool: COLMAP's table is all there is.
   std::vector<ScoredKeypoint> keypoints;
   for (const auto& k : db_->ReadKeypoints(image_id)) {
     const Keypoint p = ColmapToHloc(k);

@@ -138,6 +138,34 @@ TEST(MatchImportJob, ResumeRefusesOtherPairsOrOptions) {
   EXPECT_THROW(MatchImportJob(&db, pairs, resume).Run(source), std::runtime_error);
 }
 
+// Keypoints and matches removed by another tool (COLMAP's database_cleaner) leave cgmatch's
+// side rows behind; a new job must recompute the images, not take them as final.
+TEST(MatchImportJob, KeypointsRemovedByAnotherToolAreRecomputed) {
+  TempDir dir;
+  const auto pairs = ExhaustivePairs(kNames);
+  const std::string expected = RunJob(dir.File("db.db"), pairs);
+  {
+    ColmapDatabase db(dir.File("db.db"), ColmapDatabase::Mode::kOpenExisting);
+    db.connection().Execute("DELETE FROM keypoints; DELETE FROM matches; DELETE FROM two_view_geometries;");
+  }
+  EXPECT_SAME_DUMP(RunJob(dir.File("db.db"), pairs), expected);
+}
+
+// --resume after a finished job with other pairs or options is a new job, so a retry loop
+// with --resume on a new set of images finishes.
+TEST(MatchImportJob, ResumeAfterAFinishedJobWithOtherPairsStartsTheNewOne) {
+  TempDir dir;
+  RunJob(dir.File("db.db"), {{"a.png", "b.png"}});
+  MatchImportOptions resume;
+  resume.resume = true;
+  ColmapDatabase db(dir.File("db.db"), ColmapDatabase::Mode::kOpenExisting);
+  TrackSource source(kNames, 40, 7);
+  const auto stats = MatchImportJob(&db, {{"c.png", "d.png"}}, resume).Run(source);
+  EXPECT_EQ(stats.num_pairs_resumed, 0u);
+  EXPECT_GT(db.NumKeypoints(db.FindImage("c.png")->image_id), 30u);
+  EXPECT_GT(db.NumKeypoints(db.FindImage("a.png")->image_id), 30u);  // The earlier job's images stay.
+}
+
 TEST(MatchImportJob, RefusesImagesWithKeypointsUnlessOverwrite) {
   TempDir dir;
   ColmapDatabase db(dir.File("db.db"), ColmapDatabase::Mode::kCreateIfMissing);

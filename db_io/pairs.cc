@@ -20,11 +20,23 @@ std::string UnorderedKey(const std::string& a, const std::string& b) {
 
 }  // namespace
 
+// As hloc reads a pairs file: parse_retrieval groups the pairs by their first image (in the
+// order of first appearance), then find_unique_new_pairs keeps the first orientation of each
+// pair in that order. The orientation decides hloc's matches0 and its pair order.
 std::vector<ImagePair> DeduplicatePairs(const std::vector<ImagePair>& pairs) {
+  std::vector<std::string> firsts;
+  std::unordered_map<std::string, std::vector<size_t>> by_first;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    auto& group = by_first[pairs[i].name0];
+    if (group.empty()) firsts.push_back(pairs[i].name0);
+    group.push_back(i);
+  }
   std::unordered_set<std::string> seen;
   std::vector<ImagePair> unique;
-  for (const auto& p : pairs) {
-    if (seen.insert(UnorderedKey(p.name0, p.name1)).second) unique.push_back(p);
+  for (const auto& first : firsts) {
+    for (size_t i : by_first.at(first)) {
+      if (seen.insert(UnorderedKey(pairs[i].name0, pairs[i].name1)).second) unique.push_back(pairs[i]);
+    }
   }
   return unique;
 }

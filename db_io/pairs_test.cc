@@ -35,6 +35,15 @@ TEST(Pairs, DeduplicatesReversedPairsKeepingTheFirst) {
   EXPECT_EQ(pairs[1], (ImagePair{"b.jpg", "c.jpg"}));
 }
 
+// hloc groups a pairs file by its first names before it drops reversed duplicates, so the
+// orientation kept is the first one in that grouped order, not in the file's order.
+TEST(Pairs, DeduplicationKeepsTheOrientationHlocKeeps) {
+  const auto pairs = ParsePairsText("a.jpg c.jpg\nb.jpg a.jpg\na.jpg b.jpg\n", "p", kNames);
+  ASSERT_EQ(pairs.size(), 2u);
+  EXPECT_EQ(pairs[0], (ImagePair{"a.jpg", "c.jpg"}));
+  EXPECT_EQ(pairs[1], (ImagePair{"a.jpg", "b.jpg"}));
+}
+
 TEST(Pairs, EveryMalformedLineNamesFileAndLine) {
   EXPECT_EQ(ErrorOf("a.jpg b.jpg\na.jpg\n"), "pairs.txt:2: expected two image names, found 1 fields");
   EXPECT_EQ(ErrorOf("a.jpg b.jpg c.jpg\n"), "pairs.txt:1: expected two image names, found 3 fields");

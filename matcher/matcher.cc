@@ -176,6 +176,10 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
   // Building (and fusing) the modules draws initial values from torch's generator: the
   // process's generator is left as it was. Without weights the model is initialised from
   // seed 0, so that runs (and a resumed run) see the same network.
+  // One construction at a time: two guards interleaving would restore each other's seed.
+  // (A thread that draws from torch's generator meanwhile still races with this span.)
+  static std::mutex construction;
+  const std::lock_guard<std::mutex> one_at_a_time(construction);
   const GeneratorStateGuard keep_generator;
   if (options.weights.empty()) {
     auto generator = at::detail::getDefaultCPUGenerator();

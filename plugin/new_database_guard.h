@@ -22,9 +22,11 @@ class NewDatabaseGuard {
     bool has_progress = false;
     try {
       SqliteConnection db(path_, /*create=*/false);
-      if (db.TableExists("cgmatch_pair_state")) {
-        SqliteStatement count(db, "SELECT count(*) FROM cgmatch_pair_state;");
-        has_progress = count.Step() && count.ColumnInt64(0) > 0;
+      // A match job's committed pairs, or an hloc import's committed images.
+      for (const char* table : {"cgmatch_pair_state", "keypoints"}) {
+        if (!db.TableExists(table)) continue;
+        SqliteStatement count(db, std::string("SELECT count(*) FROM ") + table + ";");
+        has_progress = has_progress || (count.Step() && count.ColumnInt64(0) > 0);
       }
     } catch (...) {
       // Not even a readable database (e.g. the disk filled before the schema was written):

@@ -202,3 +202,40 @@ def test_real_pairs(tmp_path, scene, names, resize_max):
     raw = network_matches(sizes, pairs, paths, resize_max)
     assert all(len(v[2]) > 100 for v in raw.values())
     compare(tmp_path, Path(scene).name, sizes, raw, max_kps_values=(8192, 500))
+
+
+def test_hlocs_own_files_import_back_as_they_are(tmp_path):
+    """hloc's features.h5 / matches.h5 into a database with `import-matches --hloc_*`: an
+    image hloc leaves without keypoints (shape (0,)) imports with none; a pair missing from
+    matches.h5 is an error that keeps what was committed."""
+    import sqlite3
+    import subprocess
+
+    sizes = {**SIZES, "e.png": (64, 48)}
+    rng = np.random.default_rng(5)
+    raw = random_pairs(rng, SIZES, PAIRS, 500)
+    empty = np.zeros((0, 2), np.float32)
+    raw[("e.png", "a.png")] = (empty, empty, np.zeros(0, np.float32))
+    hloc_quantize(tmp_path / "hloc", sizes, raw, 8, 4, 8192)
+    with h5py.File(tmp_path / "hloc" / "features.h5", "r") as fd:
+        assert fd["e.png"]["keypoints"].shape == (0,)  # What this test is about.
+    images = tmp_path / "images"
+    images.mkdir()
+    for name, (w, h) in sizes.items():
+        cv2.imwrite(str(images / name), np.zeros((h, w), np.uint8))
+
+    def run(pairs_text, db):
+        (tmp_path / "pairs.txt").write_text(pairs_text)
+        return subprocess.run([os.environ["CGMATCH_BIN"], "import-matches", "--database_path", str(db), "--image_path",
+                               str(images), "--hloc_features", str(tmp_path / "hloc" / "features.h5"),
+                               "--hloc_matches", str(tmp_path / "hloc" / "matches.h5"), "--pairs",
+                               str(tmp_path / "pairs.txt")], capture_output=True, text=True)
+
+    ok = run("".join(f"{a} {b}\n" for a, b in raw), tmp_path / "db.db")
+    assert ok.returncode == 0, ok.stderr
+    with sqlite3.connect(tmp_path / "db.db") as c:
+        rows = dict(c.execute("SELECT name, k.rows FROM images JOIN keypoints k USING (image_id)"))
+    assert rows["e.png"] == 0 and rows["a.png"] > 100
+    bad = run("a.png b.png\nb.png d.png\n", tmp_path / "new.db")  # (b, d) is not in matches.h5.
+    assert bad.returncode == 1 and "no entry for pair 'b.png d.png'" in bad.stderr, bad.stderr
+    assert (tmp_path / "new.db").exists()  # Its committed images stay for --resume.
