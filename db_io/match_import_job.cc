@@ -337,7 +337,7 @@ std::vector<ScoredKeypoint> MatchImportJob::HlocKeypointsOf(image_t image_id) co
   return keypoints;
 }
 
-void MatchImportJob::FinalizePair(size_t index) {
+void MatchImportJob::FinalizePair(size_t index, image_t shared_id, const HlocKeypointAssigner& shared) {
   auto& conn = db_->connection();
   const auto [id0, id1] = pair_ids_[index];
   SqliteTransaction txn(conn);
@@ -349,8 +349,9 @@ void MatchImportJob::FinalizePair(size_t index) {
     raw = RawMatchesFromBytes(stmt.ColumnBlob(0));
   }
   const double max_error = options_.quantizer.max_error;
-  AssignedMatches assigned = AssignMatches(raw, HlocKeypointAssigner(HlocKeypointsOf(id0), max_error),
-                                           HlocKeypointAssigner(HlocKeypointsOf(id1), max_error),
+  // The image whose pairs are being written has its tree built once for all of them.
+  const HlocKeypointAssigner other(HlocKeypointsOf(id0 == shared_id ? id1 : id0), max_error);
+  AssignedMatches assigned = AssignMatches(raw, id0 == shared_id ? shared : other, id0 == shared_id ? other : shared,
                                            options_.quantizer.rule);
   stats_.num_matches_written += assigned.matches.size();
   WritePairMatches(*db_, id0, id1, std::move(assigned));
@@ -374,7 +375,9 @@ void MatchImportJob::FinalizeReadyPairs(image_t image_id) {
       if (IsFinal(a) && IsFinal(b)) ready.push_back(static_cast<size_t>(stmt.ColumnInt64(0)));
     }
   }
-  for (size_t index : ready) FinalizePair(index);
+  if (ready.empty()) return;
+  const HlocKeypointAssigner shared(HlocKeypointsOf(image_id), options_.quantizer.max_error);
+  for (size_t index : ready) FinalizePair(index, image_id, shared);
 }
 
 void MatchImportJob::ImageProcessed(image_t image_id) {

@@ -69,7 +69,8 @@ class MatchImportJob {
   void ImageProcessed(image_t image_id);
   void FinalizeImage(image_t image_id);
   void FinalizeReadyPairs(image_t image_id);
-  void FinalizePair(size_t index);
+  // `shared`: the assigner of `shared_id`, one of the pair's images.
+  void FinalizePair(size_t index, image_t shared_id, const HlocKeypointAssigner& shared);
   void RankPairsAsHloc();
   std::vector<ScoredKeypoint> HlocKeypointsOf(image_t image_id) const;
   void ValidateMatches(size_t index, const std::vector<RawMatch>& matches) const;

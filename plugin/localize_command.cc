@@ -1,16 +1,11 @@
 #include <cstdio>
-#include <filesystem>
-#include <map>
-#include <set>
+#include <memory>
 
-#include "db_io/pairs.h"
+#include "db_io/query_list.h"
 #include "db_io/raw_matches_text.h"
-#include "localization/image_files.h"
-#include "localization/localization_log.h"
-#include "localization/query_localizer.h"
+#include "plugin/cli_progress.h"
 #include "plugin/commands.h"
 #include "plugin/matcher_flags.h"
-#include "plugin/cli_progress.h"
 #include "plugin/pipeline.h"
 
 namespace cgmatch {
