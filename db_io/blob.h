@@ -8,6 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include "db_io/points.h"
+
 namespace cgmatch {
 
 using image_t = uint32_t;
@@ -22,17 +24,6 @@ pair_id_t ImagePairToPairId(image_t image_id1, image_t image_id2);
 std::pair<image_t, image_t> PairIdToImagePair(pair_id_t pair_id);
 // True when COLMAP stores the pair as (id2, id1) and the match columns must be swapped.
 inline bool SwapImagePair(image_t image_id1, image_t image_id2) { return image_id1 > image_id2; }
-
-struct Keypoint {
-  float x = 0;  // COLMAP convention: the first pixel's centre is (0.5, 0.5).
-  float y = 0;
-};
-
-struct FeatureMatch {
-  uint32_t idx1 = 0;
-  uint32_t idx2 = 0;
-  bool operator==(const FeatureMatch& o) const { return idx1 == o.idx1 && idx2 == o.idx2; }
-};
 
 // A row-major matrix blob as COLMAP stores it (rows, cols, data).
 struct Blob {

@@ -13,7 +13,8 @@ CentroidKeypointBinner::CentroidKeypointBinner(const QuantizerOptions& options)
 }
 
 void CentroidKeypointBinner::Add(float hloc_x, float hloc_y, float score) {
-  const double x = hloc_x + 0.5, y = hloc_y + 0.5;  // COLMAP pixels: cells start at 0.
+  // COLMAP pixels: cells start at 0.
+  const double x = HlocToColmap(static_cast<double>(hloc_x)), y = HlocToColmap(static_cast<double>(hloc_y));
   const auto col = static_cast<int64_t>(std::floor(x / options_.cell_size));
   const auto row = static_cast<int64_t>(std::floor(y / options_.cell_size));
   auto sub = [&](double v, int64_t cell) {
@@ -54,7 +55,7 @@ std::vector<ScoredKeypoint> CentroidKeypointBinner::Finalize() const {
     const bool weighted = best->weight > 0;
     const double x = weighted ? best->wx / best->weight : best->x / best->count;
     const double y = weighted ? best->wy / best->weight : best->y / best->count;
-    keypoints.push_back({static_cast<float>(x - 0.5), static_cast<float>(y - 0.5), cell.score});
+    keypoints.push_back({static_cast<float>(ColmapToHloc(x)), static_cast<float>(ColmapToHloc(y)), cell.score});
   }
   return keypoints;
 }

@@ -1,7 +1,6 @@
 // The centroid rule (--quantization centroid): cgmatch's own, kept beside hloc's because
 // its keypoints sit at the score-weighted centre of their matches instead of on a lattice,
-// which lowers the reprojection error of what COLMAP triangulates from them (README,
-// "Choosing the quantization"). Cells are floor-aligned (the cell of COLMAP x is
+// which lowers the reprojection error of what COLMAP triangulates from them (docs/quantization.md). Cells are floor-aligned (the cell of COLMAP x is
 // floor(x / cell_size)), sub-bins max_error wide inside each cell.
 #pragma once
 

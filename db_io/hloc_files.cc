@@ -188,9 +188,6 @@ std::string HlocPairKey(const std::string& name0, const std::string& name1) {
   return Dashed(name0) + "/" + Dashed(name1);
 }
 
-Keypoint HlocToColmap(const Keypoint& hloc) { return {hloc.x + 0.5f, hloc.y + 0.5f}; }
-Keypoint ColmapToHloc(const Keypoint& colmap) { return {colmap.x - 0.5f, colmap.y - 0.5f}; }
-
 HlocFeaturesFile::HlocFeaturesFile(const std::string& path, Mode mode)
     : file_(std::make_unique<Hdf5File>(path, mode == Mode::kWrite)) {}
 HlocFeaturesFile::~HlocFeaturesFile() = default;

@@ -4,9 +4,7 @@
 // ('/' nests groups), a pair is names_to_pair(name0, name1) = "name0-/name1-" with '/'
 // in each name replaced by '-'.
 //
-// Coordinates: hloc puts the centre of the first pixel at (0, 0), COLMAP at (0.5, 0.5).
-// These classes store hloc's convention; the conversions below are the only place the
-// half-pixel shift happens.
+// Coordinates: these classes store hloc's convention (db_io/points.h converts).
 #pragma once
 
 #include <cstdint>
@@ -21,9 +19,6 @@
 namespace cgmatch {
 
 std::string HlocPairKey(const std::string& name0, const std::string& name1);
-
-Keypoint HlocToColmap(const Keypoint& hloc);
-Keypoint ColmapToHloc(const Keypoint& colmap);
 
 struct HlocFeatures {
   std::vector<Keypoint> keypoints;  // hloc convention.

@@ -249,7 +249,9 @@ void MatchImportJob::ValidateMatches(size_t index, const std::vector<RawMatch>& 
     const bool finite = std::isfinite(m.x0) && std::isfinite(m.y0) && std::isfinite(m.x1) &&
                         std::isfinite(m.y1) && std::isfinite(m.score) && m.score >= 0;
     // hloc's convention: the image spans [-0.5, size - 0.5].
-    auto within = [](float v, uint64_t size) { return v >= -0.5f && v <= static_cast<double>(size) - 0.5; };
+    auto within = [](float v, uint64_t size) {
+      return v >= ColmapToHloc(0.0f) && v <= ColmapToHloc(static_cast<double>(size));
+    };
     const bool inside = within(m.x0, w0) && within(m.y0, h0) && within(m.x1, w1) && within(m.y1, h1);
     if (!finite || !inside) {
       std::ostringstream s;

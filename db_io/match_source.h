@@ -20,7 +20,8 @@ class PairSourceError : public std::runtime_error {
 class MatchSource {
  public:
   virtual ~MatchSource() = default;
-  // Matches of pair.name0 -> pair.name1 in COLMAP pixel coordinates of the original images.
+  // Matches of pair.name0 -> pair.name1 in pixels of the original images (RawMatch: hloc's
+  // convention).
   virtual std::vector<RawMatch> Load(const ImagePair& pair) = 0;
 };
 

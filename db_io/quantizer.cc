@@ -57,8 +57,9 @@ const QuantizerPreset& FindQuantizerPreset(const std::string& name) {
 // compiled without FMA contraction so that no step is fused.
 float HlocLatticeCoordinate(float v, float spacing) {
   if (!(spacing > 0.0f)) return v;
-  const float cell = std::nearbyint((v + 0.5f) / spacing);
-  const float point = cell * spacing - 0.5f;
+  // The lattice starts at COLMAP's pixel corner 0: hloc's (v + 0.5) and (... - 0.5).
+  const float cell = std::nearbyint(HlocToColmap(v) / spacing);
+  const float point = ColmapToHloc(cell * spacing);
   return std::nearbyint(point * 100.0f) / 100.0f + 0.0f;  // + 0: -0 and 0 are one key, as in Python.
 }
 

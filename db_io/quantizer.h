@@ -1,5 +1,5 @@
 // Turning semi-dense matches into repeatable keypoints exactly as hloc's
-// `match_dense.match_and_assign` does (shared/docs/method.md §8): one keypoint per
+// `match_dense.match_and_assign` does (docs/method.md §8): one keypoint per
 // occupied cell per image, shared by every pair of that image so that matches chain into
 // multi-view tracks.
 //
@@ -30,20 +30,8 @@
 
 namespace cgmatch {
 
-// One correspondence in hloc's pixel convention (first pixel centre at (0, 0)).
-struct RawMatch {
-  float x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-  float score = 1;
-};
-
-// A match given in COLMAP's convention (first pixel centre at (0.5, 0.5)), as the network,
-// the raw-matches text format and COLMAP models give them.
-inline RawMatch RawMatchFromColmap(float x0, float y0, float x1, float y1, float score) {
-  return {x0 - 0.5f, y0 - 0.5f, x1 - 0.5f, y1 - 0.5f, score};
-}
-
 // hloc: exactly hloc's match_dense (above). centroid: cgmatch's earlier rule, kept because it
-// measures better on reprojection error (README): the keypoint at the score-weighted mean of
+// measures better on reprojection error (docs/quantization.md): the keypoint at the score-weighted mean of
 // the best sub-bin of a floor-aligned cell, cells ranked by total score, matches made
 // one-to-one greedily by descending score (centroid_quantizer.h).
 enum class QuantizationRule { kHloc, kCentroid };

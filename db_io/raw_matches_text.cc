@@ -71,7 +71,8 @@ void WriteRawMatchesText(const std::string& path, const std::vector<PairMatches>
     CheckNameForTextFormats(block.pair.name1, path);
     std::fprintf(f, "%s %s\n", block.pair.name0.c_str(), block.pair.name1.c_str());
     for (const auto& m : block.matches) {
-      std::fprintf(f, "%.9g %.9g %.9g %.9g %.9g\n", m.x0 + 0.5f, m.y0 + 0.5f, m.x1 + 0.5f, m.y1 + 0.5f, m.score);
+      std::fprintf(f, "%.9g %.9g %.9g %.9g %.9g\n", HlocToColmap(m.x0), HlocToColmap(m.y0), HlocToColmap(m.x1),
+                   HlocToColmap(m.y1), m.score);
     }
   }
   file.Commit();

@@ -1,5 +1,6 @@
 # localization: everything that calls the COLMAP library (image reading through COLMAP's
-# Bitmap, reference models, and later verification, triangulation, mapping, localization).
+# Bitmap, reference models, verification, triangulation, mapping, localization) and the
+# evaluation (metrics and the benchmarks of `cgmatch evaluate`, benchmarks.h).
 find_package(COLMAP 3.8 REQUIRED PATHS ${CGMATCH_COLMAP_PREFIX}/share/colmap NO_DEFAULT_PATH)
 find_package(OpenMP REQUIRED)
 
@@ -13,6 +14,7 @@ target_compile_definitions(cgmatch_colmap INTERFACE OPENMP_ENABLED)
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
 add_library(cgmatch_localization STATIC
+  benchmarks.cc
   colmap_logging.cc
   homography_evaluation.cc
   image_files.cc
@@ -31,6 +33,7 @@ add_library(cgmatch_localization STATIC
 target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap cgmatch_patch_refinement PRIVATE ${OpenCV_LIBS})
 
 add_executable(localization_tests
+  benchmarks_test.cc
   colmap_logging_test.cc
   homography_evaluation_test.cc
   image_files_test.cc

@@ -12,10 +12,12 @@ namespace cgmatch {
 
 inline colmap::Camera ToColmapCamera(const Camera& camera) {
   colmap::Camera c;
+  if (camera.camera_id != 0) c.SetCameraId(camera.camera_id);  // 0: not in a database.
   c.SetModelId(camera.model_id);
   c.SetWidth(camera.width);
   c.SetHeight(camera.height);
   c.SetParams(camera.params);
+  c.SetPriorFocalLength(camera.has_prior_focal_length);
   return c;
 }
 

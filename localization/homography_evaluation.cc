@@ -28,7 +28,11 @@ HomographyPairResult EvaluateHomographyPair(const std::vector<PointMatch>& match
   HomographyPairResult r;
   r.num_matches = matches.size();
   r.mma.assign(options.mma_thresholds.size(), 0.0);
-  for (const auto& m : matches) {
+  // In H's convention (the originals' 0-based pixel centres).
+  std::vector<PointMatch> hloc;
+  hloc.reserve(matches.size());
+  for (const auto& m : matches) hloc.push_back({ColmapToHloc(m.x0), ColmapToHloc(m.y0), ColmapToHloc(m.x1), ColmapToHloc(m.y1)});
+  for (const auto& m : hloc) {
     const auto p = ApplyHomography(H, m.x0, m.y0);
     const double e = std::hypot(p[0] - m.x1, p[1] - m.y1);
     for (size_t t = 0; t < options.mma_thresholds.size(); ++t) r.mma[t] += e <= options.mma_thresholds[t];
@@ -36,7 +40,7 @@ HomographyPairResult EvaluateHomographyPair(const std::vector<PointMatch>& match
   for (double& v : r.mma) v = matches.empty() ? 0 : v / matches.size();
   if (matches.size() < 4) return r;
   std::vector<cv::Point2f> a, b;
-  for (const auto& m : matches) {
+  for (const auto& m : hloc) {
     a.emplace_back(static_cast<float>(m.x0), static_cast<float>(m.y0));
     b.emplace_back(static_cast<float>(m.x1), static_cast<float>(m.y1));
   }

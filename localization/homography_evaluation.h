@@ -1,18 +1,17 @@
 // Homography benchmark metrics (graf): mean matching accuracy (the fraction of matches whose
 // ground-truth reprojection error is below a threshold) and the AUC of the corner error of
 // the homography estimated from the matches (the OpenCV SIFT baseline: sift_baseline.h).
-// Coordinates here are 0-based pixel centres, the convention of the Oxford homographies.
+// Matches are PointMatch (COLMAP convention); the Oxford homographies map 0-based pixel centres
+// (hloc's convention), so the matches are converted before H is applied.
 #pragma once
 
 #include <array>
 #include <string>
 #include <vector>
 
-namespace cgmatch {
+#include "db_io/points.h"
 
-struct PointMatch {
-  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-};
+namespace cgmatch {
 
 struct HomographyEvalOptions {
   std::vector<double> mma_thresholds{1, 2, 3, 4, 5, 6, 7, 8, 9, 10};

@@ -97,7 +97,7 @@ QueryResult QueryLocalizer::Localize(const QueryWithIntrinsics& query, const std
     for (const auto& m : matches) {
       // Raw matches come in hloc's pixel convention; the model is in COLMAP's (the shift in
       // double, so that exact matches stay exact).
-      const int64_t k = index.Nearest(m.x1 + 0.5f, m.y1 + 0.5f);
+      const int64_t k = index.Nearest(HlocToColmap(m.x1), HlocToColmap(m.y1));
       if (k < 0) continue;
       const auto& point2D = image.Point2D(static_cast<colmap::point2D_t>(k));
       if (!point2D.HasPoint3D()) continue;
@@ -105,7 +105,7 @@ QueryResult QueryLocalizer::Localize(const QueryWithIntrinsics& query, const std
       std::memcpy(&x_bits, &m.x0, 4);
       std::memcpy(&y_bits, &m.y0, 4);
       if (!seen.insert({x_bits, y_bits, point2D.Point3DId()}).second) continue;
-      points2D.emplace_back(static_cast<double>(m.x0) + 0.5, static_cast<double>(m.y0) + 0.5);
+      points2D.emplace_back(HlocToColmap(static_cast<double>(m.x0)), HlocToColmap(static_cast<double>(m.y0)));
       points3D.push_back(model_->reconstruction.Point3D(point2D.Point3DId()).XYZ());
     }
   }

@@ -1,5 +1,7 @@
 #include "localization/sfm.h"
 
+#include "localization/colmap_conversions.h"
+
 #include <base/camera.h>
 #include <base/reconstruction.h>
 #include <base/reconstruction_manager.h>
@@ -32,17 +34,6 @@ void MapperOptions::Check() const {
 }
 
 namespace {
-
-colmap::Camera ToColmap(const Camera& c) {
-  colmap::Camera camera;
-  camera.SetCameraId(c.camera_id);
-  camera.SetModelId(c.model_id);
-  camera.SetWidth(c.width);
-  camera.SetHeight(c.height);
-  camera.SetParams(c.params);
-  camera.SetPriorFocalLength(c.has_prior_focal_length);
-  return camera;
-}
 
 std::vector<Eigen::Vector2d> Points(const std::vector<Keypoint>& keypoints) {
   std::vector<Eigen::Vector2d> points;
@@ -120,7 +111,7 @@ VerificationStats VerifyPairs(ColmapDatabase* database, const VerificationOption
     colmap::FeatureMatches matches;
     for (const auto& m : pair.matches) matches.emplace_back(m.idx1, m.idx2);
     colmap::TwoViewGeometry g;
-    g.Estimate(ToColmap(pair.camera1), Points(pair.keypoints1), ToColmap(pair.camera2), Points(pair.keypoints2),
+    g.Estimate(ToColmapCamera(pair.camera1), Points(pair.keypoints1), ToColmapCamera(pair.camera2), Points(pair.keypoints2),
                matches, estimation);
     TwoViewGeometry out;
     out.config = static_cast<TwoViewConfig>(g.config);
@@ -148,7 +139,7 @@ VerificationStats VerifyPairsWithKnownPoses(ColmapDatabase* database, const std:
     TwoViewGeometry out;
     const auto i1 = by_db_id.find(pair.id1), i2 = by_db_id.find(pair.id2);
     if (i1 == by_db_id.end() || i2 == by_db_id.end()) return out;  // Not in the model: unverified.
-    const colmap::Camera c1 = ToColmap(pair.camera1), c2 = ToColmap(pair.camera2);
+    const colmap::Camera c1 = ToColmapCamera(pair.camera1), c2 = ToColmapCamera(pair.camera2);
     // Relative pose 2 <- 1 from the world-to-camera poses.
     const Eigen::Matrix3d R1 = i1->second->RotationMatrix(), R2 = i2->second->RotationMatrix();
     const Eigen::Matrix3d R = R2 * R1.transpose();

@@ -67,8 +67,9 @@ std::vector<PointMatch> SiftMatches(const std::string& image0, const std::string
   }
   out.reserve(points0.size());
   for (size_t i = 0; i < points0.size(); ++i) {
-    out.push_back({sa * (points0[i].x + 0.5) - 0.5, sa * (points0[i].y + 0.5) - 0.5, sb * (points1[i].x + 0.5) - 0.5,
-                   sb * (points1[i].y + 0.5) - 0.5});
+    // OpenCV's pixel centres are hloc's; scaling maps COLMAP coordinates (pixel corners) exactly.
+    const double x0 = points0[i].x, y0 = points0[i].y, x1 = points1[i].x, y1 = points1[i].y;
+    out.push_back({sa * HlocToColmap(x0), sa * HlocToColmap(y0), sb * HlocToColmap(x1), sb * HlocToColmap(y1)});
   }
   return out;
 }

@@ -18,11 +18,11 @@ struct SiftOptions {
   // Refine each second-image point on the patches of the (downscaled) images with
   // RefineMatchesOnPatches and its default options, exactly as the network's matches are.
   // (The local motion from the two keypoints' scales and orientations instead of the
-  // neighbouring matches was tried and did worse: README "Sub-pixel refinement".)
+  // neighbouring matches was tried and did worse: docs/subpixel_refinement.md.)
   bool patch_refinement = false;
 };
 
-// Matches of two gray 8-bit image files in 0-based pixel centres; throws std::runtime_error
+// Matches of two gray 8-bit image files in COLMAP pixels; throws std::runtime_error
 // naming the file that cannot be read.
 std::vector<PointMatch> SiftMatches(const std::string& image0, const std::string& image1,
                                     const SiftOptions& options = {});

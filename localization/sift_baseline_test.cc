@@ -38,7 +38,10 @@ struct RotatedPair {
   // matches whose points lie away from the reflected border.
   double MedianError(const std::vector<PointMatch>& matches) const {
     std::vector<double> errors;
-    for (const auto& m : matches) {
+    for (const auto& colmap : matches) {
+      // The motion is in OpenCV's pixel centres, hloc's convention.
+      const PointMatch m{ColmapToHloc(colmap.x0), ColmapToHloc(colmap.y0), ColmapToHloc(colmap.x1),
+                         ColmapToHloc(colmap.y1)};
       if (m.x1 < 20 || m.y1 < 20 || m.x1 > 460 || m.y1 > 340) continue;
       const double x = motion.at<double>(0, 0) * m.x0 + motion.at<double>(0, 1) * m.y0 + motion.at<double>(0, 2);
       const double y = motion.at<double>(1, 0) * m.x0 + motion.at<double>(1, 1) * m.y0 + motion.at<double>(1, 2);
@@ -63,6 +66,7 @@ TEST(SiftBaseline, PatchRefinementSharpensRotatedMatches) {
   const double before = pair.MedianError(plain), after = pair.MedianError(refined);
   std::printf("median error: SIFT %.3f px, refined %.3f px (%zu matches)\n", before, after, plain.size());
   EXPECT_LT(after, 0.6 * before);
+  EXPECT_LT(before, 0.3);  // Measured 0.158 px: a half-pixel slip between conventions would be 0.7.
 }
 
 TEST(SiftBaseline, DownscaledMatchesComeBackAtFullResolution) {

@@ -22,7 +22,7 @@ struct SyntheticMatchOptions {
   void Check() const;
 };
 
-// Matches for each pair, in COLMAP pixel coordinates of the model's cameras.
+// Matches for each pair in pixels of the model's cameras (RawMatch: hloc's convention).
 std::vector<PairMatches> SynthesizeMatches(const std::string& model_path, const std::vector<ImagePair>& pairs,
                                            const SyntheticMatchOptions& options);
 

@@ -1,6 +1,6 @@
 // The RepVGG backbone of ELoFTR: 1/2, 1/4 and 1/8 feature maps. Blocks are built in
 // training form (3x3 conv+BN, 1x1 conv+BN, identity BN) and fuse() re-parameterises them
-// into one 3x3 conv with bias, exactly (shared/docs/eloftr_spec.md §3).
+// into one 3x3 conv with bias, exactly (docs/eloftr_spec.md §3).
 #pragma once
 
 #include <torch/torch.h>

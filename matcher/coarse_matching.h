@@ -1,4 +1,4 @@
-// Coarse matching (method.md §4, eloftr_spec.md §5): dual-softmax (or raw logits for the
+// Coarse matching (docs/method.md §4, docs/eloftr_spec.md §5): dual-softmax (or raw logits for the
 // "opt" config), threshold, border removal and mutual nearest neighbours.
 #pragma once
 

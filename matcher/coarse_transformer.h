@@ -1,4 +1,4 @@
-// ELoFTR's coarse transformer with confidence-guided attention (method.md §3): aggregated
+// ELoFTR's coarse transformer with confidence-guided attention (docs/method.md §3): aggregated
 // self/cross attention (depthwise-conv queries, max-pooled keys/values), 2-D RoPE in the
 // self layers, merge + MLP + norms, and per layer η with α = exp(η) for the query bias.
 #pragma once
@@ -10,10 +10,10 @@
 namespace cgmatch {
 
 // Rotary position encoding on an aggregated h x w grid, with the reference's fp16 tables.
-// t: [N, h, w, C]. Positions are 1-based and scaled by npe (eloftr_spec.md §4.1).
+// t: [N, h, w, C]. Positions are 1-based and scaled by npe (docs/eloftr_spec.md §4.1).
 torch::Tensor ApplyRope(const torch::Tensor& t, const std::array<double, 4>& npe);
 
-// Multi-head attention with the confidence guidance of method.md §3. q: [N, L, H, D],
+// Multi-head attention with the confidence guidance of docs/method.md §3. q: [N, L, H, D],
 // k, v: [N, S, H, D]; query_scale [N, L] is 1 + α W1 (the per-query temperature τ_i),
 // value_scale [N, S] is W2; undefined tensors mean no guidance (plain ELoFTR).
 torch::Tensor GuidedAttention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,

@@ -1,4 +1,4 @@
-// Matching-confidence estimation (method.md §2), no learnable parameters except in the
+// Matching-confidence estimation (docs/method.md §2), no learnable parameters except in the
 // kLearned ablation variant: Ŵ = sigmoid(max-correlation − mean) per coarse pixel.
 #pragma once
 

@@ -1,52 +1,68 @@
 #include "matcher/config.h"
 
+#include <initializer_list>
 #include <stdexcept>
+#include <utility>
 
 namespace cgmatch {
 
-AttentionMode AttentionModeFromString(const std::string& name) {
-  if (name == "eloftr") return AttentionMode::kEloftr;
-  if (name == "bias") return AttentionMode::kBias;
-  if (name == "value") return AttentionMode::kValue;
-  if (name == "cga") return AttentionMode::kCga;
-  throw std::invalid_argument("unknown attention mode '" + name + "' (eloftr, bias, value, cga)");
+namespace {
+
+// One table per enum: its values and their names, in the order the error message lists them.
+template <typename Enum>
+using NameTable = std::initializer_list<std::pair<Enum, const char*>>;
+
+template <typename Enum>
+Enum FromName(const std::string& name, NameTable<Enum> table, const char* what) {
+  std::string known;
+  for (const auto& [value, text] : table) {
+    if (name == text) return value;
+    known += (known.empty() ? "" : ", ") + std::string(text);
+  }
+  throw std::invalid_argument("unknown " + std::string(what) + " '" + name + "' (" + known + ")");
 }
 
-std::string ToString(AttentionMode mode) {
-  switch (mode) {
-    case AttentionMode::kEloftr:
-      return "eloftr";
-    case AttentionMode::kBias:
-      return "bias";
-    case AttentionMode::kValue:
-      return "value";
-    case AttentionMode::kCga:
-      return "cga";
+template <typename Enum>
+std::string NameOf(Enum value, NameTable<Enum> table) {
+  for (const auto& [v, text] : table) {
+    if (v == value) return text;
   }
   return "?";
 }
 
-bool CentredSubpixelWindowFromString(const std::string& name) {
-  if (name == "eloftr") return false;
-  if (name == "centred") return true;
-  throw std::invalid_argument("unknown subpixel window '" + name + "' (eloftr, centred)");
-}
+constexpr NameTable<AttentionMode> kAttentionModes = {{AttentionMode::kEloftr, "eloftr"},
+                                                      {AttentionMode::kBias, "bias"},
+                                                      {AttentionMode::kValue, "value"},
+                                                      {AttentionMode::kCga, "cga"}};
+constexpr NameTable<ConfidenceVariant> kConfidenceVariants = {{ConfidenceVariant::kGlobalMean, "global_mean"},
+                                                              {ConfidenceVariant::kSigmoid, "sigmoid"},
+                                                              {ConfidenceVariant::kReluMean, "relu_mean"},
+                                                              {ConfidenceVariant::kRowMean, "row_mean"},
+                                                              {ConfidenceVariant::kLearned, "learned"}};
+constexpr NameTable<SubpixelWindow> kSubpixelWindows = {{SubpixelWindow::kEloftr, "eloftr"},
+                                                        {SubpixelWindow::kCentred, "centred"}};
+constexpr NameTable<SubpixelFit> kSubpixelFits = {{SubpixelFit::kExpectation, "expectation"},
+                                                  {SubpixelFit::kQuadratic, "quadratic"}};
+constexpr NameTable<Refinement> kRefinements = {{Refinement::kNone, "none"}, {Refinement::kPatch, "patch"}};
 
-bool QuadraticSubpixelFromString(const std::string& name) {
-  if (name == "expectation") return false;
-  if (name == "quadratic") return true;
-  throw std::invalid_argument("unknown subpixel method '" + name + "' (expectation, quadratic)");
-}
+}  // namespace
 
+AttentionMode AttentionModeFromString(const std::string& name) {
+  return FromName(name, kAttentionModes, "attention mode");
+}
 ConfidenceVariant ConfidenceVariantFromString(const std::string& name) {
-  if (name == "global_mean") return ConfidenceVariant::kGlobalMean;
-  if (name == "sigmoid") return ConfidenceVariant::kSigmoid;
-  if (name == "relu_mean") return ConfidenceVariant::kReluMean;
-  if (name == "row_mean") return ConfidenceVariant::kRowMean;
-  if (name == "learned") return ConfidenceVariant::kLearned;
-  throw std::invalid_argument("unknown confidence variant '" + name +
-                              "' (global_mean, sigmoid, relu_mean, row_mean, learned)");
+  return FromName(name, kConfidenceVariants, "confidence variant");
 }
+SubpixelWindow SubpixelWindowFromString(const std::string& name) {
+  return FromName(name, kSubpixelWindows, "subpixel window");
+}
+SubpixelFit SubpixelFitFromString(const std::string& name) { return FromName(name, kSubpixelFits, "subpixel fit"); }
+Refinement RefinementFromString(const std::string& name) { return FromName(name, kRefinements, "refinement"); }
+std::string ToString(AttentionMode mode) { return NameOf(mode, kAttentionModes); }
+std::string ToString(ConfidenceVariant variant) { return NameOf(variant, kConfidenceVariants); }
+std::string ToString(SubpixelWindow window) { return NameOf(window, kSubpixelWindows); }
+std::string ToString(SubpixelFit fit) { return NameOf(fit, kSubpixelFits); }
+std::string ToString(Refinement refinement) { return NameOf(refinement, kRefinements); }
 
 void MatcherConfig::Check() const {
   for (int d : backbone.block_dims) {
@@ -80,14 +96,14 @@ MatcherConfig MatcherConfigByName(const std::string& name) {
   } else if (name == "cgmatch_full") {
     config.confidence.mode = AttentionMode::kCga;
   } else if (name == "cgmatch_tiny") {
-    // Sized for training on 2 CPU cores (README: model card).
+    // Sized for training on 2 CPU cores (docs/model_card.md).
     config.backbone.block_dims = {32, 64, 128};
     config.backbone.num_blocks = {1, 2, 4};
     config.coarse.nhead = 4;
     config.coarse.num_layer_pairs = 2;
     config.confidence.mode = AttentionMode::kCga;
   } else if (name == "cgmatch_tiny_lite") {
-    // cgmatch_tiny with a quarter of the fine FPN's multiply-adds (README: training step).
+    // cgmatch_tiny with a quarter of the fine FPN's multiply-adds (docs/speed.md).
     config = MatcherConfigByName("cgmatch_tiny");
     config.name = name;
     config.fine.fpn_dims = {64, 32};

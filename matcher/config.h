@@ -8,11 +8,11 @@
 
 namespace cgmatch {
 
-// Which parts of confidence-guided attention (method.md §3) are on. kEloftr is plain
+// Which parts of confidence-guided attention (docs/method.md §3) are on. kEloftr is plain
 // ELoFTR attention; kBias scales queries by (1 + α W1); kValue rescales values by W2.
 enum class AttentionMode { kEloftr, kBias, kValue, kCga };
 
-// The confidence-map variants of the paper's ablation (method.md §2).
+// The confidence-map variants of the paper's ablation (docs/method.md §2).
 enum class ConfidenceVariant {
   kGlobalMean,  // sigmoid(max - mean over the map), the method's choice.
   kSigmoid,     // sigmoid(max).
@@ -21,13 +21,28 @@ enum class ConfidenceVariant {
   kLearned,     // sigmoid(a * max + b) with learned a, b (a 1x1 conv on the map).
 };
 
-// "eloftr" (the official patch position) or "centred": FineConfig::centred_subpixel_window.
-bool CentredSubpixelWindowFromString(const std::string& name);
-// "expectation" or "quadratic": FineConfig::quadratic_subpixel.
-bool QuadraticSubpixelFromString(const std::string& name);
-AttentionMode AttentionModeFromString(const std::string& name);
-ConfidenceVariant ConfidenceVariantFromString(const std::string& name);
+// Where the stage-2 3x3 patch sits: kEloftr, the official position (one pixel up-left), or
+// kCentred on the stage-1 pixel (FineConfig::centred_subpixel_window).
+enum class SubpixelWindow { kEloftr, kCentred };
+
+// Where the sub-pixel offset comes from (FineConfig::quadratic_subpixel).
+enum class SubpixelFit { kExpectation, kQuadratic };
+
+// What runs after the network: nothing, or Lucas–Kanade on the patches (matcher/patch_refinement.h).
+enum class Refinement { kNone, kPatch };
+
+// The names used in train configs, command-line flags and weights metadata. FromString throws
+// std::invalid_argument listing the names it knows.
+AttentionMode AttentionModeFromString(const std::string& name);        // eloftr, bias, value, cga
+ConfidenceVariant ConfidenceVariantFromString(const std::string& name);  // global_mean, sigmoid, relu_mean, row_mean, learned
+SubpixelWindow SubpixelWindowFromString(const std::string& name);      // eloftr, centred
+SubpixelFit SubpixelFitFromString(const std::string& name);            // expectation, quadratic
+Refinement RefinementFromString(const std::string& name);              // none, patch
 std::string ToString(AttentionMode mode);
+std::string ToString(ConfidenceVariant variant);
+std::string ToString(SubpixelWindow window);
+std::string ToString(SubpixelFit fit);
+std::string ToString(Refinement refinement);
 
 struct BackboneConfig {
   std::array<int, 3> block_dims{64, 128, 256};  // Channels at 1/2, 1/4, 1/8.
@@ -62,11 +77,11 @@ struct FineConfig {
   int window = 8;                        // Stage-1 window (must be even).
   double local_regress_temperature = 10;  // Stage-2 3x3 softmax temperature.
   int local_regress_slicedim = 8;        // Last channels used by stage 2.
-  // ELoFTR gathers the stage-2 3x3 patch one pixel up-left of the stage-1 pixel (eloftr_spec.md
+  // ELoFTR gathers the stage-2 3x3 patch one pixel up-left of the stage-1 pixel (docs/eloftr_spec.md
   // §7), in training too. Its correlation peaks at the true match, i.e. at the patch's corner,
   // so the expectation cannot express offsets below zero and training shrinks the stage-2
   // features instead: trained here, the model's sub-pixel offsets stayed within ±0.1 px
-  // (README: sub-pixel refinement). Centred puts the patch on the stage-1 pixel. Off for
+  // (docs/subpixel_refinement.md). Centred puts the patch on the stage-1 pixel. Off for
   // official checkpoints; weights trained with it say so in their metadata.
   bool centred_subpixel_window = false;
   // Where the sub-pixel offset comes from: ELoFTR's stage-2 expectation, or a parabola through

@@ -1,4 +1,4 @@
-// Two-stage fine matching (method.md §5, eloftr_spec.md §7): dual-softmax + argmax between
+// Two-stage fine matching (docs/method.md §5, docs/eloftr_spec.md §7): dual-softmax + argmax between
 // the 8x8 window of image0 and the 10x10 window of image1 (stage 1, pixel level), then a
 // softmax expectation over a 3x3 patch of the stage-2 similarity (sub-pixel).
 #pragma once

@@ -1,4 +1,4 @@
-// Fine preprocessing (eloftr_spec.md §6): an FPN that fuses the transformer output with
+// Fine preprocessing (docs/eloftr_spec.md §6): an FPN that fuses the transformer output with
 // the 1/4 and 1/2 backbone maps up to full resolution, and the window crops around the
 // coarse matches (8x8 in image0, 10x10 with a 1-pixel zero border in image1).
 #pragma once

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <mutex>
+#include <optional>
 
 #include "matcher/image_rotation.h"
 #include "matcher/model.h"
@@ -18,13 +19,17 @@ namespace F = torch::nn::functional;
 void MatcherOptions::Check() const {
   if (!config.empty()) MatcherConfigByName(config);
   if (resize_max < 0 || (resize_max > 0 && resize_max < 32)) throw std::invalid_argument("resize_max must be 0 or >= 32");
-  if (num_threads < 0) throw std::invalid_argument("num_threads must be >= 0");
   if (rotations.empty()) throw std::invalid_argument("rotations must name at least one angle");
   for (int degrees : rotations) QuarterTurnsOf(degrees);
-  if (!subpixel.empty()) QuadraticSubpixelFromString(subpixel);
   if (!(min_fine_confidence >= 0 && min_fine_confidence < 1)) throw std::invalid_argument("min_fine_confidence must be in [0, 1)");
-  if (!refinement.empty()) PatchRefinementFromString(refinement);
 }
+
+void SetTorchThreads(int n) {
+  if (n < 1) throw std::invalid_argument("the number of torch threads must be >= 1, not " + std::to_string(n));
+  torch::set_num_threads(n);
+}
+
+int TorchThreads() { return torch::get_num_threads(); }
 
 namespace {
 
@@ -118,7 +123,6 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
       impl_->quarter_turns.push_back(turns);
     }
   }
-  if (options.num_threads > 0) torch::set_num_threads(options.num_threads);
   SafetensorsFile weights;
   std::string config_name = options.config;
   if (!options.weights.empty()) {
@@ -139,30 +143,29 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
   impl_->config = MatcherConfigByName(config_name.empty() ? "cgmatch_tiny" : config_name);
   if (options.threshold >= 0) impl_->config.coarse_matching.threshold = options.threshold;
   if (options.max_matches >= 0) impl_->config.coarse_matching.max_matches = options.max_matches;
-  // Weights trained with another attention mode (the ablations) say so in their metadata.
-  const auto it = weights.metadata.find("attention");
-  if (it != weights.metadata.end()) impl_->config.confidence.mode = AttentionModeFromString(it->second);
-  // So does the stage-2 patch position; files without the key use ELoFTR's.
-  const auto window = weights.metadata.find("subpixel_window");
-  if (window != weights.metadata.end()) {
-    impl_->config.fine.centred_subpixel_window = CentredSubpixelWindowFromString(window->second);
-  }
-  const auto subpixel = weights.metadata.find("subpixel");
-  if (!options.subpixel.empty()) {
-    impl_->config.fine.quadratic_subpixel = QuadraticSubpixelFromString(options.subpixel);
-  } else if (subpixel != weights.metadata.end()) {
-    impl_->config.fine.quadratic_subpixel = QuadraticSubpixelFromString(subpixel->second);
-  }
-  const auto refinement = weights.metadata.find("refinement");
-  if (!options.refinement.empty()) {
-    impl_->patch_refinement = PatchRefinementFromString(options.refinement);
-  } else if (refinement != weights.metadata.end()) {
+  // What the weights' training chose (the ablations' attention and confidence variant, the
+  // stage-2 window, the sub-pixel fit and refinement to ship) is in their metadata; files
+  // without a key use ELoFTR's choice. The options override the fit and the refinement.
+  const auto metadata = [&](const char* key, auto parse) -> std::optional<decltype(parse(std::string()))> {
+    const auto it = weights.metadata.find(key);
+    if (it == weights.metadata.end()) return std::nullopt;
     try {
-      impl_->patch_refinement = PatchRefinementFromString(refinement->second);
+      return parse(it->second);
     } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(options.weights + ": metadata " + e.what());
+      throw std::invalid_argument(options.weights + ": metadata " + key + ": " + e.what());
     }
+  };
+  ConfidenceConfig& confidence = impl_->config.confidence;
+  confidence.mode = metadata("attention", AttentionModeFromString).value_or(confidence.mode);
+  confidence.variant = metadata("confidence_variant", ConfidenceVariantFromString).value_or(confidence.variant);
+  if (const auto window = metadata("subpixel_window", SubpixelWindowFromString)) {
+    impl_->config.fine.centred_subpixel_window = *window == SubpixelWindow::kCentred;
   }
+  const std::optional<SubpixelFit> fit = options.subpixel ? options.subpixel : metadata("subpixel", SubpixelFitFromString);
+  if (fit) impl_->config.fine.quadratic_subpixel = *fit == SubpixelFit::kQuadratic;
+  const std::optional<Refinement> refinement =
+      options.refinement ? options.refinement : metadata("refinement", RefinementFromString);
+  impl_->patch_refinement = refinement == Refinement::kPatch;
   const auto temperature = weights.metadata.find("subpixel_temperature");
   if (temperature != weights.metadata.end()) {
     char* end = nullptr;
@@ -283,11 +286,16 @@ MatchResult Matcher::Impl::MatchViews(const FeatureView& a, const FeatureView& b
     if (fine_conf[i] < options.min_fine_confidence) continue;
     Point2f p0{(net0[i].x + 0.5f) * sx0, (net0[i].y + 0.5f) * sy0};
     Point2f p1{(net1[i].x + 0.5f) * sx1, (net1[i].y + 0.5f) * sy1};
-    // Points of the outermost window pixels can fall half a pixel outside the image.
+    // Points of the outermost window pixels can fall half a pixel outside the image; how far
+    // the clamp moved any point is reported, so that tests see the points before it.
+    const Point2f q0 = p0, q1 = p1;
     p0.x = std::clamp(p0.x, 0.0f, static_cast<float>(a.width));
     p0.y = std::clamp(p0.y, 0.0f, static_cast<float>(a.height));
     p1.x = std::clamp(p1.x, 0.0f, static_cast<float>(b.width));
     p1.y = std::clamp(p1.y, 0.0f, static_cast<float>(b.height));
+    for (const float moved : {q0.x - p0.x, q0.y - p0.y, q1.x - p1.x, q1.y - p1.y}) {
+      result.max_clamp_px = std::max(result.max_clamp_px, std::abs(moved));
+    }
     result.keypoints0.push_back(p0);
     result.keypoints1.push_back(p1);
     result.scores.push_back(conf[i]);
@@ -329,6 +337,10 @@ std::map<std::string, double> Matcher::StagePeakRaiseMegabytes() const {
   const std::lock_guard<std::mutex> lock(impl_->times_mutex);
   return impl_->times.peak_raise_mb;
 }
+
+const MatcherConfig& Matcher::config() const { return impl_->config; }
+
+Refinement Matcher::refinement() const { return impl_->patch_refinement ? Refinement::kPatch : Refinement::kNone; }
 
 std::string Matcher::Describe() const {
   int64_t params = 0;

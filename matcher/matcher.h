@@ -6,8 +6,11 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "matcher/config.h"
 
 namespace cgmatch {
 
@@ -28,7 +31,6 @@ struct MatcherOptions {
   std::string config;
   std::string weights;                  // safetensors file; empty: random initialisation.
   int resize_max = 1024;                // Longest side fed to the network (hloc's default); 0: no limit.
-  int num_threads = 0;                  // Torch intra-op threads; 0: torch's default.
   double threshold = -1;                // Coarse threshold; < 0: the config's.
   int max_matches = -1;                 // Cap on coarse matches; < 0: the config's.
   bool confidence_maps = false;         // Also return W1, W2 when the attention does not use them.
@@ -37,17 +39,17 @@ struct MatcherOptions {
   // collections with upside-down or sideways views need {0, 180} or {0, 90, 180, 270}; each
   // extra angle costs one more backbone pass per image and one more match per pair.
   std::vector<int> rotations = {0};
-  // Sub-pixel offsets: "expectation" (ELoFTR's stage 2) or "quadratic" (a parabola through the
-  // stage-1 similarity; FineConfig::quadratic_subpixel). Empty: the weights' metadata
-  // "subpixel", else expectation.
-  std::string subpixel;
+  // Sub-pixel offsets: ELoFTR's stage-2 expectation or a parabola through the stage-1
+  // similarity (FineConfig::quadratic_subpixel). Unset: the weights' metadata "subpixel", else
+  // the expectation.
+  std::optional<SubpixelFit> subpixel;
   // Drops matches whose stage-1 peak (FineMatches::fine_confidence, in [0, 1]) is below this:
   // an ambiguous peak is often the wrong pixel. 0 keeps every match, as ELoFTR does.
   double min_fine_confidence = 0;
-  // After the network: "patch" moves each second-image point by Lucas–Kanade on the intensities
-  // of the network input (RefineMatchesOnPatches, matcher/patch_refinement.h), "none" keeps the
-  // network's points. Empty: the weights' metadata "refinement", else none.
-  std::string refinement;
+  // After the network: kPatch moves each second-image point by Lucas–Kanade on the intensities
+  // of the network input (RefineMatchesOnPatches, matcher/patch_refinement.h), kNone keeps the
+  // network's points. Unset: the weights' metadata "refinement", else none.
+  std::optional<Refinement> refinement;
   void Check() const;
 };
 
@@ -61,6 +63,9 @@ struct MatchResult {
   std::vector<Point2f> keypoints0, keypoints1;
   std::vector<float> scores;  // Coarse confidence of each match.
   int rotation_deg = 0;       // The searched rotation of the second image that won.
+  // The most any coordinate was moved to keep it inside its image (pixels of the original):
+  // the outermost window pixels reach half a network pixel outside, nothing should go further.
+  float max_clamp_px = 0;
   ConfidenceMap confidence0, confidence1;
 };
 
@@ -93,10 +98,20 @@ class Matcher {
   // size shows which stage sets the peak).
   std::map<std::string, double> StagePeakRaiseMegabytes() const;
   std::string Describe() const;  // Config, weights, parameter count.
+  // The configuration the matcher runs: the named config with the weights' metadata and the
+  // options applied, and what runs after the network.
+  const MatcherConfig& config() const;
+  Refinement refinement() const;
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// Torch's intra-op thread pool, which every Matcher and the trainer of a process share: a
+// process-wide setting by nature, so the caller makes it (the CLI's --num_threads), not a
+// Matcher's construction. n >= 1; throws std::invalid_argument otherwise.
+void SetTorchThreads(int n);
+int TorchThreads();
 
 }  // namespace cgmatch

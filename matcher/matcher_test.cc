@@ -40,13 +40,9 @@ TEST(Matcher, RandomWeightsRunEndToEndOnOddSizes) {
   EXPECT_GT(r.keypoints0.size(), 0u);
   ASSERT_EQ(r.keypoints0.size(), r.keypoints1.size());
   ASSERT_EQ(r.scores.size(), r.keypoints0.size());
-  for (size_t i = 0; i < r.keypoints0.size(); ++i) {
-    EXPECT_GE(r.keypoints0[i].x, 0);
-    EXPECT_LE(r.keypoints0[i].x, 203);
-    EXPECT_LE(r.keypoints0[i].y, 157);
-    EXPECT_LE(r.keypoints1[i].x, 170);
-    EXPECT_LE(r.keypoints1[i].y, 250);
-  }
+  // Before the clamp to the image: at most half a network pixel outside (203/192 and 250/224
+  // original pixels per network pixel here).
+  EXPECT_LE(r.max_clamp_px, 0.5f * 250 / 224 + 1e-4f);
   // 203x157 -> 192x128 network input -> 24x16 coarse cells.
   EXPECT_EQ(r.confidence0.width, 24);
   EXPECT_EQ(r.confidence0.height, 16);
@@ -92,11 +88,11 @@ TEST(Matcher, SubpixelWindowComesFromTheWeights) {
   SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}});
   const Matcher plain(options);
   const MatchResult x = plain.Match(a, b);
-  EXPECT_EQ(plain.Describe().find("centred"), std::string::npos);
+  EXPECT_FALSE(plain.config().fine.centred_subpixel_window);
   SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel_window", "centred"}});
   const Matcher centred(options);
   const MatchResult y = centred.Match(a, b);
-  EXPECT_NE(centred.Describe().find("centred sub-pixel window"), std::string::npos) << centred.Describe();
+  EXPECT_TRUE(centred.config().fine.centred_subpixel_window);
   ASSERT_EQ(x.keypoints0.size(), y.keypoints0.size());
   ASSERT_GT(x.keypoints0.size(), 0u);
   int moved = 0;
@@ -114,12 +110,13 @@ TEST(Matcher, SubpixelWindowComesFromTheWeights) {
   EXPECT_GT(sharper, 0);
   // The sub-pixel method: the metadata's unless the options name one.
   SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel", "quadratic"}});
-  EXPECT_NE(Matcher(options).Describe().find("quadratic sub-pixel fit"), std::string::npos);
-  options.subpixel = "expectation";
-  EXPECT_EQ(Matcher(options).Describe().find("quadratic"), std::string::npos);
-  options.subpixel = "cubic";
-  EXPECT_THROW(options.Check(), std::invalid_argument);
-  options.subpixel.clear();
+  EXPECT_TRUE(Matcher(options).config().fine.quadratic_subpixel);
+  options.subpixel = SubpixelFit::kExpectation;
+  EXPECT_FALSE(Matcher(options).config().fine.quadratic_subpixel);
+  EXPECT_THROW(SubpixelFitFromString("cubic"), std::invalid_argument);
+  options.subpixel.reset();
+  SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel", "cubic"}});
+  EXPECT_THROW(Matcher{options}, std::invalid_argument);
   SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel_window", "sideways"}});
   EXPECT_THROW(Matcher{options}, std::invalid_argument);
   SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"subpixel_temperature", "warm"}});
@@ -150,8 +147,10 @@ TEST(ShippedWeights, SelectTheQuadraticFitAndPatchRefinement) {
   EXPECT_EQ(shipped.metadata.at("config"), "cgmatch_tiny");
   MatcherOptions options;
   options.weights = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
-  const std::string described = Matcher(options).Describe();
-  EXPECT_NE(described.find("quadratic sub-pixel fit, patch refinement"), std::string::npos) << described;
+  const Matcher matcher(options);
+  EXPECT_TRUE(matcher.config().fine.quadratic_subpixel);
+  EXPECT_EQ(matcher.refinement(), Refinement::kPatch);
+  EXPECT_EQ(matcher.config().name, "cgmatch_tiny");
 }
 
 // Patch refinement is the weights' (metadata "refinement") unless the options name it; on a
@@ -175,13 +174,13 @@ TEST(Matcher, PatchRefinementComesFromTheWeightsAndFindsTheShift) {
   WriteSafetensors(unrefined, fixture);
   MatcherOptions options;
   options.weights = unrefined;
-  options.subpixel = "quadratic";
+  options.subpixel = SubpixelFit::kQuadratic;
   const Matcher plain(options);
-  EXPECT_EQ(plain.Describe().find("patch refinement"), std::string::npos);
+  EXPECT_EQ(plain.refinement(), Refinement::kNone);
   const MatchResult network = plain.Match(a, b);
-  options.refinement = "patch";
+  options.refinement = Refinement::kPatch;
   const Matcher refined(options);
-  EXPECT_NE(refined.Describe().find("patch refinement"), std::string::npos);
+  EXPECT_EQ(refined.refinement(), Refinement::kPatch);
   const MatchResult patch = refined.Match(a, b);
   ASSERT_EQ(network.keypoints0.size(), patch.keypoints0.size());
   ASSERT_GT(network.keypoints0.size(), 100u);
@@ -199,12 +198,11 @@ TEST(Matcher, PatchRefinementComesFromTheWeightsAndFindsTheShift) {
   SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"refinement", "patch"}});
   MatcherOptions from_file;
   from_file.weights = path;
-  EXPECT_NE(Matcher(from_file).Describe().find("patch refinement"), std::string::npos);
-  from_file.refinement = "none";
-  EXPECT_EQ(Matcher(from_file).Describe().find("patch refinement"), std::string::npos);
-  from_file.refinement = "lk";
-  EXPECT_THROW(from_file.Check(), std::invalid_argument);
-  from_file.refinement.clear();
+  EXPECT_EQ(Matcher(from_file).refinement(), Refinement::kPatch);
+  from_file.refinement = Refinement::kNone;
+  EXPECT_EQ(Matcher(from_file).refinement(), Refinement::kNone);
+  EXPECT_THROW(RefinementFromString("lk"), std::invalid_argument);
+  from_file.refinement.reset();
   SaveWeights(*tiny, path, {{"config", "cgmatch_tiny"}, {"refinement", "sometimes"}});
   EXPECT_THROW(Matcher{from_file}, std::invalid_argument);
 }
@@ -338,12 +336,7 @@ TEST(Matcher, RotationSearchKeepsTheAngleWithMostMatches) {
   const size_t best = std::max_element(counts.begin(), counts.end()) - counts.begin();
   EXPECT_EQ(r.scores.size(), counts[best]);
   EXPECT_EQ(r.rotation_deg, static_cast<int>(90 * best));
-  for (const auto& p : r.keypoints1) {
-    EXPECT_GE(p.x, 0);
-    EXPECT_LE(p.x, 128);
-    EXPECT_GE(p.y, 0);
-    EXPECT_LE(p.y, 96);
-  }
+  EXPECT_LE(r.max_clamp_px, 0.5f + 1e-4f);  // Sizes that are multiples of 32: one original pixel per network pixel.
   EXPECT_THROW(Matcher(RotationOptions({45})), std::invalid_argument);
   EXPECT_THROW(Matcher(RotationOptions({})), std::invalid_argument);
 }

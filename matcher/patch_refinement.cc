@@ -21,12 +21,6 @@ void PatchRefinementOptions::Check() const {
   }
 }
 
-bool PatchRefinementFromString(const std::string& name) {
-  if (name == "patch") return true;
-  if (name == "none") return false;
-  throw std::invalid_argument("refinement must be 'none' or 'patch', not '" + name + "'");
-}
-
 namespace {
 
 // Bilinear sample of a row-major image; the caller keeps (x, y) inside [0, w-1] × [0, h-1].

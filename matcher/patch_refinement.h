@@ -1,7 +1,6 @@
 // Sub-pixel refinement of matches on the image intensities (Lucas–Kanade with a local affine
 // motion). Stage 1 of the fine matching puts a match on a whole pixel of the network input and
-// the quadratic fit recovers only part of the remaining offset ("Sub-pixel refinement" in
-// README), while the intensities around the match still hold it: each second-image point moves
+// the quadratic fit recovers only part of the remaining offset (docs/subpixel_refinement.md), while the intensities around the match still hold it: each second-image point moves
 // to where the patch around it, mapped by the affine motion of the neighbouring matches, best
 // fits the patch around the first-image point up to gain and bias. Classical, not learned —
 // what KLT trackers do, and pixel-perfect SfM does with features instead of intensities.
@@ -22,7 +21,7 @@ struct FloatImage {
   std::vector<float> pixels;  // Row-major, width * height.
 };
 
-// Defaults chosen on measurements (README "Sub-pixel refinement"): 13×13 patches and a 24 px
+// Defaults chosen on measurements (docs/subpixel_refinement.md): 13×13 patches and a 24 px
 // neighbourhood beat 9×9 / 16 px on the fountain pairs, the temple pairs and the synthetic warps
 // alike; larger patches or neighbourhoods, a second pass, or dropping the points left unmoved
 // did not help pose accuracy.
@@ -40,10 +39,6 @@ struct PatchRefinementStats {
   size_t refined = 0;  // Points moved.
   size_t kept = 0;     // Points left where they were (see the options for why).
 };
-
-// MatcherOptions::refinement and the weights' "refinement" metadata: "patch" → true,
-// "none" → false; throws std::invalid_argument otherwise.
-bool PatchRefinementFromString(const std::string& name);
 
 // Refines points1 in place; points0 stay. Coordinates are 0-based pixel centres (the centre of
 // pixel (c, r) is (c, r)), as inside the network. Throws std::invalid_argument on mismatched

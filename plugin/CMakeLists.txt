@@ -3,6 +3,7 @@
 # parses flags into its Options and prints; the Python module binds it.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(cgmatch_plugin STATIC
+  evaluation.cc
   image_loading.cc
   network_match_source.cc
   pipeline.cc
@@ -11,20 +12,20 @@ add_library(cgmatch_plugin STATIC
 target_include_directories(cgmatch_plugin PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(cgmatch_plugin PUBLIC cgmatch_localization cgmatch_matcher PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
 
-add_executable(cgmatch
+# The command line as a library (RunCommandLine, plugin/cli_main.h): `cgmatch` is its main,
+# and so is the crash tests' executable (tests/killable_main.cc).
+add_library(cgmatch_cli STATIC
   bench_command.cc
   blas_info.cc
+  cli_main.cc
   curve_plot.cc
   database_commands.cc
   demo_command.cc
   evaluate_command.cc
-  evaluate_warps_command.cc
   example_command.cc
   export_hloc_command.cc
-  homography_benchmark.cc
   import_matches_command.cc
   localize_command.cc
-  main.cc
   match_commands.cc
   pairs_command.cc
   progress_bar.cc
@@ -34,8 +35,11 @@ add_executable(cgmatch
   version_command.cc
   visualization.cc
 )
-target_compile_definitions(cgmatch PRIVATE CGMATCH_VERSION="${PROJECT_VERSION}")
-target_link_libraries(cgmatch PRIVATE cgmatch_plugin cgmatch_training ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
+target_compile_definitions(cgmatch_cli PRIVATE CGMATCH_VERSION="${PROJECT_VERSION}")
+target_link_libraries(cgmatch_cli PUBLIC cgmatch_plugin cgmatch_training PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
+
+add_executable(cgmatch main.cc)
+target_link_libraries(cgmatch PRIVATE cgmatch_cli)
 
 # The Python module `cgmatch` (pybind11 from Debian's pybind11-dev), built into
 # build/python/ and tested with Debian's python3 (NumPy, PyTorch and h5py are Debian's).

@@ -49,7 +49,7 @@ void RunBench(const BenchFlags& flags) {
   options.resize_max = 0;  // Time exactly the requested sizes.
   const Matcher matcher(options);
   std::printf("bench: %s, %d threads, median of %d runs after one warm-up\n", matcher.Describe().c_str(),
-              options.num_threads, flags.repeats);
+              TorchThreads(), flags.repeats);
   std::printf("%-9s %9s %9s %9s %9s %9s %9s %9s %9s %8s %10s\n", "size", "backbone", "confid.", "transf.", "coarse",
               "fpn", "fine", "refine", "total", "matches", "peakRSS");
   std::istringstream list(flags.sizes);
@@ -97,13 +97,13 @@ void RunBench(const BenchFlags& flags) {
 // step target of the tiny model).
 void RunTrainingBench(const BenchFlags& flags) {
   TrainConfig config = ReadTrainConfig(flags.train_config);
-  config.num_threads = flags.matcher.num_threads;
+  config.num_threads = TorchThreads();  // --num_threads, or torch's default.
   if (flags.pairs_per_step > 0) config.pairs_per_step = flags.pairs_per_step;
   const int warmup = 2;
   const auto times = TimeTrainingSteps(config, warmup, flags.repeats);
   std::printf("bench: training steps of %s (%s, %s, %dx%d pairs, rendered fraction %.2f), %d pairs per step, %s, "
               "median of %d steps after %d\n",
-              flags.train_config.c_str(), config.model.c_str(), config.attention.c_str(), config.data.width,
+              flags.train_config.c_str(), config.model.c_str(), ToString(config.attention).c_str(), config.data.width,
               config.data.height, config.rendered_fraction, config.pairs_per_step,
               config.pairs_per_step > 1 ? "one torch thread per pair"
                                         : (std::to_string(config.num_threads) + " torch threads").c_str(),

@@ -1,13 +1,9 @@
 // The command line's side of StepCallbacks: a progress bar per stage on stderr, warnings as
-// one line each. CGMATCH_TEST_KILL_AFTER_PAIRS=N makes the process SIGKILL itself after N
-// "matching" progress calls: the crash-and-resume tests use it to stop at an exact point
-// without any cleanup code running.
+// one line each.
 #pragma once
 
-#include <signal.h>
-
 #include <cstdio>
-#include <cstdlib>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -19,18 +15,21 @@ namespace cgmatch {
 
 class CliProgress {
  public:
-  CliProgress() {
-    if (const char* env = std::getenv("CGMATCH_TEST_KILL_AFTER_PAIRS")) kill_after_ = std::atol(env);
-  }
+  // Called with the count of "matching" progress calls so far, after each: the crash tests'
+  // executable (tests/killable_main.cc) stops itself there. Unset in `cgmatch`.
+  static void SetMatchingHook(std::function<void(long)> hook) { MatchingHook() = std::move(hook); }
+
   StepCallbacks Callbacks() {
     StepCallbacks callbacks;
-    callbacks.progress = [this](const std::string& stage, size_t done, size_t total) {
+    callbacks.progress = [this](PipelineStage stage, size_t done, size_t total) {
       auto& bar = bars_[stage];
-      if (!bar) bar = std::make_unique<ProgressBar>(stage, stage == "localizing" ? "queries"
-                                                               : stage == "matching" ? "pairs"
-                                                                                     : "images");
+      if (!bar) {
+        bar = std::make_unique<ProgressBar>(ToString(stage), stage == PipelineStage::kLocalizing ? "queries"
+                                                             : stage == PipelineStage::kMatching ? "pairs"
+                                                                                                  : "images");
+      }
       bar->Update(done, total);
-      if (stage == "matching" && ++matching_calls_ == kill_after_) raise(SIGKILL);
+      if (stage == PipelineStage::kMatching && MatchingHook()) MatchingHook()(++matching_calls_);
     };
     callbacks.warn = [](const std::string& warning) { std::fprintf(stderr, "\ncgmatch: warning: %s\n", warning.c_str()); };
     return callbacks;
@@ -40,9 +39,12 @@ class CliProgress {
   }
 
  private:
-  std::map<std::string, std::unique_ptr<ProgressBar>> bars_;
-  long kill_after_ = -1;
-  long matching_calls_ = -1;
+  std::map<PipelineStage, std::unique_ptr<ProgressBar>> bars_;
+  long matching_calls_ = -1;  // The first call reports 0 done.
+  static std::function<void(long)>& MatchingHook() {
+    static std::function<void(long)> hook;
+    return hook;
+  }
 };
 
 }  // namespace cgmatch

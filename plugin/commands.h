@@ -19,6 +19,5 @@ void RegisterSfmCommands(CLI::App& app);
 void RegisterLocalizeCommand(CLI::App& app);
 void RegisterTrainCommand(CLI::App& app);
 void RegisterEvaluateCommands(CLI::App& app);
-void RegisterEvaluateWarpsCommand(CLI::App* evaluate);  // Called by RegisterEvaluateCommands.
 
 }  // namespace cgmatch

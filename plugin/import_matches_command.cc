@@ -94,7 +94,7 @@ void RegisterImportMatchesCommand(CLI::App& app) {
                                  "COLMAP database");
   cmd->add_option("--database_path", flags->database_path, "COLMAP database (created if missing)")->required();
   cmd->add_option("--image_path", flags->image_path, "Image root; needed for images not yet in the database");
-  auto* text = cmd->add_option("--matches_path", flags->matches_path, "Raw matches text file (see README)");
+  auto* text = cmd->add_option("--matches_path", flags->matches_path, "Raw matches text file (docs/formats.md)");
   auto* feats = cmd->add_option("--hloc_features", flags->hloc_features, "hloc features.h5");
   auto* matches = cmd->add_option("--hloc_matches", flags->hloc_matches, "hloc matches.h5");
   feats->needs(matches);

@@ -48,7 +48,7 @@ void RunMatchPair(const MatchPairFlags& flags) {
 
 struct MatchFlags {
   std::string database_path, image_path, pairs_path;
-  double cache_mb = 2048;
+  double cache_mb = kDefaultFeatureCacheBytes >> 20;
   ImageOptionFlags image;
   MatchImportOptions job;
   MatcherOptions matcher;

@@ -1,4 +1,4 @@
-// Flags of the commands that run a MatchImportJob (import-matches now, match later):
+// Flags of the commands that run a MatchImportJob (import-matches and match):
 // quantization, resume/overwrite and failure policy.
 #pragma once
 
@@ -26,7 +26,7 @@ inline void AddMatchJobFlags(CLI::App* cmd, MatchImportOptions* options) {
          "--quantization",
          [options](const std::string& name) { options->quantizer.rule = ParseQuantizationRule(name); },
          "hloc (default: exactly hloc's match_dense) or centroid (keypoints at their matches' weighted centre: "
-         "lower reprojection error, see README)")
+         "lower reprojection error, docs/quantization.md)")
       ->check(CLI::IsMember({"hloc", "centroid"}));
   std::vector<std::string> presets;
   std::string described;
@@ -60,7 +60,7 @@ MatchImportStats RunWithProgress(const Run& run) {
   CliProgress cli;
   const StepCallbacks callbacks = cli.Callbacks();
   const std::function<void(size_t, size_t)> progress = [&](size_t done, size_t total) {
-    callbacks.progress("matching", done, total);
+    callbacks.progress(PipelineStage::kMatching, done, total);
   };
   const MatchImportStats stats = run(progress, callbacks.warn);
   cli.Finish();

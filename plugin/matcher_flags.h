@@ -20,16 +20,23 @@ inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
   cmd->add_option("--weights", options->weights, "safetensors weights (default: weights/cgmatch_tiny.safetensors)");
   cmd->add_option("--resize_max", options->resize_max, "Longest side fed to the network (0: no limit)")
       ->capture_default_str();
-  cmd->add_option("--num_threads", options->num_threads, "Torch threads (0: torch's default)")->capture_default_str();
+  // Torch's thread pool is the process's, not one Matcher's: the flag sets it when parsed.
+  cmd->add_option_function<int>(
+         "--num_threads", [](const int& n) { if (n > 0) SetTorchThreads(n); },
+         "Torch threads (0: torch's default)")
+      ->check(CLI::NonNegativeNumber)
+      ->default_str("0");
   cmd->add_option("--match_threshold", options->threshold, "Coarse threshold (< 0: the config's)");
   cmd->add_option("--min_fine_confidence", options->min_fine_confidence,
                   "Drop matches whose stage-1 peak (fine dual-softmax, 0..1) is below this (0: keep all, as ELoFTR)");
   cmd->add_option("--max_num_matches", options->max_matches, "Cap on coarse matches (< 0: the config's)");
-  cmd->add_option("--subpixel", options->subpixel,
+  cmd->add_option_function<std::string>(
+         "--subpixel", [options](const std::string& name) { options->subpixel = SubpixelFitFromString(name); },
                   "Sub-pixel offsets: expectation (ELoFTR's stage 2) or quadratic (parabola through the stage-1 "
                   "similarity; default: the weights' metadata, else expectation)")
       ->check(CLI::IsMember({"expectation", "quadratic"}));
-  cmd->add_option("--refinement", options->refinement,
+  cmd->add_option_function<std::string>(
+         "--refinement", [options](const std::string& name) { options->refinement = RefinementFromString(name); },
                   "After the network: patch (Lucas-Kanade on the intensities around each match, local affine "
                   "motion from the neighbouring matches) or none (default: the weights' metadata, else none; with --method "
                   "sift, patch refines SIFT's matches, each with its keypoints' scale and orientation change)")

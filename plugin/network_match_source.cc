@@ -35,14 +35,18 @@ std::shared_ptr<const ImageFeatures> NetworkMatchSource::Features(const std::str
   return features;
 }
 
-std::vector<RawMatch> NetworkMatchSource::Load(const ImagePair& pair) {
+MatchResult NetworkMatchSource::Match(const ImagePair& pair) {
   const auto f0 = Features(pair.name0);
   const auto f1 = Features(pair.name1);
-  const MatchResult result = matcher_.Match(*f0, *f1);
+  return matcher_.Match(*f0, *f1);
+}
+
+std::vector<RawMatch> NetworkMatchSource::Load(const ImagePair& pair) {
+  const MatchResult result = Match(pair);
   // hloc's convention exactly as hloc's match_dense computes it from the same network
-  // output through cgmatch's hloc matcher: x - 0.5 there, then (x + 0.5) - 0.5 in float32
-  // (its rescaling, by 1), so that `cgmatch match` and hloc with cgmatch agree bit for bit.
-  auto hloc = [](float colmap) { return ((colmap - 0.5f) + 0.5f) - 0.5f; };
+  // output through cgmatch's hloc matcher: the module's ColmapToHloc, then hloc's rescaling by
+  // 1 (x + 0.5) - 0.5 in float32, so that `cgmatch match` and hloc with cgmatch agree bit for bit.
+  auto hloc = [](float colmap) { return ColmapToHloc(HlocToColmap(ColmapToHloc(colmap))); };
   std::vector<RawMatch> raw;
   raw.reserve(result.scores.size());
   for (size_t i = 0; i < result.scores.size(); ++i) {

@@ -13,10 +13,15 @@
 
 namespace cgmatch {
 
+// The default cap of the per-image backbone feature cache (`--cache_mb`).
+constexpr size_t kDefaultFeatureCacheBytes = size_t{2} << 30;
+
 class NetworkMatchSource : public MatchSource {
  public:
   NetworkMatchSource(const Matcher& matcher, std::string image_path, size_t cache_bytes);
   std::vector<RawMatch> Load(const ImagePair& pair) override;
+  // The network's own output for the pair (COLMAP convention), with the same cache.
+  MatchResult Match(const ImagePair& pair);
   size_t num_extracted() const { return num_extracted_; }
 
  private:

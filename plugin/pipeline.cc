@@ -14,6 +14,18 @@
 #include "plugin/weights_search.h"
 
 namespace cgmatch {
+
+std::string ToString(PipelineStage stage) {
+  switch (stage) {
+    case PipelineStage::kReadingImages:
+      return "reading images";
+    case PipelineStage::kMatching:
+      return "matching";
+    case PipelineStage::kLocalizing:
+      return "localizing";
+  }
+  return "?";
+}
 namespace {
 
 void Warn(const StepCallbacks& callbacks, const std::string& warning) {
@@ -60,7 +72,7 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
   MatchImagesResult result;
   result.num_images = needed.size();
   const auto added = AddImagesToDatabase(&db, options.image_path, missing, options.images, [&](size_t d, size_t t) {
-    if (callbacks.progress) callbacks.progress("reading images", d, t);
+    if (callbacks.progress) callbacks.progress(PipelineStage::kReadingImages, d, t);
   });
   result.skipped_images = added.skipped;
   std::vector<ImagePair> kept;
@@ -74,7 +86,7 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
   result.stats = job.Run(
       source,
       [&](size_t done, size_t total) {
-        if (callbacks.progress) callbacks.progress("matching", done, total);
+        if (callbacks.progress) callbacks.progress(PipelineStage::kMatching, done, total);
       },
       callbacks.warn);
   result.num_backbone_runs = source.num_extracted();
@@ -122,7 +134,7 @@ LocalizeResult LocalizeQueries(const LocalizeOptions& options, const StepCallbac
       (r.used_fallback ? result.num_fallback : result.num_localized) += 1;
     }
     result.queries.push_back(r);
-    if (callbacks.progress) callbacks.progress("localizing", i + 1, queries.size());
+    if (callbacks.progress) callbacks.progress(PipelineStage::kLocalizing, i + 1, queries.size());
   }
   return result;
 }

@@ -17,11 +17,16 @@
 #include "localization/image_files.h"
 #include "localization/query_localizer.h"
 #include "matcher/matcher.h"
+#include "plugin/network_match_source.h"
 
 namespace cgmatch {
 
+// What a step is doing when it reports progress.
+enum class PipelineStage { kReadingImages, kMatching, kLocalizing };
+std::string ToString(PipelineStage stage);  // "reading images", "matching", "localizing"
+
 struct StepCallbacks {
-  std::function<void(const std::string& stage, size_t done, size_t total)> progress;
+  std::function<void(PipelineStage stage, size_t done, size_t total)> progress;
   std::function<void(const std::string& warning)> warn;
 };
 
@@ -33,7 +38,7 @@ struct MatchImagesOptions {
   std::string database_path;  // Created if missing (and removed if the run fails before its first pair).
   std::string image_path;     // Image root; pair names are relative to it.
   std::vector<ImagePair> pairs;
-  size_t cache_bytes = size_t{2} << 30;  // Cap of the per-image backbone feature cache.
+  size_t cache_bytes = kDefaultFeatureCacheBytes;  // Cap of the per-image backbone feature cache.
   ImageImportOptions images;              // Cameras of images not yet in the database.
   MatchImportOptions job;                 // Quantization, resume, overwrite, failure policy.
   MatcherOptions matcher;                 // No weights: the shipped ones.
@@ -58,7 +63,7 @@ struct LocalizeOptions {
   MatchSource* matches = nullptr;  // Given raw matches instead of the network.
   std::string log_path;        // One row per query; with resume, logged queries are not redone.
   bool resume = false;
-  size_t cache_bytes = size_t{2} << 30;
+  size_t cache_bytes = kDefaultFeatureCacheBytes;
   LocalizerOptions localizer;
   MatcherOptions matcher;
 };

@@ -7,7 +7,7 @@
 #include "matcher/matcher.h"
 #include "matcher/training/trainer.h"
 #include "plugin/commands.h"
-#include "plugin/homography_benchmark.h"
+#include "plugin/evaluation.h"
 #include "plugin/progress_bar.h"
 #include "plugin/training_plot.h"
 
@@ -16,14 +16,13 @@ namespace {
 
 // graf (or any Oxford-style sequence) at every validation: MMA at 1/3/5/10 px and the corner
 // AUC at 3/5/10 px of `cgmatch evaluate homography`, with the weights' own sub-pixel method.
-RealImageValidation HomographyValidation(const std::string& dataset, int num_threads) {
+RealImageValidation HomographyValidation(const std::string& dataset) {
   CheckHomographyDataset(dataset);  // Before hours of training, not at the first validation.
   return {"mma1,mma3,mma5,mma10,corner_auc3,corner_auc5,corner_auc10", [=](const std::string& weights) {
             MatcherOptions options;
             options.weights = weights;
-            options.num_threads = num_threads;
-            const Matcher matcher(options);
-            const HomographyBenchmark b = RunHomographyBenchmark(dataset, &matcher);
+            const HomographyBenchmark b =
+                EvaluateHomographySequence(dataset, MakeEvaluatedMatcher(EvaluationMethod::kNetwork, options).match);
             char row[160];
             std::snprintf(row, sizeof(row), "%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f", b.mean_mma[0], b.mean_mma[2],
                           b.mean_mma[4], b.mean_mma[9], b.corner_auc[0], b.corner_auc[1], b.corner_auc[2]);
@@ -38,7 +37,7 @@ void RegisterTrainCommand(CLI::App& app) {
   auto output_path = std::make_shared<std::string>();
   auto resume = std::make_shared<bool>(false);
   auto* cmd = app.add_subcommand("train", "Train the matcher on self-supervised homography and rendered pairs");
-  cmd->add_option("--config", *config_path, "Training config (JSON, see README)")->required();
+  cmd->add_option("--config", *config_path, "Training config (JSON, see docs/training.md)")->required();
   cmd->add_option("--output_path", *output_path, "Run folder: checkpoint.pt, log.csv, final.safetensors")->required();
   cmd->add_flag("--resume", *resume, "Continue from output_path/checkpoint.pt");
   cmd->callback([=] {
@@ -48,7 +47,7 @@ void RegisterTrainCommand(CLI::App& app) {
     std::signal(SIGTERM, [](int) { Trainer::RequestStop(); });
     Trainer trainer(config, *output_path);
     if (!config.validation_homography_dataset.empty()) {
-      trainer.SetRealImageValidation(HomographyValidation(config.validation_homography_dataset, config.num_threads));
+      trainer.SetRealImageValidation(HomographyValidation(config.validation_homography_dataset));
     }
     ProgressBar bar("training", "steps");
     const std::string log = (std::filesystem::path(*output_path) / "log.csv").string();

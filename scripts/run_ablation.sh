@@ -12,7 +12,7 @@ for name in eloftr cga_no_lm cga_lm; do
   resume=""
   [ -f "$RUNS/$name/checkpoint.pt" ] && resume="--resume"
   [ -f "$RUNS/$name/final.safetensors" ] || \
-    $CGMATCH train --config matcher/training/configs/ablation_$name.json --output_path "$RUNS/$name" $resume
+    $CGMATCH train --config matcher/training/configs/experiments/ablation_$name.json --output_path "$RUNS/$name" $resume
 done
 for name in eloftr cga_no_lm cga_lm; do
   echo "== $name"

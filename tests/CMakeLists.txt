@@ -13,10 +13,25 @@ add_executable(integration_tests
 target_link_libraries(integration_tests PRIVATE cgmatch_localization GTest::gtest_main)
 target_compile_definitions(integration_tests PRIVATE
   CGMATCH_BIN="$<TARGET_FILE:cgmatch>"
+  CGMATCH_KILLABLE_BIN="$<TARGET_FILE:cgmatch_killable>"
   CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}"
   CGMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(integration_tests cgmatch)
+add_dependencies(integration_tests cgmatch cgmatch_killable)
+
+# `cgmatch` that SIGKILLs itself at an exact point of a run (killable_main.cc), for the
+# crash-and-resume tests.
+add_executable(cgmatch_killable killable_main.cc)
+target_link_libraries(cgmatch_killable PRIVATE cgmatch_cli)
 gtest_discover_tests(integration_tests PROPERTIES LABELS "integration" DISCOVERY_TIMEOUT 60)
+
+# The benchmarks through the library, with the network (torch): asserted on result structs.
+add_executable(evaluation_tests evaluation_test.cc)
+target_link_libraries(evaluation_tests PRIVATE cgmatch_plugin GTest::gtest_main)
+target_compile_definitions(evaluation_tests PRIVATE
+  CGMATCH_BIN="$<TARGET_FILE:cgmatch>"
+  CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}"
+  CGMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(evaluation_tests PROPERTIES LABELS "integration" DISCOVERY_TIMEOUT 60)
 
 add_test(NAME ConvertEloftrCheckpoint
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_ckpt_test.sh $<TARGET_FILE:cgmatch>

@@ -18,6 +18,7 @@ namespace {
 
 using testing::CanonicalDump;
 using testing::Cgmatch;
+using testing::CgmatchKilledAfter;
 using testing::RunCommand;
 using testing::TempDir;
 
@@ -124,7 +125,7 @@ TEST(CliFailure, KilledImportResumesToTheUninterruptedResult) {
     const std::string db = ex.dir.File("killed" + std::to_string(kill_after) + ".db");
     const std::string base = "import-matches --database_path " + db + " --image_path " + ex.images +
                              " --matches_path " + ex.root + "/matches.txt";
-    auto r = RunCommand("CGMATCH_TEST_KILL_AFTER_PAIRS=" + std::to_string(kill_after) + " " + Cgmatch(base));
+    auto r = RunCommand(CgmatchKilledAfter(kill_after, base));
     EXPECT_EQ(r.exit_code, 128 + SIGKILL) << r.output;
     {
       ColmapDatabase killed(db, ColmapDatabase::Mode::kOpenExisting);

@@ -72,7 +72,7 @@ struct SoakCounts {
 SoakCounts Soak(const std::string& name, const std::string& command, const std::string& resume, double full_run_s,
                 int num_kills, const std::function<void()>& reset, const std::function<void()>& check_after_kill,
                 const std::function<void()>& check_final) {
-  // CGMATCH_SOAK_KILLS_FACTOR=N: N times as many kills (the longer run README reports).
+  // CGMATCH_SOAK_KILLS_FACTOR=N: N times as many kills (the longer run docs/reliability.md reports).
   if (const char* factor = std::getenv("CGMATCH_SOAK_KILLS_FACTOR")) num_kills *= std::max(1, std::atoi(factor));
   std::mt19937 rng(SoakSeed());
   std::uniform_real_distribution<double> moment(0.0, 1.1 * full_run_s);

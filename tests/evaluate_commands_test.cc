@@ -1,16 +1,18 @@
 // The end-to-end examples of README through the real binary: `cgmatch demo` (rendered
 // scene, nothing downloaded), held-out-view localization on fountain-P11 with the shipped
-// weights, and the evaluation commands (tables and PNG plots).
+// weights, and the evaluation commands' files and errors. Results are read back from the
+// files the commands write; the benchmarks' figures are asserted on in evaluation_test.cc.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "db_io/testing.h"
+#include "localization/benchmarks.h"
+#include "localization/localization_log.h"
 #include "tests/integration_util.h"
 
 namespace cgmatch {
@@ -27,12 +29,6 @@ const std::string kShippedWeights = std::string(CGMATCH_SOURCE_DIR) + "/weights/
     FAIL() << kShippedWeights << " is missing (weights/ is part of the tree)";       \
   }
 
-double Number(const std::string& text, const std::string& pattern) {
-  std::smatch m;
-  if (!std::regex_search(text, m, std::regex(pattern))) return -1;
-  return std::stod(m[1]);
-}
-
 bool IsPng(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   char magic[8] = {};
@@ -46,9 +42,19 @@ TEST(Examples, DemoLocalizesTheHeldOutRenderedViews) {
   const auto r = RunCommand(Cgmatch("demo --output_path " + dir.File("demo")));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // Measured with the shipped weights: both queries within 2 cm and 0.1 degrees.
-  EXPECT_NE(r.output.find("localized within (0.25 m, 2 deg): 100%"), std::string::npos) << r.output;
-  EXPECT_GT(Number(r.output, R"(map: 6/6 images registered, (\d+) points)"), 500) << r.output;
-  EXPECT_TRUE(std::filesystem::exists(dir.File("demo/poses.txt")));
+  LocalizationBenchmarkOptions evaluation;
+  evaluation.poses_path = dir.File("demo/poses.txt");
+  evaluation.gt_path = dir.File("demo/gt_model");
+  evaluation.queries_path = dir.File("demo/queries_with_intrinsics.txt");
+  const auto results = EvaluateLocalizationFiles(evaluation);
+  ASSERT_EQ(results.size(), 1u);
+  EXPECT_EQ(results[0].num_queries, 2u);
+  EXPECT_EQ(results[0].num_missing, 0u);
+  EXPECT_EQ(results[0].recall[0], 1.0);
+  EXPECT_LT(results[0].median_position, 0.05);
+  const ModelStats map = AnalyzeModel(dir.File("demo/map"));
+  EXPECT_EQ(map.num_registered, 6u);
+  EXPECT_GT(map.num_points, 500u);
 }
 
 TEST(Examples, FountainHeldOutViewsAreLocalizedWithTheShippedWeights) {
@@ -60,78 +66,52 @@ TEST(Examples, FountainHeldOutViewsAreLocalizedWithTheShippedWeights) {
   const auto r = RunCommand("FOUNTAIN_QUICK=1 CGMATCH=" + std::string(CGMATCH_BIN) + " bash " + CGMATCH_SOURCE_DIR +
                             "/scripts/fountain_localization.sh " + dir.File("fountain"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("3 queries: 3 localized, 0 with the top-1 fallback pose"), std::string::npos) << r.output;
+  const std::vector<QueryResult> log = LocalizationLog::Read(dir.File("fountain/poses.txt_log.csv"));
+  ASSERT_EQ(log.size(), 3u);
+  for (const QueryResult& q : log) {
+    EXPECT_TRUE(q.has_pose) << q.name;
+    EXPECT_FALSE(q.used_fallback) << q.name;
+  }
   // Measured: all three within (0.25 m, 2 deg); median position error 2 mm, 0.018 degrees.
-  EXPECT_NE(r.output.find("all               3        0         100.0%         100.0%         100.0%"),
-            std::string::npos)
-      << r.output;
-  EXPECT_LT(Number(r.output, R"(100\.0%\s+([0-9.]+)m)"), 0.05) << r.output;
+  LocalizationBenchmarkOptions evaluation;
+  evaluation.poses_path = dir.File("fountain/poses.txt");
+  evaluation.gt_path = shared_dir + "/colmap_gt_model";
+  evaluation.queries_path = dir.File("fountain/queries_with_intrinsics.txt");
+  const auto results = EvaluateLocalizationFiles(evaluation);
+  ASSERT_EQ(results.size(), 1u);
+  EXPECT_EQ(results[0].num_queries, 3u);
+  EXPECT_EQ(results[0].recall, (std::vector<double>{1, 1, 1}));
+  EXPECT_LT(results[0].median_position, 0.05);
 }
 
-TEST(Examples, LiteWeightsRunWithTheConfigTheirMetadataNames) {
+// The numbers are evaluation_test.cc's; here the command's exit codes and its error line.
+TEST(Examples, EvaluateCommandsRunAndRefuseBadInputInOneLine) {
   CGMATCH_REQUIRE_SHARED("homography/oxford_graf");
+  TempDir dir;
   const std::string lite = std::string(CGMATCH_SOURCE_DIR) + "/weights/cgmatch_tiny_lite.safetensors";
   ASSERT_TRUE(std::filesystem::exists(lite)) << lite << " is missing (weights/ is part of the tree)";
-  const auto r = RunCommand(Cgmatch("evaluate homography --dataset " + shared_dir + " --weights " + lite));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("cgmatch_tiny_lite ("), std::string::npos) << r.output;
-  // Measured: MMA@3 0.362 (README model card).
-  EXPECT_GT(Number(r.output, R"(MMA@3 ([0-9.]+))"), 0.33) << r.output;
   const auto wrong = RunCommand(Cgmatch("evaluate homography --dataset " + shared_dir + " --weights " + lite +
                                         " --config cgmatch_tiny"));
   EXPECT_EQ(wrong.exit_code, 1);
   EXPECT_NE(wrong.output.find("trained for config 'cgmatch_tiny_lite', not 'cgmatch_tiny'"), std::string::npos)
       << wrong.output;
-}
-
-// Known affine warps of graf's first image. Measured with the shipped weights: mean MMA@0.5
-// 0.424 with ELoFTR's expectation (stage-2 offsets within ~0.03 px of the pixel grid), 0.673
-// with the quadratic fit, 0.862 with the quadratic fit and patch refinement (the shipped file's
-// default); SIFT 0.909 (README "Sub-pixel refinement").
-TEST(Examples, WarpEvaluationMeasuresSubpixelAccuracy) {
-  CGMATCH_REQUIRE_SHARED("homography/oxford_graf");
-  const std::string image = shared_dir + "/img1.png";
-  const auto expectation =
-      RunCommand(Cgmatch("evaluate warps --image " + image + " --subpixel expectation --refinement none"));
-  ASSERT_EQ(expectation.exit_code, 0) << expectation.output;
-  const auto quadratic = RunCommand(Cgmatch("evaluate warps --image " + image + " --subpixel quadratic --refinement none"));
-  ASSERT_EQ(quadratic.exit_code, 0) << quadratic.output;
-  EXPECT_NE(quadratic.output.find("quadratic sub-pixel fit"), std::string::npos) << quadratic.output;
-  for (const char* row : {"shift 3.25,1.75", "shift 0.5,0.5", "rotate 15", "scale 0.8 rotate 10"}) {
-    EXPECT_NE(expectation.output.find(row), std::string::npos) << row;
-  }
-  const double e = Number(expectation.output, R"(mean MMA@0.5 ([0-9.]+))");
-  const double q = Number(quadratic.output, R"(mean MMA@0.5 ([0-9.]+))");
-  EXPECT_GT(e, 0.3) << expectation.output;
-  EXPECT_GT(q, e + 0.1) << quadratic.output;
-  // The half-pixel shift: on the grid, every match is ~0.7 px off; the fit moves them.
-  EXPECT_GT(Number(quadratic.output, R"(shift 0\.5,0\.5\s+\d+\s+[0-9.]+\s+([0-9.]+))"), 0.5) << quadratic.output;
-  const auto shipped = RunCommand(Cgmatch("evaluate warps --image " + image));
-  ASSERT_EQ(shipped.exit_code, 0) << shipped.output;
-  EXPECT_NE(shipped.output.find("quadratic sub-pixel fit, patch refinement"), std::string::npos) << shipped.output;
-  EXPECT_GT(Number(shipped.output, R"(mean MMA@0.5 ([0-9.]+))"), q + 0.1) << shipped.output;
-  const auto sift = RunCommand(Cgmatch("evaluate warps --image " + image + " --method sift"));
-  ASSERT_EQ(sift.exit_code, 0) << sift.output;
-  EXPECT_GT(Number(sift.output, R"(mean MMA@0.5 ([0-9.]+))"), 0.8) << sift.output;
-  // SIFT localises without a grid: its median signed error on a pure shift is near zero
-  // (nan, or a sign slip in the column, would fail).
-  EXPECT_LT(std::abs(Number(sift.output, R"(shift 3\.25,1\.75(?:\s+\S+){6}\s+(-?[0-9.]+),)")), 0.1) << sift.output;
-  EXPECT_LT(std::abs(Number(sift.output, R"(shift 3\.25,1\.75(?:\s+\S+){6}\s+-?[0-9.]+,\s*(-?[0-9.]+))")), 0.1)
-      << sift.output;
-  // The control: SIFT's matches through the same patch refinement (measured 0.909 → 0.943).
-  const auto sift_refined = RunCommand(Cgmatch("evaluate warps --image " + image + " --method sift --refinement patch"));
-  ASSERT_EQ(sift_refined.exit_code, 0) << sift_refined.output;
-  EXPECT_NE(sift_refined.output.find("OpenCV SIFT + ratio 0.8 + patch refinement"), std::string::npos)
-      << sift_refined.output;
-  EXPECT_GT(Number(sift_refined.output, R"(mean MMA@0.5 ([0-9.]+))"),
-            Number(sift.output, R"(mean MMA@0.5 ([0-9.]+))") + 0.01)
-      << sift_refined.output;
+  const auto homography = RunCommand(Cgmatch("evaluate homography --dataset " + shared_dir + " --method sift --plot " +
+                                             dir.File("mma.png")));
+  ASSERT_EQ(homography.exit_code, 0) << homography.output;
+  EXPECT_TRUE(IsPng(dir.File("mma.png")));
+  const auto bad = RunCommand(Cgmatch("evaluate homography --dataset /nonexistent --method sift"));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("no img1.png"), std::string::npos) << bad.output;
+  const auto warps = RunCommand(Cgmatch("evaluate warps --method sift --image " + shared_dir + "/img1.png --keep " +
+                                        dir.File("warps")));
+  ASSERT_EQ(warps.exit_code, 0) << warps.output;
+  EXPECT_TRUE(std::filesystem::exists(dir.File("warps/warp3.png")));
   const auto missing = RunCommand(Cgmatch("evaluate warps --image " + shared_dir + "/no_such.png"));
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.output.find("no_such.png: cannot read the image"), std::string::npos) << missing.output;
 }
 
-TEST(Examples, PairEvaluationPrintsAucAndWritesAPlot) {
+TEST(Examples, PairEvaluationWritesAPlot) {
   CGMATCH_REQUIRE_SHARED("multiview/strecha_fountain-P11");
   TempDir dir;
   std::ofstream(dir.File("pairs.txt")) << "0000.jpg 0001.jpg\n0004.jpg 0005.jpg\n";
@@ -139,12 +119,7 @@ TEST(Examples, PairEvaluationPrintsAucAndWritesAPlot) {
                                     shared_dir + "/images --method sift --pairs " + dir.File("pairs.txt") +
                                     " --plot " + dir.File("pairs.png")));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  // Measured: SIFT's pose errors on these neighbours are below 0.2 degrees.
-  EXPECT_GT(Number(r.output, R"(@5 ([0-9.]+))"), 0.9) << r.output;
-  EXPECT_GT(Number(r.output, R"(precision ([0-9.]+) \|)"), 0.9) << r.output;
-  EXPECT_NE(r.output.find("| 2 pairs"), std::string::npos) << r.output;
   EXPECT_TRUE(IsPng(dir.File("pairs.png")));
-
   const auto bad = RunCommand(Cgmatch("evaluate pairs --model_path " + shared_dir + "/colmap_gt_model --image_path " +
                                       shared_dir + "/images --method orb"));
   EXPECT_EQ(bad.exit_code, 1);

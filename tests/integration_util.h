@@ -29,6 +29,12 @@ inline CommandResult RunCommand(const std::string& command) {
 }
 
 inline std::string Cgmatch(const std::string& args) { return std::string(CGMATCH_BIN) + " " + args; }
+#ifdef CGMATCH_KILLABLE_BIN
+// The same command line, SIGKILLed by itself after `pairs` matching progress calls.
+inline std::string CgmatchKilledAfter(int pairs, const std::string& args) {
+  return "CGMATCH_TEST_KILL_AFTER_PAIRS=" + std::to_string(pairs) + " " + CGMATCH_KILLABLE_BIN + " " + args;
+}
+#endif
 
 // `cgmatch example` written to folder/ex and its raw matches imported into folder/db.db
 // (the database path is returned); failures are reported as test failures.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "db_io/colmap_database.h"
@@ -16,6 +17,7 @@ namespace {
 
 using testing::CanonicalDump;
 using testing::Cgmatch;
+using testing::CgmatchKilledAfter;
 using testing::RunCommand;
 using testing::TempDir;
 
@@ -51,7 +53,7 @@ TEST(MatchCommand, KilledRunResumes) {
   MatchExample ex;
   const std::string full = ex.dir.File("full.db"), killed = ex.dir.File("killed.db");
   ASSERT_EQ(RunCommand(Cgmatch("match --database_path " + full + ex.args)).exit_code, 0);
-  auto r = RunCommand("CGMATCH_TEST_KILL_AFTER_PAIRS=4 " + Cgmatch("match --database_path " + killed + ex.args));
+  auto r = RunCommand(CgmatchKilledAfter(4, "match --database_path " + killed + ex.args));
   EXPECT_EQ(r.exit_code, 128 + SIGKILL) << r.output;
   r = RunCommand(Cgmatch("match --database_path " + killed + ex.args + " --resume"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -69,10 +71,10 @@ TEST(MatchCommand, MatchPairWritesTheTextFormatAndAVisualization) {
   const auto blocks = ReadRawMatchesText(out);
   ASSERT_EQ(blocks.size(), 1u);
   EXPECT_GT(blocks[0].matches.size(), 0u);
+  // (The points' bounds before the clamp are the Matcher's tests'; here what the file holds.)
   for (const auto& m : blocks[0].matches) {
-    EXPECT_GE(m.x0, 0);
-    EXPECT_LE(m.x0, 640);
-    EXPECT_LE(m.y1, 480);
+    EXPECT_TRUE(m.score > 0 && m.score <= 1) << m.score;
+    EXPECT_TRUE(std::isfinite(m.x0) && std::isfinite(m.y0) && std::isfinite(m.x1) && std::isfinite(m.y1));
   }
   EXPECT_GT(std::filesystem::file_size(png), 1000u);
   const auto bad = RunCommand(Cgmatch("match-pair " + ex.root + "/images/view_00.png " + ex.root +

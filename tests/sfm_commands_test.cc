@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <regex>
 
 #include "db_io/colmap_database.h"
 #include "localization/reference_model.h"
@@ -134,29 +133,6 @@ TEST(SfmCommands, UnverifiedDatabaseIsRefusedBeforeColmapCouldAbort) {
                                     " --output_path " + t.dir.File("out")));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("no verified pairs (run cgmatch verify first)"), std::string::npos) << r.output;
-}
-
-}  // namespace
-}  // namespace cgmatch
-
-namespace cgmatch {
-namespace {
-
-TEST(EvaluateCommand, HomographyBenchmarkOnGrafWithTheSiftBaseline) {
-  CGMATCH_REQUIRE_SHARED("homography/oxford_graf");
-  const auto r = RunCommand(Cgmatch("evaluate homography --dataset " + shared_dir + " --method sift"));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  std::printf("%s", r.output.c_str());
-  // Five pairs and a summary; SIFT's MMA@3 on graf measured 0.405 here.
-  for (const char* pair : {"1-2 ", "1-3 ", "1-4 ", "1-5 ", "1-6 "}) EXPECT_NE(r.output.find(pair), std::string::npos);
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(r.output, m, std::regex(R"(mean\s+MMA@1 [0-9.]+\s+MMA@3 ([0-9.]+))")));
-  const double mma3 = std::stod(m[1]);
-  EXPECT_GT(mma3, 0.3);
-  EXPECT_LT(mma3, 0.5);
-  const auto bad = RunCommand(Cgmatch("evaluate homography --dataset /nonexistent --method sift"));
-  EXPECT_EQ(bad.exit_code, 1);
-  EXPECT_NE(bad.output.find("no img1.png"), std::string::npos);
 }
 
 }  // namespace

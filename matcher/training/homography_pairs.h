@@ -1,4 +1,4 @@
-// Self-supervised training pairs from photos (shared/docs/method.md, training issue):
+// Self-supervised training pairs from photos (docs/method.md, training issue):
 // a random crop, a random homography (rotation, scale, shear, tilt, perspective, translation)
 // and photometric augmentation. Deterministic: sample k of a seed is always the same pair.
 #pragma once

@@ -7,7 +7,7 @@ namespace {
 // The focal loss with its gradient computed in the forward pass. Written with autograd, the
 // ~10 element-wise operations over the whole L x S matrix each keep a buffer for their own
 // backward; here only the gradient is kept (60-80 MB less per tiny-model pair, step time
-// unchanged within noise: README) and the backward is one multiplication. Every element is first treated as a negative; the
+// unchanged within noise: docs/speed.md) and the backward is one multiplication. Every element is first treated as a negative; the
 // few positives are then overwritten by index.
 class FocalLossFunction : public torch::autograd::Function<FocalLossFunction> {
  public:

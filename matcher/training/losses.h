@@ -1,4 +1,4 @@
-// The losses of method.md §6: focal L_c on the dual-softmax matrix, focal L_f on the
+// The losses of docs/method.md §6: focal L_c on the dual-softmax matrix, focal L_f on the
 // stage-1 fine matrix, masked L2 L_s on the stage-2 positions, and the BCE co-visibility
 // loss L_m on the confidence maps (weight β).
 #pragma once

@@ -5,9 +5,9 @@
 // - "subpixel": the stage-2 features alone, the last `local_regress_slicedim` output channels of
 //   the fine FPN's last convolution, so the stage-1 pixels stay too and only the sub-pixel
 //   offsets can change.
-// Both revive a stage 2 that collapsed under ELoFTR's up-left window (README "Sub-pixel
-// refinement") without the drift in real-image accuracy that every full fine-tune on generated
-// data has shown.
+// Both revive a stage 2 that collapsed under ELoFTR's up-left window
+// (docs/subpixel_refinement.md) without the drift in real-image accuracy that every full
+// fine-tune on generated data has shown.
 #pragma once
 
 #include <string>

@@ -1,4 +1,4 @@
-// Ground truth for the losses of method.md §6 from a known image0 -> image1 mapping (a
+// Ground truth for the losses of docs/method.md §6 from a known image0 -> image1 mapping (a
 // homography here; depth + poses give the same structure): coarse matches P_c^gt with
 // the warp-and-check-back consistency ELoFTR uses, and the fine targets of both stages.
 #pragma once

@@ -2,8 +2,11 @@
 // No torch or OpenCV here, so the command line includes it freely.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "matcher/config.h"
 
 namespace cgmatch {
 
@@ -39,28 +42,36 @@ struct LossWeights {
   double focal_gamma = 2.0;
 };
 
+// What learns (train config `train_only`): everything; the fine FPN alone; or the stage-2
+// features alone (weight_decay 0) — everything else and the BatchNorm statistics frozen
+// (matcher/training/partial_training.h; both need init_weights).
+enum class TrainedPart { kAll, kFine, kSubpixel };
+
+// Where the stage-2 features start when only they (or the fine FPN) learn (`subpixel_init`):
+// as loaded; from a fresh init; or from copies of stage-1 channels — instead of loaded ones
+// that may have collapsed.
+enum class SubpixelInit { kLoaded, kRandom, kStage1 };
+
 struct TrainConfig {
   std::string model = "cgmatch_tiny";   // MatcherConfigByName.
-  std::string attention = "cga";        // eloftr, bias, value, cga (overrides the model's).
-  std::string subpixel_window = "eloftr";  // eloftr or centred (FineConfig::centred_subpixel_window).
+  AttentionMode attention = AttentionMode::kCga;  // `attention`: eloftr, bias, value, cga (overrides the model's).
+  // `confidence_variant`: the ablation's confidence maps (docs/method.md §2); the method's global
+  // mean unless an ablation run names another. Recorded in the weights' metadata.
+  ConfidenceVariant confidence_variant = ConfidenceVariant::kGlobalMean;
+  SubpixelWindow subpixel_window = SubpixelWindow::kEloftr;  // `subpixel_window`: eloftr, centred.
   // Stage-2 softmax temperature; 0: the model config's (ELoFTR's 10). Lower makes a model
   // whose stage-2 features are still small (one trained with ELoFTR's window) learn faster.
   double subpixel_temperature = 0;
   // The sub-pixel fit written into the weights' metadata ("subpixel": what `cgmatch match`
-  // uses by default): "" (no key: the expectation), "expectation" or "quadratic". Training is
-  // the same either way (L_s supervises the expectation); the real-image validation measures
-  // and final.safetensors ships the fit named here.
-  std::string subpixel_fit;
+  // uses by default): unset (no key: the expectation), "expectation" or "quadratic". Training
+  // is the same either way (L_s supervises the expectation); the real-image validation
+  // measures and final.safetensors ships the fit named here.
+  std::optional<SubpixelFit> subpixel_fit;
   std::vector<std::string> photo_dirs;  // Folders of training photos.
   std::string init_weights;             // Start from these weights (safetensors) instead of random.
   std::vector<std::string> init_skip;   // Name prefixes left at random init (modules resized since).
-  // What learns: "all"; "fine", the fine FPN alone; or "subpixel", the stage-2 features alone
-  // (weight_decay 0) — everything else and the BatchNorm statistics frozen
-  // (matcher/training/partial_training.h; both need init_weights). subpixel_init "random"
-  // restarts the stage-2 features from a fresh init, "stage1" from copies of stage-1 channels,
-  // instead of the loaded (possibly collapsed) ones.
-  std::string train_only = "all";
-  std::string subpixel_init = "loaded";
+  TrainedPart train_only = TrainedPart::kAll;           // `train_only`: all, fine, subpixel.
+  SubpixelInit subpixel_init = SubpixelInit::kLoaded;  // `subpixel_init`: loaded, random, stage1.
   double rendered_fraction = 0;         // Share of steps on rendered 3D scenes; the rest are homographies.
   HomographyPairOptions data;
   LossWeights loss;
@@ -88,6 +99,9 @@ struct TrainConfig {
   unsigned seed = 0;
   void Check() const;
 };
+
+std::string ToString(TrainedPart part);
+std::string ToString(SubpixelInit init);
 
 // Parses the JSON config; unknown keys and wrong types are errors naming the key.
 TrainConfig ReadTrainConfig(const std::string& path);

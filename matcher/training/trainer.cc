@@ -37,6 +37,33 @@ void Take(nlohmann::json& j, const char* key, T* value, const std::string& path)
   j.erase(key);
 }
 
+// A key whose string names an enum value; an unknown name is an error naming the key.
+template <typename Enum, typename Parse>
+void TakeName(nlohmann::json& j, const char* key, Enum* value, Parse parse, const std::string& path) {
+  if (!j.contains(key)) return;
+  std::string name;
+  Take(j, key, &name, path);
+  try {
+    *value = parse(name);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(path + ": key '" + key + "': " + e.what());
+  }
+}
+
+TrainedPart TrainedPartFromString(const std::string& name) {
+  if (name == "all") return TrainedPart::kAll;
+  if (name == "fine") return TrainedPart::kFine;
+  if (name == "subpixel") return TrainedPart::kSubpixel;
+  throw std::invalid_argument("train_only must be all, fine or subpixel, not '" + name + "'");
+}
+
+SubpixelInit SubpixelInitFromString(const std::string& name) {
+  if (name == "loaded") return SubpixelInit::kLoaded;
+  if (name == "random") return SubpixelInit::kRandom;
+  if (name == "stage1") return SubpixelInit::kStage1;
+  throw std::invalid_argument("subpixel_init must be loaded, random or stage1, not '" + name + "'");
+}
+
 void NoUnknownKeys(const nlohmann::json& j, const std::string& path, const std::string& where) {
   if (!j.empty()) throw std::invalid_argument(path + ": unknown key '" + j.begin().key() + "'" + where);
 }
@@ -194,7 +221,7 @@ void BackwardIfTrainable(const torch::Tensor& loss) {
 // train() for a step; with train_only fine or subpixel the BatchNorms keep their loaded statistics.
 void SetTrainingMode(CgMatchModel& model, const TrainConfig& config) {
   model->train();
-  if (config.train_only != "all") FreezeBatchNormStatistics(*model);
+  if (config.train_only != TrainedPart::kAll) FreezeBatchNormStatistics(*model);
 }
 
 // Forward + backward of each pair on its own replica and thread; the master receives the
@@ -292,7 +319,7 @@ StepResult TrainStep(CgMatchModel& model, std::vector<CgMatchModel>& replicas, t
     r = Mean(RunPairsInParallel(model, replicas, pairs, config, first_index, times));
   }
   LapTimer timer(times);
-  if (config.train_only == "subpixel") MaskStage1RowsOfTheGradient(model, model->config().fine.local_regress_slicedim);
+  if (config.train_only == TrainedPart::kSubpixel) MaskStage1RowsOfTheGradient(model, model->config().fine.local_regress_slicedim);
   torch::nn::utils::clip_grad_norm_(model->parameters(), config.gradient_clip);
   optimizer.step();
   timer.Lap(&TrainingStepTimes::optimizer);
@@ -310,10 +337,14 @@ std::vector<std::string> Photos(const TrainConfig& config) {
 // What a weights file must say for `cgmatch match` to rebuild the trained model.
 std::map<std::string, std::string> WeightsMetadata(const TrainConfig& config, int64_t step) {
   std::map<std::string, std::string> metadata{{"config", config.model},
-                                              {"attention", config.attention},
-                                              {"subpixel_window", config.subpixel_window},
+                                              {"attention", ToString(config.attention)},
+                                              {"subpixel_window", ToString(config.subpixel_window)},
                                               {"steps", std::to_string(step)}};
-  if (!config.subpixel_fit.empty()) metadata["subpixel"] = config.subpixel_fit;
+  if (config.subpixel_fit) metadata["subpixel"] = ToString(*config.subpixel_fit);
+  // Only an ablation's variant is recorded: files of the method's own stay as they were.
+  if (config.confidence_variant != ConfidenceVariant::kGlobalMean) {
+    metadata["confidence_variant"] = ToString(config.confidence_variant);
+  }
   if (config.subpixel_temperature > 0) {
     std::ostringstream t;
     t << config.subpixel_temperature;
@@ -325,21 +356,22 @@ std::map<std::string, std::string> WeightsMetadata(const TrainConfig& config, in
 // The model of `config`, seeded, with its init weights unless it will be resumed.
 CgMatchModel MakeModel(const TrainConfig& config, bool load_init_weights) {
   MatcherConfig model_config = MatcherConfigByName(config.model);
-  model_config.confidence.mode = AttentionModeFromString(config.attention);
-  model_config.fine.centred_subpixel_window = CentredSubpixelWindowFromString(config.subpixel_window);
+  model_config.confidence.mode = config.attention;
+  model_config.confidence.variant = config.confidence_variant;
+  model_config.fine.centred_subpixel_window = config.subpixel_window == SubpixelWindow::kCentred;
   if (config.subpixel_temperature > 0) model_config.fine.local_regress_temperature = config.subpixel_temperature;
   torch::manual_seed(config.seed);
   CgMatchModel model(model_config);
   const int64_t slice = model_config.fine.local_regress_slicedim;
   if (!config.init_weights.empty() && load_init_weights) {
     torch::Tensor fresh;
-    if (config.subpixel_init == "random") fresh = SubpixelRows(model, slice);
+    if (config.subpixel_init == SubpixelInit::kRandom) fresh = SubpixelRows(model, slice);
     LoadWeights(*model, ReadSafetensors(config.init_weights), config.init_weights, false, config.init_skip);
-    if (config.subpixel_init == "random") SetSubpixelRows(model, fresh, slice);
-    if (config.subpixel_init == "stage1") CopyStage1RowsIntoSubpixel(model, slice);
+    if (config.subpixel_init == SubpixelInit::kRandom) SetSubpixelRows(model, fresh, slice);
+    if (config.subpixel_init == SubpixelInit::kStage1) CopyStage1RowsIntoSubpixel(model, slice);
   }
-  if (config.train_only == "subpixel") RestrictGradientsToPrefix(model, kSubpixelWeight);
-  if (config.train_only == "fine") RestrictGradientsToPrefix(model, "fine_preprocess.");
+  if (config.train_only == TrainedPart::kSubpixel) RestrictGradientsToPrefix(model, kSubpixelWeight);
+  if (config.train_only == TrainedPart::kFine) RestrictGradientsToPrefix(model, "fine_preprocess.");
   model->to(torch::Device(config.device));
   return model;
 }
@@ -398,28 +430,20 @@ std::vector<TrainingStepTimes> TimeTrainingSteps(const TrainConfig& config, int 
 
 void TrainConfig::Check() const {
   MatcherConfigByName(model);
-  AttentionModeFromString(attention);
-  CentredSubpixelWindowFromString(subpixel_window);
   if (!(subpixel_temperature >= 0)) throw std::invalid_argument("train config: subpixel_temperature must be >= 0");
-  if (!subpixel_fit.empty()) QuadraticSubpixelFromString(subpixel_fit);  // Throws on a name it does not know.
   data.Check();
   if (photo_dirs.empty()) throw std::invalid_argument("train config: photo_dirs is empty");
   if (!init_skip.empty() && init_weights.empty()) throw std::invalid_argument("train config: init_skip needs init_weights");
-  if (train_only != "all" && train_only != "fine" && train_only != "subpixel") {
-    throw std::invalid_argument("train config: train_only must be all, fine or subpixel, not '" + train_only + "'");
+  if (train_only != TrainedPart::kAll && init_weights.empty()) {
+    throw std::invalid_argument("train config: train_only " + ToString(train_only) + " needs init_weights");
   }
-  if (train_only != "all" && init_weights.empty()) {
-    throw std::invalid_argument("train config: train_only " + train_only + " needs init_weights");
-  }
-  if (train_only == "subpixel" && weight_decay != 0) {
+  if (train_only == TrainedPart::kSubpixel && weight_decay != 0) {
     // Decay would shrink the frozen stage-1 rows of the same tensor.
     throw std::invalid_argument("train config: train_only subpixel needs weight_decay 0");
   }
-  if (subpixel_init != "loaded" && subpixel_init != "random" && subpixel_init != "stage1") {
-    throw std::invalid_argument("train config: subpixel_init must be loaded, random or stage1, not '" + subpixel_init + "'");
-  }
-  if (subpixel_init != "loaded" && (train_only == "all" || init_weights.empty())) {
-    throw std::invalid_argument("train config: subpixel_init " + subpixel_init + " needs train_only fine or subpixel");
+  if (subpixel_init != SubpixelInit::kLoaded && (train_only == TrainedPart::kAll || init_weights.empty())) {
+    throw std::invalid_argument("train config: subpixel_init " + ToString(subpixel_init) +
+                                " needs train_only fine or subpixel");
   }
   if (steps < 1 || warmup_steps < 0 || checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
     throw std::invalid_argument("train config: steps, checkpoint_every, validate_every must be >= 1");
@@ -447,6 +471,30 @@ void TrainConfig::Check() const {
   }
 }
 
+std::string ToString(TrainedPart part) {
+  switch (part) {
+    case TrainedPart::kAll:
+      return "all";
+    case TrainedPart::kFine:
+      return "fine";
+    case TrainedPart::kSubpixel:
+      return "subpixel";
+  }
+  return "?";
+}
+
+std::string ToString(SubpixelInit init) {
+  switch (init) {
+    case SubpixelInit::kLoaded:
+      return "loaded";
+    case SubpixelInit::kRandom:
+      return "random";
+    case SubpixelInit::kStage1:
+      return "stage1";
+  }
+  return "?";
+}
+
 TrainConfig ReadTrainConfig(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open train config");
@@ -459,15 +507,19 @@ TrainConfig ReadTrainConfig(const std::string& path) {
   if (!j.is_object()) throw std::invalid_argument(path + ": the config must be a JSON object");
   TrainConfig c;
   Take(j, "model", &c.model, path);
-  Take(j, "attention", &c.attention, path);
-  Take(j, "subpixel_window", &c.subpixel_window, path);
+  TakeName(j, "attention", &c.attention, AttentionModeFromString, path);
+  TakeName(j, "confidence_variant", &c.confidence_variant, ConfidenceVariantFromString, path);
+  TakeName(j, "subpixel_window", &c.subpixel_window, SubpixelWindowFromString, path);
   Take(j, "subpixel_temperature", &c.subpixel_temperature, path);
-  Take(j, "subpixel_fit", &c.subpixel_fit, path);
+  if (j.contains("subpixel_fit")) {
+    c.subpixel_fit.emplace();
+    TakeName(j, "subpixel_fit", &*c.subpixel_fit, SubpixelFitFromString, path);
+  }
   Take(j, "photo_dirs", &c.photo_dirs, path);
   Take(j, "init_weights", &c.init_weights, path);
   Take(j, "init_skip", &c.init_skip, path);
-  Take(j, "train_only", &c.train_only, path);
-  Take(j, "subpixel_init", &c.subpixel_init, path);
+  TakeName(j, "train_only", &c.train_only, TrainedPartFromString, path);
+  TakeName(j, "subpixel_init", &c.subpixel_init, SubpixelInitFromString, path);
   Take(j, "rendered_fraction", &c.rendered_fraction, path);
   Take(j, "steps", &c.steps, path);
   Take(j, "learning_rate", &c.learning_rate, path);

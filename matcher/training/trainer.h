@@ -47,7 +47,7 @@ class Trainer {
   Trainer(TrainConfig config, std::string output_path);
   void SetRealImageValidation(RealImageValidation validation) { real_validation_ = std::move(validation); }
   // Trains from the checkpoint in output_path when resume is true (an error if there is
-  // none). Returns when done or when stop_requested() turns true (after a checkpoint).
+  // none). Returns when done or, after a checkpoint, once RequestStop() was called.
   // stop_at > 0 stops after that step (with a checkpoint), as a signal would.
   void Run(bool resume, const std::function<void(const TrainProgress&)>& progress = {}, int stop_at = -1);
   static void RequestStop();

@@ -8,6 +8,7 @@
 #include <vector>
 #include <opencv2/imgproc.hpp>
 
+#include "matcher/matcher.h"
 #include "matcher/training/homography_pairs.h"
 #include "matcher/training/losses.h"
 #include "matcher/training/partial_training.h"
@@ -277,7 +278,10 @@ TEST(Trainer, RefusesMalformedConfigs) {
             std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"subpixel_window\": \"sideways\"}").find("unknown subpixel window 'sideways'"),
             std::string::npos);
-  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"subpixel_fit\": \"cubic\"}").find("unknown subpixel method 'cubic'"),
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"subpixel_fit\": \"cubic\"}").find("unknown subpixel fit 'cubic'"),
+            std::string::npos);
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"confidence_variant\": \"median\"}")
+                .find("key 'confidence_variant': unknown confidence variant 'median'"),
             std::string::npos);
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"train_only\": \"coarse\"}").find("train_only must be all, fine or subpixel"),
             std::string::npos);
@@ -350,6 +354,34 @@ TEST(Trainer, ResumeGivesBitIdenticalParameters) {
   std::filesystem::remove_all(root);
 }
 
+// The confidence variants of the ablation (docs/method.md §2) are selectable: a run with one trains
+// it, records it in the weights, and the Matcher rebuilds it from them.
+TEST(Trainer, AblationConfidenceVariantTrainsAndLoadsBack) {
+  REQUIRE_PHOTOS();
+  const auto root = std::filesystem::temp_directory_path() / "cgmatch_train_test_variant";
+  std::filesystem::remove_all(root);
+  std::filesystem::create_directories(root);
+  TrainConfig config = ReadTrainConfig(WriteConfig(root.string(), ", \"confidence_variant\": \"learned\""));
+  EXPECT_EQ(config.confidence_variant, ConfidenceVariant::kLearned);
+  config.steps = 2;
+  Trainer(config, (root / "learned").string()).Run(false);
+  const std::string weights = (root / "learned" / "final.safetensors").string();
+  const auto file = ReadSafetensors(weights);
+  EXPECT_EQ(file.metadata.at("confidence_variant"), "learned");
+  ASSERT_EQ(file.tensors.count("confidence.learned_scale"), 1u);
+  MatcherOptions options;
+  options.weights = weights;
+  const Matcher matcher(options);
+  EXPECT_EQ(matcher.config().confidence.variant, ConfidenceVariant::kLearned);
+  // The method's own variant leaves the metadata as it was.
+  config.confidence_variant = ConfidenceVariant::kGlobalMean;
+  Trainer(config, (root / "method").string()).Run(false);
+  const auto method = ReadSafetensors((root / "method" / "final.safetensors").string());
+  EXPECT_EQ(method.metadata.count("confidence_variant"), 0u);
+  EXPECT_EQ(method.tensors.count("confidence.learned_scale"), 0u);
+  std::filesystem::remove_all(root);
+}
+
 TEST(Trainer, RealImageValidationIsLoggedAndChangesNothing) {
   REQUIRE_PHOTOS();
   const auto root = std::filesystem::temp_directory_path() / "cgmatch_train_test_real_val";
@@ -361,7 +393,7 @@ TEST(Trainer, RealImageValidationIsLoggedAndChangesNothing) {
   Trainer(config, (root / "plain").string()).Run(false);
   std::vector<std::string> steps_seen;
   // The fit named in the config is the one the hook measures (and the weights ship).
-  config.subpixel_fit = "quadratic";
+  config.subpixel_fit = SubpixelFit::kQuadratic;
   Trainer trainer(config, (root / "hooked").string());
   trainer.SetRealImageValidation({"a,b", [&](const std::string& weights) {
                                     const auto metadata = ReadSafetensors(weights).metadata;
@@ -434,10 +466,10 @@ TEST(Trainer, TrainOnlySubpixelOrFineMovesNothingElse) {
   const TrainConfig loaded = ReadTrainConfig(WriteConfig(root.string(), common));
   Trainer(loaded, (root / "loaded").string()).Run(false);
   TrainConfig random = loaded;
-  random.subpixel_init = "random";
+  random.subpixel_init = SubpixelInit::kRandom;
   Trainer(random, (root / "random").string()).Run(false);
   TrainConfig copied = loaded;
-  copied.subpixel_init = "stage1";
+  copied.subpixel_init = SubpixelInit::kStage1;
   copied.steps = 1;
   copied.learning_rate = 1e-9;  // One step that barely moves: the init itself, within 1e-6.
   Trainer(copied, (root / "copied").string()).Run(false);
@@ -476,7 +508,7 @@ TEST(Trainer, TrainOnlySubpixelOrFineMovesNothingElse) {
 
   // train_only fine: the fine FPN learns, nothing outside it moves (BatchNorm statistics included).
   TrainConfig fine = loaded;
-  fine.train_only = "fine";
+  fine.train_only = TrainedPart::kFine;
   fine.weight_decay = 0.01;
   Trainer(fine, (root / "fine").string()).Run(false);
   const auto fine_file = ReadSafetensors((root / "fine" / "final.safetensors").string());

@@ -238,11 +238,11 @@ PYBIND11_MODULE(cgmatch, m) {
              options.weights = weights == "random" ? std::string() : weights.empty() ? ShippedWeights() : weights;
              options.config = config;
              options.resize_max = resize_max;
-             options.num_threads = num_threads;
+             if (num_threads != 0) SetTorchThreads(num_threads);  // Torch's pool is the process's.
              options.threshold = match_threshold;
              options.max_matches = max_num_matches;
-             options.subpixel = subpixel;
-             options.refinement = refinement;
+             if (!subpixel.empty()) options.subpixel = SubpixelFitFromString(subpixel);
+             if (!refinement.empty()) options.refinement = RefinementFromString(refinement);
              options.rotations = rotations;
              options.min_fine_confidence = min_fine_confidence;
              options.Check();
