@@ -20,6 +20,12 @@ RepVGGBlockImpl::RepVGGBlockImpl(int in, int out, int stride) : in_(in), out_(ou
 }
 
 torch::Tensor RepVGGBlockImpl::forward(const torch::Tensor& x) {
+  if (x.is_mkldnn()) {
+    if (!onednn_weight_.defined()) throw std::logic_error("RepVGG block: oneDNN input before Fuse()");
+    torch::Tensor y = at::mkldnn_convolution(x, onednn_weight_, rbr_reparam->bias.detach(), {1, 1},
+                                             {stride_, stride_}, {1, 1}, 1);
+    return torch::relu_(y);  // In place: no second map of the block's size.
+  }
   if (fused()) return torch::relu(rbr_reparam->forward(x));
   torch::Tensor y = rbr_dense->forward(x) + rbr_1x1->forward(x);
   if (!rbr_identity.is_empty()) y = y + rbr_identity->forward(x);
@@ -64,6 +70,9 @@ void RepVGGBlockImpl::Fuse() {
       "rbr_reparam", torch::nn::Conv2d(torch::nn::Conv2dOptions(in_, out_, 3).stride(stride_).padding(1).bias(true)));
   rbr_reparam->weight.copy_(kernel);
   rbr_reparam->bias.copy_(bias);
+  if (at::hasMKLDNN() && kernel.is_cpu()) {
+    onednn_weight_ = at::mkldnn_reorder_conv2d_weight(kernel.to_mkldnn(), {1, 1}, {stride_, stride_}, {1, 1}, 1);
+  }
 }
 
 RepVGGBackboneImpl::RepVGGBackboneImpl(const BackboneConfig& config) {
@@ -81,6 +90,14 @@ RepVGGBackboneImpl::RepVGGBackboneImpl(const BackboneConfig& config) {
 
 BackboneFeatures RepVGGBackboneImpl::forward(const torch::Tensor& image) {
   BackboneFeatures f;
+  if (image.is_cpu() && layer0->has_onednn_weight() && !is_training()) {
+    const torch::Tensor x1 = layer1->forward(layer0->forward(image.contiguous().to_mkldnn()));
+    const torch::Tensor x2 = layer2->forward(x1);
+    f.coarse = layer3->forward(x2).to_dense();
+    f.x1 = x1.to_dense();
+    f.x2 = x2.to_dense();
+    return f;
+  }
   f.x1 = layer1->forward(layer0->forward(image));
   f.x2 = layer2->forward(f.x1);
   f.coarse = layer3->forward(f.x2);

@@ -22,15 +22,20 @@ class RepVGGBlockImpl : public torch::nn::Module {
  public:
   RepVGGBlockImpl(int in, int out, int stride);
   torch::Tensor forward(const torch::Tensor& x);
-  // Replaces the branches by `rbr_reparam` (a 3x3 conv with bias); idempotent.
+  // Replaces the branches by `rbr_reparam` (a 3x3 conv with bias); idempotent. With oneDNN
+  // (libtorch's CPU convolutions) the fused weight is also kept in oneDNN's blocked layout, and
+  // an input in that layout (Tensor::to_mkldnn) is convolved without the reorders of the weight
+  // and of the activations that every dense call makes; the output is the same, bit for bit.
   void Fuse();
   bool fused() const { return !rbr_reparam.is_empty(); }
+  bool has_onednn_weight() const { return onednn_weight_.defined(); }
 
  private:
   int in_, out_, stride_;
   ConvBN rbr_dense{nullptr}, rbr_1x1{nullptr};
   torch::nn::BatchNorm2d rbr_identity{nullptr};
   torch::nn::Conv2d rbr_reparam{nullptr};
+  torch::Tensor onednn_weight_;  // rbr_reparam's weight in oneDNN's layout (after Fuse, on the CPU).
 };
 TORCH_MODULE(RepVGGBlock);
 
@@ -43,6 +48,8 @@ struct BackboneFeatures {
 class RepVGGBackboneImpl : public torch::nn::Module {
  public:
   explicit RepVGGBackboneImpl(const BackboneConfig& config);
+  // After Fuse(), a CPU image runs through every block in oneDNN's layout and only the three
+  // outputs come back to dense tensors (the same values).
   BackboneFeatures forward(const torch::Tensor& image);
   void Fuse();
 

@@ -71,6 +71,26 @@ TEST(Backbone, FuseGivesTheSameOutput) {
   }
 }
 
+// The fused block in oneDNN's layout (what the backbone runs on the CPU) is the dense fused
+// block, bit for bit, for both strides.
+TEST(Backbone, OnednnLayoutEqualsTheDenseFusedBlock) {
+  if (!at::hasMKLDNN()) GTEST_SKIP() << "this libtorch has no oneDNN";
+  torch::manual_seed(2);
+  torch::NoGradGuard no_grad;
+  for (const int stride : {1, 2}) {
+    RepVGGBlock block(8, 16, stride);
+    RandomizeBatchNorms(*block);
+    block->eval();
+    block->Fuse();
+    ASSERT_TRUE(block->has_onednn_weight());
+    const torch::Tensor x = torch::rand({2, 8, 24, 40});
+    const torch::Tensor dense = block->forward(x);
+    const torch::Tensor onednn = block->forward(x.to_mkldnn());
+    ASSERT_TRUE(onednn.is_mkldnn());
+    EXPECT_TRUE(torch::equal(dense, onednn.to_dense())) << "stride " << stride;
+  }
+}
+
 TEST(CoarseMatching, DualSoftmaxMutualNearestOnAHandCase) {
   // 3x3 grids (9 cells); only the centre cell (4) survives border removal of 1.
   CoarseMatchingConfig config;

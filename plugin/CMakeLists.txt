@@ -12,11 +12,15 @@ add_library(cgmatch_plugin STATIC
 target_include_directories(cgmatch_plugin PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(cgmatch_plugin PUBLIC cgmatch_localization cgmatch_matcher PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
 
+add_executable(plugin_tests network_match_source_test.cc)
+target_link_libraries(plugin_tests PRIVATE cgmatch_plugin ${OpenCV_LIBS} GTest::gtest_main)
+gtest_discover_tests(plugin_tests PROPERTIES LABELS "unit;torch" DISCOVERY_TIMEOUT 60)
+
 # The command line as a library (RunCommandLine, plugin/cli_main.h): `cgmatch` is its main,
 # and so is the crash tests' executable (tests/killable_main.cc).
 add_library(cgmatch_cli STATIC
   bench_command.cc
-  blas_info.cc
+  cpu_kernels.cc
   cli_main.cc
   curve_plot.cc
   database_commands.cc

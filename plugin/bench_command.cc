@@ -8,6 +8,7 @@
 #include "matcher/process_memory.h"
 #include "matcher/training/trainer.h"
 #include "plugin/commands.h"
+#include "plugin/cpu_kernels.h"
 #include "plugin/image_loading.h"
 #include "plugin/matcher_flags.h"
 
@@ -48,8 +49,8 @@ void RunBench(const BenchFlags& flags) {
   MatcherOptions options = ResolveMatcherOptions(flags.matcher);
   options.resize_max = 0;  // Time exactly the requested sizes.
   const Matcher matcher(options);
-  std::printf("bench: %s, %d threads, median of %d runs after one warm-up\n", matcher.Describe().c_str(),
-              TorchThreads(), flags.repeats);
+  std::printf("bench: %s, %d threads, median of %d runs after one warm-up\nkernels: %s\n", matcher.Describe().c_str(),
+              TorchThreads(), flags.repeats, Describe(DetectCpuKernels()).c_str());
   std::printf("%-9s %9s %9s %9s %9s %9s %9s %9s %9s %8s %10s\n", "size", "backbone", "confid.", "transf.", "coarse",
               "fpn", "fine", "refine", "total", "matches", "peakRSS");
   std::istringstream list(flags.sizes);

@@ -90,7 +90,7 @@ void RegisterMatchCommands(CLI::App& app) {
   match->add_option("--database_path", flags->database_path, "COLMAP database (created if missing)")->required();
   match->add_option("--image_path", flags->image_path, "Image root")->required();
   match->add_option("--pairs", flags->pairs_path, "Pairs file")->required();
-  match->add_option("--cache_mb", flags->cache_mb, "Memory cap of the per-image feature cache (MiB)")->capture_default_str();
+  match->add_option("--cache_mb", flags->cache_mb, "Memory cap of the per-image feature cache (MiB; 0: no cache, both backbones run for every pair)")->capture_default_str();
   AddImageOptionFlags(match, &flags->image);
   AddMatchJobFlags(match, &flags->job);
   AddMatcherFlags(match, &flags->matcher);

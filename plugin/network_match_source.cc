@@ -23,6 +23,7 @@ std::shared_ptr<const ImageFeatures> NetworkMatchSource::Features(const std::str
   }
   auto features = matcher_.Extract(image);
   ++num_extracted_;
+  if (cache_bytes_ == 0) return features;  // No cache: every pair runs both backbones, as pair by pair.
   lru_.push_front(name);
   cache_[name] = {features, lru_.begin()};
   cached_bytes_ += features->NumBytes();

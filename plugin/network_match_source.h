@@ -1,6 +1,7 @@
 // The network as a MatchSource for the import job: images are read and their backbone
-// features cached (least recently used first out, under a memory cap), so each image's
-// backbone runs once per job when its pairs are near each other in the list.
+// features cached (least recently used first out, under a memory cap, but always the last two
+// images), so each image's backbone runs once per job when its pairs are near each other in
+// the list. A cap of 0 caches nothing: both backbones run for every pair.
 #pragma once
 
 #include <list>

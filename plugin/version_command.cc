@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <thread>
 
-#include "plugin/blas_info.h"
+#include "plugin/cpu_kernels.h"
 #include "plugin/commands.h"
 
 namespace cgmatch {
@@ -11,11 +11,13 @@ namespace cgmatch {
 void RegisterVersionCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("version", "Print versions, the BLAS in use and thread counts");
   cmd->callback([] {
-    const BlasInfo blas = DetectBlas();
+    const CpuKernels kernels = DetectCpuKernels();
+    const BlasInfo& blas = kernels.blas;
     std::printf("cgmatch %s\n", CGMATCH_VERSION);
     std::printf("COLMAP library %s (linked)\n", colmap::COLMAP_VERSION.c_str());
     std::printf("BLAS: %s (%s), threads %d\n", blas.vendor.empty() ? "-" : blas.vendor.c_str(),
                 blas.library.c_str(), blas.num_threads);
+    std::printf("kernels: %s\n", Describe(kernels).c_str());
     std::printf("hardware threads: %u\n", std::thread::hardware_concurrency());
   });
 }

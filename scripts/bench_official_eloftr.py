@@ -90,6 +90,31 @@ def read_safetensors(path):
     return out
 
 
+# oneDNN 2.x's dnnl_cpu_isa_t values, as plugin/cpu_kernels.cc names them.
+ONEDNN_ISAS = {0x1: "sse41", 0x3: "avx", 0x7: "avx2", 0x407: "avx2_vnni", 0xf: "avx512_mic",
+               0x1f: "avx512_mic_4ops", 0x27: "avx512_core", 0x67: "avx512_core_vnni",
+               0xe7: "avx512_core_bf16", 0x3e7: "avx512_core_amx"}
+
+
+def kernels():
+    """The kernels this process's torch uses, in `cgmatch bench`'s words."""
+    import ctypes
+    try:
+        isa = ctypes.CDLL("libdnnl.so.2").dnnl_get_effective_cpu_isa()
+        text = "oneDNN " + ONEDNN_ISAS.get(isa, f"isa {isa}")
+    except OSError:
+        text = "oneDNN absent"
+    try:
+        core = ctypes.CDLL("libblas.so.3").openblas_get_corename
+        core.restype = ctypes.c_char_p
+        text += ", OpenBLAS " + core().decode()
+    except (OSError, AttributeError):
+        text += ", BLAS without OpenBLAS's core name"
+    with open("/proc/cpuinfo") as f:
+        text += ", CPU with AVX-512" if " avx512f" in f.read() else ", CPU without AVX-512"
+    return text
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("official")
@@ -101,6 +126,7 @@ def main():
     p.add_argument("--threshold", type=float, default=0.0)
     args = p.parse_args()
     torch.set_num_threads(args.threads)
+    print(f"official kernels: {kernels()}")
     shim_dir = tempfile.mkdtemp(prefix="eloftr_shims_")
     for rel, text in SHIMS.items():
         os.makedirs(os.path.dirname(os.path.join(shim_dir, rel)), exist_ok=True)

@@ -17,5 +17,5 @@ for size in ${SIZES//,/ }; do
     "$PARITY/eloftr_full_640x480_reference.safetensors" --sizes "$size" --threads "$THREADS" 2>/dev/null
   $CGMATCH bench --config eloftr_full --weights "$PARITY/eloftr_full_random_weights.safetensors" --match_threshold 0 \
     --num_threads "$THREADS" --sizes "$size" --image0 "$PHOTOS/motorcycle_left.png" \
-    --image1 "$PHOTOS/motorcycle_right.png" | tail -2 | sed "s/^/cgmatch  /"
+    --image1 "$PHOTOS/motorcycle_right.png" | grep -v -e "^bench:" -e "^size" | sed "s/^/cgmatch  /"
 done

@@ -1,0 +1,71 @@
+#include "plugin/network_match_source.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "db_io/testing.h"
+
+namespace cgmatch {
+namespace {
+
+using testing::TempDir;
+
+// Four textured images; the network with random weights (the plumbing is what is tested).
+struct Images {
+  TempDir dir;
+  Images() {
+    for (int i = 0; i < 4; ++i) {
+      cv::Mat noise(96, 128, CV_8U);
+      cv::randu(noise, 0, 255);
+      cv::GaussianBlur(noise, noise, cv::Size(0, 0), 1.5);
+      cv::imwrite(dir.File("i" + std::to_string(i) + ".png"), noise);
+    }
+  }
+};
+
+MatcherOptions RandomWeights() {
+  MatcherOptions options;
+  options.threshold = 0;
+  return options;
+}
+
+// Pairs 0-1, 0-2, 0-3, 1-2: the cache runs each backbone once; a cap of 0 runs both for every
+// pair; the matches are the same either way.
+TEST(NetworkMatchSource, CacheRunsEachBackboneOnceAndZeroCachesNothing) {
+  const Images images;
+  const Matcher matcher(RandomWeights());
+  const std::vector<ImagePair> pairs = {{"i0.png", "i1.png"}, {"i0.png", "i2.png"}, {"i0.png", "i3.png"}, {"i1.png", "i2.png"}};
+  NetworkMatchSource cached(matcher, images.dir.path().string(), kDefaultFeatureCacheBytes);
+  NetworkMatchSource uncached(matcher, images.dir.path().string(), 0);
+  for (const ImagePair& pair : pairs) {
+    const std::vector<RawMatch> a = cached.Load(pair), b = uncached.Load(pair);
+    ASSERT_EQ(a.size(), b.size());
+    ASSERT_GT(a.size(), 0u);
+    for (size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].x1, b[i].x1);
+      EXPECT_EQ(a[i].score, b[i].score);
+    }
+  }
+  EXPECT_EQ(cached.num_extracted(), 4u);
+  EXPECT_EQ(uncached.num_extracted(), 8u);
+  EXPECT_THROW(cached.Load({"i0.png", "missing.png"}), PairSourceError);
+}
+
+// Match() is the network's own output (COLMAP convention); Load() the same points in hloc's.
+TEST(NetworkMatchSource, LoadIsMatchInHlocsConvention) {
+  const Images images;
+  const Matcher matcher(RandomWeights());
+  NetworkMatchSource source(matcher, images.dir.path().string(), kDefaultFeatureCacheBytes);
+  const MatchResult colmap = source.Match({"i0.png", "i1.png"});
+  const std::vector<RawMatch> hloc = source.Load({"i0.png", "i1.png"});
+  ASSERT_EQ(colmap.scores.size(), hloc.size());
+  for (size_t i = 0; i < hloc.size(); ++i) {
+    EXPECT_NEAR(HlocToColmap(hloc[i].x0), colmap.keypoints0[i].x, 1e-4);
+    EXPECT_NEAR(HlocToColmap(hloc[i].y1), colmap.keypoints1[i].y, 1e-4);
+  }
+}
+
+}  // namespace
+}  // namespace cgmatch
