@@ -4,6 +4,8 @@
 #include "db_io/text_fields.h"
 
 #include <algorithm>
+#include <cstddef>
+#include <stdexcept>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -95,6 +97,30 @@ std::vector<ImagePair> ExhaustivePairs(const std::vector<std::string>& names) {
     for (size_t j = i + 1; j < names.size(); ++j) pairs.push_back({names[i], names[j]});
   }
   return DeduplicatePairs(pairs);
+}
+
+PairShard ParsePairShard(const std::string& text) {
+  const auto slash = text.find('/');
+  PairShard shard;
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    size_t used0 = 0, used1 = 0;
+    shard.index = std::stoi(text.substr(0, slash), &used0);
+    shard.count = std::stoi(text.substr(slash + 1), &used1);
+    if (used0 != slash || used1 != text.size() - slash - 1) throw std::invalid_argument("trailing text");
+  } catch (const std::logic_error&) {
+    throw std::invalid_argument("shard '" + text + "': expected K/N, e.g. 2/8");
+  }
+  if (shard.count < 1 || shard.index < 1 || shard.index > shard.count) {
+    throw std::invalid_argument("shard '" + text + "': K/N needs 1 <= K <= N");
+  }
+  return shard;
+}
+
+std::vector<ImagePair> ShardOfPairs(const std::vector<ImagePair>& pairs, const PairShard& shard) {
+  const size_t n = pairs.size(), k = static_cast<size_t>(shard.index - 1), c = static_cast<size_t>(shard.count);
+  return std::vector<ImagePair>(pairs.begin() + static_cast<std::ptrdiff_t>(k * n / c),
+                                pairs.begin() + static_cast<std::ptrdiff_t>((k + 1) * n / c));
 }
 
 std::vector<ImagePair> SequentialPairs(const std::vector<std::string>& names, int window) {

@@ -40,6 +40,16 @@ std::vector<ImagePair> ExhaustivePairs(const std::vector<std::string>& names);
 // Each image with the next `window` images of the sorted list (a video or a capture sequence).
 std::vector<ImagePair> SequentialPairs(const std::vector<std::string>& names, int window);
 
+// Shard K of N (1-based, "K/N" on the command line) of a job's pairs: the K-th of N contiguous
+// runs of the list, as equal as can be. Contiguous, so that one machine's pairs share images
+// (and its feature cache) as the list's neighbours do; the union of the N shards is the list.
+struct PairShard {
+  int index = 1;  // K, in [1, count].
+  int count = 1;  // N.
+};
+PairShard ParsePairShard(const std::string& text);  // "K/N"; throws std::invalid_argument.
+std::vector<ImagePair> ShardOfPairs(const std::vector<ImagePair>& pairs, const PairShard& shard);
+
 // An image of a reference model with the ids of the 3D points it observes.
 struct ImageObservations {
   std::string name;

@@ -4,6 +4,7 @@
 #include "db_io/text_fields.h"
 
 #include <cmath>
+#include <set>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -11,19 +12,37 @@
 
 namespace cgmatch {
 
-std::vector<PairMatches> ReadRawMatchesText(const std::string& path) {
-  if (std::filesystem::is_directory(path)) throw RawMatchesParseError(path + ": is a folder, not a raw matches file");
-  std::ifstream file(path, std::ios::binary);
-  if (!file) throw RawMatchesParseError(path + ": cannot open raw matches file");
-  std::ostringstream text;
-  text << file.rdbuf();
-  if (file.bad()) throw RawMatchesParseError(path + ": read error");
-  return ParseRawMatchesText(text.str(), path);
+namespace {
+
+enum class LineKind { kNothing, kPair, kMatch };
+
+// One line of the format: a pair line fills `tokens` with the two names, a match line fills
+// `match`; anything else calls fail(why), which throws naming the file and line.
+template <typename Fail>
+LineKind ParseLine(const std::string& line, std::vector<std::string>* tokens, RawMatch* match, const Fail& fail) {
+  if (!SplitFields(line, tokens)) fail("binary data, not a raw matches file");
+  if (tokens->empty()) return LineKind::kNothing;
+  const std::vector<std::string>& t = *tokens;
+  if (t.size() == 2) {
+    if (t[0] == t[1]) fail("self-pair '" + t[0] + "'");
+    return LineKind::kPair;
+  }
+  if (t.size() != 5) fail("expected 'name0 name1' or 'x0 y0 x1 y1 score', found " + std::to_string(t.size()) + " fields");
+  float v[5];
+  for (int i = 0; i < 5; ++i) {
+    char* end = nullptr;
+    v[i] = std::strtof(t[i].c_str(), &end);
+    if (end == t[i].c_str() || *end != '\0' || !std::isfinite(v[i])) fail("'" + t[i] + "' is not a finite number");
+  }
+  if (v[4] < 0) fail("negative score " + t[4]);
+  *match = RawMatchFromColmap(v[0], v[1], v[2], v[3], v[4]);
+  return LineKind::kMatch;
 }
 
-std::vector<PairMatches> ParseRawMatchesText(const std::string& text, const std::string& source_name) {
-  std::istringstream in(text);
-  std::vector<PairMatches> blocks;
+// Reads the whole stream line by line, checking every line; on_pair(pair, offset, line) at each
+// pair line (offset: where its match lines start), on_match for each match line.
+template <typename OnPair, typename OnMatch>
+void ScanRawMatches(std::istream& in, const std::string& source_name, const OnPair& on_pair, const OnMatch& on_match) {
   std::set<std::pair<std::string, std::string>> seen;
   std::string line;
   int line_number = 0;
@@ -31,67 +50,128 @@ std::vector<PairMatches> ParseRawMatchesText(const std::string& text, const std:
     throw RawMatchesParseError(source_name + ":" + std::to_string(line_number) + ": " + why);
   };
   std::vector<std::string> tokens;
+  RawMatch match;
+  bool in_block = false;
   while (std::getline(in, line)) {
     ++line_number;
-    if (!SplitFields(line, &tokens)) fail("binary data, not a raw matches file");
-    if (tokens.empty()) continue;
-    if (tokens.size() == 2) {
-      if (tokens[0] == tokens[1]) fail("self-pair '" + tokens[0] + "'");
-      const auto key = tokens[0] < tokens[1] ? std::make_pair(tokens[0], tokens[1])
-                                             : std::make_pair(tokens[1], tokens[0]);
-      if (!seen.insert(key).second) fail("pair '" + tokens[0] + " " + tokens[1] + "' appears twice");
-      blocks.push_back({{tokens[0], tokens[1]}, {}});
-      continue;
-    }
-    if (tokens.size() != 5) {
-      fail("expected 'name0 name1' or 'x0 y0 x1 y1 score', found " + std::to_string(tokens.size()) +
-           " fields");
-    }
-    if (blocks.empty()) fail("match line before the first 'name0 name1' line");
-    float v[5];
-    for (int i = 0; i < 5; ++i) {
-      char* end = nullptr;
-      v[i] = std::strtof(tokens[i].c_str(), &end);
-      if (end == tokens[i].c_str() || *end != '\0' || !std::isfinite(v[i])) {
-        fail("'" + tokens[i] + "' is not a finite number");
+    switch (ParseLine(line, &tokens, &match, fail)) {
+      case LineKind::kNothing:
+        break;
+      case LineKind::kPair: {
+        const auto key = tokens[0] < tokens[1] ? std::make_pair(tokens[0], tokens[1]) : std::make_pair(tokens[1], tokens[0]);
+        if (!seen.insert(key).second) fail("pair '" + tokens[0] + " " + tokens[1] + "' appears twice");
+        in_block = true;
+        on_pair(ImagePair{tokens[0], tokens[1]}, static_cast<std::streamoff>(in.tellg()), line_number);
+        break;
       }
+      case LineKind::kMatch:
+        if (!in_block) fail("match line before the first 'name0 name1' line");
+        on_match(match);
+        break;
     }
-    if (v[4] < 0) fail("negative score " + tokens[4]);
-    blocks.back().matches.push_back(RawMatchFromColmap(v[0], v[1], v[2], v[3], v[4]));
   }
+  if (in.bad()) throw RawMatchesParseError(source_name + ": read error");
+}
+
+std::ifstream OpenRawMatches(const std::string& path) {
+  if (std::filesystem::is_directory(path)) throw RawMatchesParseError(path + ": is a folder, not a raw matches file");
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw RawMatchesParseError(path + ": cannot open raw matches file");
+  return file;
+}
+
+std::vector<PairMatches> ParseStream(std::istream& in, const std::string& source_name) {
+  std::vector<PairMatches> blocks;
+  ScanRawMatches(
+      in, source_name, [&](const ImagePair& pair, std::streamoff, int) { blocks.push_back({pair, {}}); },
+      [&](const RawMatch& m) { blocks.back().matches.push_back(m); });
   return blocks;
 }
 
-void WriteRawMatchesText(const std::string& path, const std::vector<PairMatches>& pairs) {
-  AtomicFile file(path);
-  std::FILE* f = file.stream();
-  std::fprintf(f, "# cgmatch raw matches: x0 y0 x1 y1 score, COLMAP pixels (first pixel centre 0.5,0.5)\n");
-  for (const auto& block : pairs) {
-    CheckNameForTextFormats(block.pair.name0, path);
-    CheckNameForTextFormats(block.pair.name1, path);
-    std::fprintf(f, "%s %s\n", block.pair.name0.c_str(), block.pair.name1.c_str());
-    for (const auto& m : block.matches) {
-      std::fprintf(f, "%.9g %.9g %.9g %.9g %.9g\n", HlocToColmap(m.x0), HlocToColmap(m.y0), HlocToColmap(m.x1),
-                   HlocToColmap(m.y1), m.score);
-    }
-  }
-  file.Commit();
+}  // namespace
+
+std::vector<PairMatches> ReadRawMatchesText(const std::string& path) {
+  std::ifstream file = OpenRawMatches(path);
+  return ParseStream(file, path);
 }
 
-TextMatchSource::TextMatchSource(const std::string& path) : path_(path), blocks_(ReadRawMatchesText(path)) {
-  for (size_t i = 0; i < blocks_.size(); ++i) {
-    index_[{blocks_[i].pair.name0, blocks_[i].pair.name1}] = i;
+std::vector<PairMatches> ParseRawMatchesText(const std::string& text, const std::string& source_name) {
+  std::istringstream in(text);
+  return ParseStream(in, source_name);
+}
+
+struct RawMatchesTextWriter::File {
+  explicit File(const std::string& path) : atomic(path) {}
+  AtomicFile atomic;
+};
+
+RawMatchesTextWriter::RawMatchesTextWriter(const std::string& path)
+    : path_(path), file_(std::make_unique<File>(path)) {
+  std::fprintf(file_->atomic.stream(), "# cgmatch raw matches: x0 y0 x1 y1 score, COLMAP pixels (first pixel centre 0.5,0.5)\n");
+}
+
+RawMatchesTextWriter::~RawMatchesTextWriter() = default;
+
+void RawMatchesTextWriter::Append(const PairMatches& block) {
+  CheckNameForTextFormats(block.pair.name0, path_);
+  CheckNameForTextFormats(block.pair.name1, path_);
+  std::FILE* f = file_->atomic.stream();
+  std::fprintf(f, "%s %s\n", block.pair.name0.c_str(), block.pair.name1.c_str());
+  for (const auto& m : block.matches) {
+    std::fprintf(f, "%.9g %.9g %.9g %.9g %.9g\n", HlocToColmap(m.x0), HlocToColmap(m.y0), HlocToColmap(m.x1),
+                 HlocToColmap(m.y1), m.score);
   }
+}
+
+void RawMatchesTextWriter::Commit() { file_->atomic.Commit(); }
+
+void WriteRawMatchesText(const std::string& path, const std::vector<PairMatches>& pairs) {
+  RawMatchesTextWriter writer(path);
+  for (const auto& block : pairs) writer.Append(block);
+  writer.Commit();
+}
+
+TextMatchSource::TextMatchSource(const std::string& path) : path_(path), file_(OpenRawMatches(path)) {
+  // Every line is checked now (a bad line fails before any work); only where each pair's
+  // lines start is kept.
+  ScanRawMatches(
+      file_, path,
+      [&](const ImagePair& pair, std::streamoff offset, int line) {
+        index_[{pair.name0, pair.name1}] = {offset, line};
+        pairs_.push_back(pair);
+      },
+      [](const RawMatch&) {});
+}
+
+std::vector<RawMatch> TextMatchSource::ReadBlock(const Block& block) {
+  file_.clear();
+  file_.seekg(block.offset);
+  std::vector<RawMatch> matches;
+  std::vector<std::string> tokens;
+  RawMatch match;
+  std::string line;
+  int line_number = block.line;
+  auto fail = [&](const std::string& why) {  // The file changed since it was checked.
+    throw PairSourceError(path_ + ":" + std::to_string(line_number) + ": " + why);
+  };
+  while (std::getline(file_, line)) {
+    ++line_number;
+    const LineKind kind = ParseLine(line, &tokens, &match, fail);
+    if (kind == LineKind::kPair) break;
+    if (kind == LineKind::kMatch) matches.push_back(match);
+  }
+  if (file_.bad()) throw PairSourceError(path_ + ": read error");
+  return matches;
 }
 
 std::vector<RawMatch> TextMatchSource::Load(const ImagePair& pair) {
   auto it = index_.find({pair.name0, pair.name1});
-  if (it != index_.end()) return blocks_[it->second].matches;
+  if (it != index_.end()) return ReadBlock(it->second);
   it = index_.find({pair.name1, pair.name0});
   if (it == index_.end()) {
     throw PairSourceError(path_ + ": no block for pair '" + pair.name0 + " " + pair.name1 + "'");
   }
-  std::vector<RawMatch> swapped = blocks_[it->second].matches;
+  std::vector<RawMatch> swapped = ReadBlock(it->second);
   for (auto& m : swapped) {
     std::swap(m.x0, m.x1);
     std::swap(m.y0, m.y1);
@@ -99,9 +179,35 @@ std::vector<RawMatch> TextMatchSource::Load(const ImagePair& pair) {
   return swapped;
 }
 
-std::vector<ImagePair> TextMatchSource::Pairs() const {
+std::vector<ImagePair> TextMatchSource::Pairs() const { return pairs_; }
+TextMatchSources::TextMatchSources(const std::vector<std::string>& paths) {
+  if (paths.empty()) throw RawMatchesParseError("no raw matches files given");
+  std::map<std::pair<std::string, std::string>, std::string> path_of;
+  for (const auto& path : paths) {
+    files_.push_back(std::make_unique<TextMatchSource>(path));
+    for (const ImagePair& pair : files_.back()->Pairs()) {
+      const auto key = pair.name0 < pair.name1 ? std::make_pair(pair.name0, pair.name1) : std::make_pair(pair.name1, pair.name0);
+      const auto [it, added] = path_of.emplace(key, path);
+      if (!added) {
+        throw RawMatchesParseError("pair '" + pair.name0 + " " + pair.name1 + "' is in both " + it->second + " and " + path);
+      }
+      file_of_[key] = files_.size() - 1;
+    }
+  }
+}
+
+std::vector<RawMatch> TextMatchSources::Load(const ImagePair& pair) {
+  const auto key = pair.name0 < pair.name1 ? std::make_pair(pair.name0, pair.name1) : std::make_pair(pair.name1, pair.name0);
+  const auto it = file_of_.find(key);
+  if (it == file_of_.end()) throw PairSourceError("no raw matches file holds pair '" + pair.name0 + " " + pair.name1 + "'");
+  return files_[it->second]->Load(pair);
+}
+
+std::vector<ImagePair> TextMatchSources::Pairs() const {
   std::vector<ImagePair> pairs;
-  for (const auto& b : blocks_) pairs.push_back(b.pair);
+  for (const auto& file : files_) {
+    for (const auto& p : file->Pairs()) pairs.push_back(p);
+  }
   return pairs;
 }
 

@@ -8,7 +8,9 @@
 // memory they are RawMatch's (hloc's convention); reading and writing convert.
 #pragma once
 
+#include <fstream>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -33,17 +35,54 @@ std::vector<PairMatches> ReadRawMatchesText(const std::string& path);
 std::vector<PairMatches> ParseRawMatchesText(const std::string& text, const std::string& source_name);
 void WriteRawMatchesText(const std::string& path, const std::vector<PairMatches>& pairs);
 
+// Writes the format block by block (nothing held in memory) under a temporary name; Commit()
+// renames it into place, so a killed writer leaves no partial file under `path`.
+class RawMatchesTextWriter {
+ public:
+  explicit RawMatchesTextWriter(const std::string& path);
+  ~RawMatchesTextWriter();
+  void Append(const PairMatches& block);
+  void Commit();
+
+ private:
+  std::string path_;
+  struct File;
+  std::unique_ptr<File> file_;
+};
+
+// A raw-matches file as a MatchSource, streamed: the constructor checks every line and keeps
+// only where each pair's lines start, Load() reads that pair's lines again, so memory holds the
+// pairs' names, not their matches (an Aachen-size file has hundreds of millions of lines).
 class TextMatchSource : public MatchSource {
  public:
-  explicit TextMatchSource(const std::string& path);
+  explicit TextMatchSource(const std::string& path);  // Throws RawMatchesParseError.
   std::vector<RawMatch> Load(const ImagePair& pair) override;
   // The pairs in file order.
   std::vector<ImagePair> Pairs() const;
 
  private:
+  struct Block {
+    std::streamoff offset = 0;  // The first line after the pair line.
+    int line = 0;               // The pair line's number.
+  };
+  std::vector<RawMatch> ReadBlock(const Block& block);
   std::string path_;
-  std::vector<PairMatches> blocks_;
-  std::map<std::pair<std::string, std::string>, size_t> index_;
+  std::ifstream file_;
+  std::vector<ImagePair> pairs_;
+  std::map<std::pair<std::string, std::string>, Block> index_;
+};
+
+// Several raw-matches files (the shards of one job) as one source: each pair is read from the
+// file that holds it; a pair in two files is an error naming both.
+class TextMatchSources : public MatchSource {
+ public:
+  explicit TextMatchSources(const std::vector<std::string>& paths);
+  std::vector<RawMatch> Load(const ImagePair& pair) override;
+  std::vector<ImagePair> Pairs() const;  // File by file, each in file order.
+
+ private:
+  std::vector<std::unique_ptr<TextMatchSource>> files_;
+  std::map<std::pair<std::string, std::string>, size_t> file_of_;  // Either orientation's key.
 };
 
 }  // namespace cgmatch

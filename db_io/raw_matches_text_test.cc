@@ -11,16 +11,24 @@ namespace {
 
 using testing::TempDir;
 
+// The error of reading the text whole, which the streamed source must give too (at
+// construction, before any pair is loaded).
 std::string ErrorOf(const std::string& text) {
   TempDir dir;
   std::ofstream(dir.File("m.txt")) << text;
+  std::string whole, streamed;
   try {
     ReadRawMatchesText(dir.File("m.txt"));
   } catch (const std::runtime_error& e) {
-    const std::string msg = e.what();
-    return msg.substr(msg.find("m.txt"));
+    whole = e.what();
   }
-  return "";
+  try {
+    TextMatchSource source(dir.File("m.txt"));
+  } catch (const std::runtime_error& e) {
+    streamed = e.what();
+  }
+  EXPECT_EQ(whole, streamed);
+  return whole.empty() ? "" : whole.substr(whole.find("m.txt"));
 }
 
 TEST(RawMatchesText, RoundTrip) {
@@ -46,6 +54,33 @@ TEST(RawMatchesText, SourceSwapsReversedPairs) {
   EXPECT_EQ(m[0].x0, 3);
   EXPECT_EQ(m[0].y1, 2);
   EXPECT_THROW(source.Load({"a", "c"}), PairSourceError);
+}
+
+// The streamed source reads each pair's lines when asked, in any order, and gives exactly the
+// matches of reading the file whole: comments, blank lines, empty blocks and a last line
+// without its newline included.
+TEST(RawMatchesText, StreamedSourceGivesEveryBlockAsParsed) {
+  TempDir dir;
+  std::ofstream(dir.File("m.txt")) << "# header\na b\n1 2 3 4 0.5\n\n5.5 6 7 8 1\n# between\nb c\n"
+                                   << "c d\n0.25 0.75 1 2 0.125\nd e\n9 9 9 9 0.5";
+  const std::vector<PairMatches> whole = ReadRawMatchesText(dir.File("m.txt"));
+  TextMatchSource source(dir.File("m.txt"));
+  ASSERT_EQ(source.Pairs().size(), 4u);
+  for (int pass = 0; pass < 2; ++pass) {
+    for (size_t k = whole.size(); k-- > 0;) {  // Back to front: every Load seeks.
+      EXPECT_EQ(source.Pairs()[k], whole[k].pair);
+      const std::vector<RawMatch> loaded = source.Load(whole[k].pair);
+      ASSERT_EQ(loaded.size(), whole[k].matches.size()) << k;
+      for (size_t i = 0; i < loaded.size(); ++i) {
+        EXPECT_EQ(loaded[i].x0, whole[k].matches[i].x0);
+        EXPECT_EQ(loaded[i].y1, whole[k].matches[i].y1);
+        EXPECT_EQ(loaded[i].score, whole[k].matches[i].score);
+      }
+    }
+  }
+  EXPECT_EQ(whole[0].matches.size(), 2u);
+  EXPECT_TRUE(whole[1].matches.empty());
+  EXPECT_EQ(whole[3].matches.size(), 1u);
 }
 
 TEST(RawMatchesText, MalformedLinesNameTheLine) {

@@ -1,34 +1,12 @@
 #include "matcher/config.h"
 
-#include <initializer_list>
 #include <stdexcept>
-#include <utility>
+
+#include "matcher/enum_names.h"
 
 namespace cgmatch {
 
 namespace {
-
-// One table per enum: its values and their names, in the order the error message lists them.
-template <typename Enum>
-using NameTable = std::initializer_list<std::pair<Enum, const char*>>;
-
-template <typename Enum>
-Enum FromName(const std::string& name, NameTable<Enum> table, const char* what) {
-  std::string known;
-  for (const auto& [value, text] : table) {
-    if (name == text) return value;
-    known += (known.empty() ? "" : ", ") + std::string(text);
-  }
-  throw std::invalid_argument("unknown " + std::string(what) + " '" + name + "' (" + known + ")");
-}
-
-template <typename Enum>
-std::string NameOf(Enum value, NameTable<Enum> table) {
-  for (const auto& [v, text] : table) {
-    if (v == value) return text;
-  }
-  return "?";
-}
 
 constexpr NameTable<AttentionMode> kAttentionModes = {{AttentionMode::kEloftr, "eloftr"},
                                                       {AttentionMode::kBias, "bias"},
@@ -48,21 +26,21 @@ constexpr NameTable<Refinement> kRefinements = {{Refinement::kNone, "none"}, {Re
 }  // namespace
 
 AttentionMode AttentionModeFromString(const std::string& name) {
-  return FromName(name, kAttentionModes, "attention mode");
+  return EnumFromName(name, kAttentionModes, "attention mode");
 }
 ConfidenceVariant ConfidenceVariantFromString(const std::string& name) {
-  return FromName(name, kConfidenceVariants, "confidence variant");
+  return EnumFromName(name, kConfidenceVariants, "confidence variant");
 }
 SubpixelWindow SubpixelWindowFromString(const std::string& name) {
-  return FromName(name, kSubpixelWindows, "subpixel window");
+  return EnumFromName(name, kSubpixelWindows, "subpixel window");
 }
-SubpixelFit SubpixelFitFromString(const std::string& name) { return FromName(name, kSubpixelFits, "subpixel fit"); }
-Refinement RefinementFromString(const std::string& name) { return FromName(name, kRefinements, "refinement"); }
-std::string ToString(AttentionMode mode) { return NameOf(mode, kAttentionModes); }
-std::string ToString(ConfidenceVariant variant) { return NameOf(variant, kConfidenceVariants); }
-std::string ToString(SubpixelWindow window) { return NameOf(window, kSubpixelWindows); }
-std::string ToString(SubpixelFit fit) { return NameOf(fit, kSubpixelFits); }
-std::string ToString(Refinement refinement) { return NameOf(refinement, kRefinements); }
+SubpixelFit SubpixelFitFromString(const std::string& name) { return EnumFromName(name, kSubpixelFits, "subpixel fit"); }
+Refinement RefinementFromString(const std::string& name) { return EnumFromName(name, kRefinements, "refinement"); }
+std::string ToString(AttentionMode mode) { return EnumName(mode, kAttentionModes); }
+std::string ToString(ConfidenceVariant variant) { return EnumName(variant, kConfidenceVariants); }
+std::string ToString(SubpixelWindow window) { return EnumName(window, kSubpixelWindows); }
+std::string ToString(SubpixelFit fit) { return EnumName(fit, kSubpixelFits); }
+std::string ToString(Refinement refinement) { return EnumName(refinement, kRefinements); }
 
 void MatcherConfig::Check() const {
   for (int d : backbone.block_dims) {

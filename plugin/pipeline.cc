@@ -8,7 +8,9 @@
 
 #include "db_io/colmap_database.h"
 #include "db_io/query_list.h"
+#include "db_io/raw_matches_text.h"
 #include "localization/localization_log.h"
+#include "matcher/enum_names.h"
 #include "plugin/network_match_source.h"
 #include "plugin/new_database_guard.h"
 #include "plugin/weights_search.h"
@@ -16,16 +18,12 @@
 namespace cgmatch {
 
 std::string ToString(PipelineStage stage) {
-  switch (stage) {
-    case PipelineStage::kReadingImages:
-      return "reading images";
-    case PipelineStage::kMatching:
-      return "matching";
-    case PipelineStage::kLocalizing:
-      return "localizing";
-  }
-  return "?";
+  static constexpr NameTable<PipelineStage> kStages = {{PipelineStage::kReadingImages, "reading images"},
+                                                       {PipelineStage::kMatching, "matching"},
+                                                       {PipelineStage::kLocalizing, "localizing"}};
+  return EnumName(stage, kStages);
 }
+
 namespace {
 
 void Warn(const StepCallbacks& callbacks, const std::string& warning) {
@@ -79,16 +77,39 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
   for (const auto& p : options.pairs) {
     if (db.FindImage(p.name0) && db.FindImage(p.name1)) kept.push_back(p);
   }
+  const auto progress = [&](size_t done, size_t total) {
+    if (callbacks.progress) callbacks.progress(PipelineStage::kMatching, done, total);
+  };
+  MatchImportJob job(&db, kept, options.job);
+  if (options.matches) {
+    result.stats = job.Run(*options.matches, progress, callbacks.warn);
+    return result;
+  }
   const Matcher matcher(WithShippedWeights(options.matcher, callbacks));
   result.matcher = matcher.Describe();
   NetworkMatchSource source(matcher, options.image_path, options.cache_bytes);
-  MatchImportJob job(&db, kept, options.job);
-  result.stats = job.Run(
-      source,
-      [&](size_t done, size_t total) {
-        if (callbacks.progress) callbacks.progress(PipelineStage::kMatching, done, total);
-      },
-      callbacks.warn);
+  result.stats = job.Run(source, progress, callbacks.warn);
+  result.num_backbone_runs = source.num_extracted();
+  return result;
+}
+
+MatchShardResult MatchShardIntoRawFile(const MatchShardOptions& options, const StepCallbacks& callbacks) {
+  const std::vector<ImagePair> pairs = ShardOfPairs(options.pairs, options.shard);
+  const Matcher matcher(WithShippedWeights(options.matcher, callbacks));
+  MatchShardResult result;
+  result.matcher = matcher.Describe();
+  NetworkMatchSource source(matcher, options.image_path, options.cache_bytes);
+  RawMatchesTextWriter writer(options.output_path);
+  for (const ImagePair& pair : pairs) {
+    // NetworkMatchSource's raw matches: what `match` quantizes, exactly (the text format's
+    // 9 digits hold a float).
+    PairMatches block{pair, source.Load(pair)};
+    writer.Append(block);
+    result.num_matches += block.matches.size();
+    ++result.num_pairs;
+    if (callbacks.progress) callbacks.progress(PipelineStage::kMatching, result.num_pairs, pairs.size());
+  }
+  writer.Commit();
   result.num_backbone_runs = source.num_extracted();
   return result;
 }

@@ -42,6 +42,9 @@ struct MatchImagesOptions {
   ImageImportOptions images;              // Cameras of images not yet in the database.
   MatchImportOptions job;                 // Quantization, resume, overwrite, failure policy.
   MatcherOptions matcher;                 // No weights: the shipped ones.
+  // Given raw matches instead of the network (the shards of a job: TextMatchSources); the
+  // images, the quantization and the database are the same either way.
+  MatchSource* matches = nullptr;
 };
 
 struct MatchImagesResult {
@@ -54,6 +57,26 @@ struct MatchImagesResult {
 
 // The network on every pair, streamed into the quantizer and the database; resumable.
 MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, const StepCallbacks& callbacks = {});
+
+// One machine's part of a job split over several (`match --shard K/N`): the network on shard
+// K of the pairs, its raw matches written to a raw-matches file (renamed into place when
+// complete). MatchImagesIntoDatabase over all the shards' files (`database merge-shards`) then
+// makes the database a single `match` would.
+struct MatchShardOptions {
+  std::string image_path;
+  std::vector<ImagePair> pairs;  // The whole job's list; the shard is taken from it.
+  PairShard shard;
+  std::string output_path;       // Raw-matches text.
+  size_t cache_bytes = kDefaultFeatureCacheBytes;
+  MatcherOptions matcher;
+};
+
+struct MatchShardResult {
+  std::string matcher;
+  size_t num_pairs = 0, num_matches = 0, num_backbone_runs = 0;
+};
+
+MatchShardResult MatchShardIntoRawFile(const MatchShardOptions& options, const StepCallbacks& callbacks = {});
 
 struct LocalizeOptions {
   std::string reference_path;  // Model with 3D points.

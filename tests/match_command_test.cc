@@ -5,6 +5,7 @@
 #include <signal.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include "db_io/colmap_database.h"
@@ -60,6 +61,52 @@ TEST(MatchCommand, KilledRunResumes) {
   EXPECT_NE(r.output.find("(4 resumed"), std::string::npos) << r.output;
   EXPECT_SAME_DUMP(CanonicalDump(ColmapDatabase(killed, ColmapDatabase::Mode::kOpenExisting)),
                    CanonicalDump(ColmapDatabase(full, ColmapDatabase::Mode::kOpenExisting)));
+}
+
+// A job split over three machines (`match --shard K/3`, contiguous runs of the pair list) and
+// merged (`database merge-shards`) is the database of one `match`: the same images with the
+// same ids, keypoints, matches and cgmatch's side tables.
+TEST(MatchCommand, ShardsMergeIntoTheDatabaseOfOneRun) {
+  MatchExample ex;
+  const std::string full = ex.dir.File("full.db"), merged = ex.dir.File("merged.db");
+  ASSERT_EQ(RunCommand(Cgmatch("match --database_path " + full + ex.args)).exit_code, 0);
+  std::string shards;
+  size_t pairs_in_shards = 0;
+  for (int k = 1; k <= 3; ++k) {
+    const std::string out = ex.dir.File("shard" + std::to_string(k) + ".txt");
+    const auto r = RunCommand(Cgmatch("match --shard " + std::to_string(k) + "/3 --output " + out + ex.args));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    pairs_in_shards += ReadRawMatchesText(out).size();
+    shards += " " + out;
+  }
+  EXPECT_EQ(pairs_in_shards, 9u);  // Sequential window 3 over 5 images.
+  const auto r = RunCommand(Cgmatch("database merge-shards --database_path " + merged + " --image_path " + ex.root +
+                                    "/images --pairs " + ex.root + "/pairs.txt --shards" + shards));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const ColmapDatabase a(full, ColmapDatabase::Mode::kOpenExisting), b(merged, ColmapDatabase::Mode::kOpenExisting);
+  EXPECT_SAME_DUMP(CanonicalDump(b), CanonicalDump(a));
+  const auto images_a = a.ReadImages(), images_b = b.ReadImages();
+  ASSERT_EQ(images_a.size(), images_b.size());
+  for (size_t i = 0; i < images_a.size(); ++i) {
+    EXPECT_EQ(images_a[i].image_id, images_b[i].image_id);
+    EXPECT_EQ(images_a[i].name, images_b[i].name);
+  }
+  for (const char* table : {"cgmatch_hloc_keypoints", "cgmatch_pair_orientation"}) {
+    EXPECT_EQ(a.CountRows(table), b.CountRows(table)) << table;
+  }
+  // A shard given twice, a shard number out of range, and --shard without --output are refused.
+  const auto twice = RunCommand(Cgmatch("database merge-shards --database_path " + ex.dir.File("x.db") + " --image_path " +
+                                        ex.root + "/images --pairs " + ex.root + "/pairs.txt --shards" + shards + " " +
+                                        ex.dir.File("shard1.txt")));
+  EXPECT_EQ(twice.exit_code, 1);
+  EXPECT_NE(twice.output.find("is in both"), std::string::npos) << twice.output;
+  EXPECT_FALSE(std::filesystem::exists(ex.dir.File("x.db")));
+  const auto range = RunCommand(Cgmatch("match --shard 4/3 --output " + ex.dir.File("s.txt") + ex.args));
+  EXPECT_EQ(range.exit_code, 1);
+  EXPECT_NE(range.output.find("K/N needs 1 <= K <= N"), std::string::npos) << range.output;
+  const auto no_output = RunCommand(Cgmatch("match --shard 1/3" + ex.args));
+  EXPECT_EQ(no_output.exit_code, 1);
+  EXPECT_NE(no_output.output.find("--shard writes raw matches to --output"), std::string::npos) << no_output.output;
 }
 
 TEST(MatchCommand, MatchPairWritesTheTextFormatAndAVisualization) {

@@ -15,6 +15,7 @@
 
 #include "matcher/training/homography_pairs.h"
 #include "matcher/training/losses.h"
+#include "matcher/enum_names.h"
 #include "matcher/training/partial_training.h"
 #include "matcher/training/rendered_pairs.h"
 #include "matcher/weights.h"
@@ -50,18 +51,14 @@ void TakeName(nlohmann::json& j, const char* key, Enum* value, Parse parse, cons
   }
 }
 
-TrainedPart TrainedPartFromString(const std::string& name) {
-  if (name == "all") return TrainedPart::kAll;
-  if (name == "fine") return TrainedPart::kFine;
-  if (name == "subpixel") return TrainedPart::kSubpixel;
-  throw std::invalid_argument("train_only must be all, fine or subpixel, not '" + name + "'");
-}
+constexpr NameTable<TrainedPart> kTrainedParts = {
+    {TrainedPart::kAll, "all"}, {TrainedPart::kFine, "fine"}, {TrainedPart::kSubpixel, "subpixel"}};
+constexpr NameTable<SubpixelInit> kSubpixelInits = {
+    {SubpixelInit::kLoaded, "loaded"}, {SubpixelInit::kRandom, "random"}, {SubpixelInit::kStage1, "stage1"}};
 
+TrainedPart TrainedPartFromString(const std::string& name) { return EnumFromName(name, kTrainedParts, "train_only"); }
 SubpixelInit SubpixelInitFromString(const std::string& name) {
-  if (name == "loaded") return SubpixelInit::kLoaded;
-  if (name == "random") return SubpixelInit::kRandom;
-  if (name == "stage1") return SubpixelInit::kStage1;
-  throw std::invalid_argument("subpixel_init must be loaded, random or stage1, not '" + name + "'");
+  return EnumFromName(name, kSubpixelInits, "subpixel_init");
 }
 
 void NoUnknownKeys(const nlohmann::json& j, const std::string& path, const std::string& where) {
@@ -471,29 +468,8 @@ void TrainConfig::Check() const {
   }
 }
 
-std::string ToString(TrainedPart part) {
-  switch (part) {
-    case TrainedPart::kAll:
-      return "all";
-    case TrainedPart::kFine:
-      return "fine";
-    case TrainedPart::kSubpixel:
-      return "subpixel";
-  }
-  return "?";
-}
-
-std::string ToString(SubpixelInit init) {
-  switch (init) {
-    case SubpixelInit::kLoaded:
-      return "loaded";
-    case SubpixelInit::kRandom:
-      return "random";
-    case SubpixelInit::kStage1:
-      return "stage1";
-  }
-  return "?";
-}
+std::string ToString(TrainedPart part) { return EnumName(part, kTrainedParts); }
+std::string ToString(SubpixelInit init) { return EnumName(init, kSubpixelInits); }
 
 TrainConfig ReadTrainConfig(const std::string& path) {
   std::ifstream in(path);

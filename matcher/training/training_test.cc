@@ -283,7 +283,7 @@ TEST(Trainer, RefusesMalformedConfigs) {
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"confidence_variant\": \"median\"}")
                 .find("key 'confidence_variant': unknown confidence variant 'median'"),
             std::string::npos);
-  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"train_only\": \"coarse\"}").find("train_only must be all, fine or subpixel"),
+  EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"train_only\": \"coarse\"}").find("key 'train_only': unknown train_only 'coarse' (all, fine, subpixel)"),
             std::string::npos);
   // AdamW's decay would move the frozen rows of the shared tensor.
   EXPECT_NE(error("{\"photo_dirs\": [\"p\"], \"init_weights\": \"w\", \"train_only\": \"subpixel\"}")
