@@ -61,7 +61,9 @@ void ScanRawMatches(std::istream& in, const std::string& source_name, const OnPa
         const auto key = tokens[0] < tokens[1] ? std::make_pair(tokens[0], tokens[1]) : std::make_pair(tokens[1], tokens[0]);
         if (!seen.insert(key).second) fail("pair '" + tokens[0] + " " + tokens[1] + "' appears twice");
         in_block = true;
-        on_pair(ImagePair{tokens[0], tokens[1]}, static_cast<std::streamoff>(in.tellg()), line_number);
+        // At the end of a file without a final newline there is no next line (tellg() fails).
+        const std::streamoff next = in.eof() ? -1 : static_cast<std::streamoff>(in.tellg());
+        on_pair(ImagePair{tokens[0], tokens[1]}, next, line_number);
         break;
       }
       case LineKind::kMatch:
@@ -144,6 +146,11 @@ TextMatchSource::TextMatchSource(const std::string& path) : path_(path), file_(O
 }
 
 std::vector<RawMatch> TextMatchSource::ReadBlock(const Block& block) {
+  if (block.offset < 0) return {};  // A pair line without a newline at the end of the file.
+  if (!file_.is_open()) {
+    file_.open(path_, std::ios::binary);
+    if (!file_) throw PairSourceError(path_ + ": cannot reopen raw matches file");
+  }
   file_.clear();
   file_.seekg(block.offset);
   std::vector<RawMatch> matches;
@@ -185,6 +192,7 @@ TextMatchSources::TextMatchSources(const std::vector<std::string>& paths) {
   std::map<std::pair<std::string, std::string>, std::string> path_of;
   for (const auto& path : paths) {
     files_.push_back(std::make_unique<TextMatchSource>(path));
+    files_.back()->Close();  // Thousands of shards must not hold thousands of open files.
     for (const ImagePair& pair : files_.back()->Pairs()) {
       const auto key = pair.name0 < pair.name1 ? std::make_pair(pair.name0, pair.name1) : std::make_pair(pair.name1, pair.name0);
       const auto [it, added] = path_of.emplace(key, path);
@@ -200,6 +208,8 @@ std::vector<RawMatch> TextMatchSources::Load(const ImagePair& pair) {
   const auto key = pair.name0 < pair.name1 ? std::make_pair(pair.name0, pair.name1) : std::make_pair(pair.name1, pair.name0);
   const auto it = file_of_.find(key);
   if (it == file_of_.end()) throw PairSourceError("no raw matches file holds pair '" + pair.name0 + " " + pair.name1 + "'");
+  if (it->second != open_) files_[open_]->Close();
+  open_ = it->second;
   return files_[it->second]->Load(pair);
 }
 

@@ -59,10 +59,12 @@ class TextMatchSource : public MatchSource {
   std::vector<RawMatch> Load(const ImagePair& pair) override;
   // The pairs in file order.
   std::vector<ImagePair> Pairs() const;
+  // Closes the file until the next Load() (a job over many files keeps one open).
+  void Close() { file_.close(); }
 
  private:
   struct Block {
-    std::streamoff offset = 0;  // The first line after the pair line.
+    std::streamoff offset = 0;  // The first line after the pair line; -1: the pair line ends the file.
     int line = 0;               // The pair line's number.
   };
   std::vector<RawMatch> ReadBlock(const Block& block);
@@ -83,6 +85,7 @@ class TextMatchSources : public MatchSource {
  private:
   std::vector<std::unique_ptr<TextMatchSource>> files_;
   std::map<std::pair<std::string, std::string>, size_t> file_of_;  // Either orientation's key.
+  size_t open_ = 0;  // The one file that may be open.
 };
 
 }  // namespace cgmatch

@@ -83,6 +83,31 @@ TEST(RawMatchesText, StreamedSourceGivesEveryBlockAsParsed) {
   EXPECT_EQ(whole[3].matches.size(), 1u);
 }
 
+// Several files as one source, one open at a time; a file that ends on a pair line (no newline)
+// gives that pair no matches; a pair in two files is refused naming both.
+TEST(RawMatchesText, SeveralFilesAreOneSource) {
+  TempDir dir;
+  std::ofstream(dir.File("a.txt")) << "a b\n1 2 3 4 0.5\nb c";
+  std::ofstream(dir.File("b.txt")) << "c d\n5 6 7 8 1\n";
+  TextMatchSources sources({dir.File("a.txt"), dir.File("b.txt")});
+  EXPECT_EQ(sources.Pairs(), (std::vector<ImagePair>{{"a", "b"}, {"b", "c"}, {"c", "d"}}));
+  for (int pass = 0; pass < 2; ++pass) {
+    EXPECT_EQ(sources.Load({"d", "c"}).at(0).x0, ColmapToHloc(7.0f));
+    EXPECT_TRUE(sources.Load({"b", "c"}).empty());
+    EXPECT_EQ(sources.Load({"a", "b"}).size(), 1u);
+  }
+  EXPECT_THROW(sources.Load({"a", "d"}), PairSourceError);
+  std::ofstream(dir.File("c.txt")) << "b a\n";
+  try {
+    TextMatchSources twice({dir.File("a.txt"), dir.File("c.txt")});
+    ADD_FAILURE() << "a pair in two files was accepted";
+  } catch (const RawMatchesParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("is in both " + dir.File("a.txt") + " and " + dir.File("c.txt")),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(RawMatchesText, MalformedLinesNameTheLine) {
   EXPECT_EQ(ErrorOf("1 2 3 4 5\n"), "m.txt:1: match line before the first 'name0 name1' line");
   EXPECT_EQ(ErrorOf("a b\n1 2 3 4\n"), "m.txt:2: expected 'name0 name1' or 'x0 y0 x1 y1 score', found 4 fields");

@@ -19,5 +19,6 @@ void RegisterSfmCommands(CLI::App& app);
 void RegisterLocalizeCommand(CLI::App& app);
 void RegisterTrainCommand(CLI::App& app);
 void RegisterEvaluateCommands(CLI::App& app);
+void RegisterMergeShardsCommand(CLI::App* database);  // `database merge-shards`, by RegisterDatabaseCommands.
 
 }  // namespace cgmatch

@@ -86,6 +86,7 @@ void RegisterDatabaseCommands(CLI::App& app) {
                 db.CountRows("images"));
   });
 
+  RegisterMergeShardsCommand(database);
   auto* info = database->add_subcommand("info", "Counts, schema flavour, job state and integrity of a database");
   auto info_path = std::make_shared<std::string>();
   info->add_option("--database_path", *info_path, "COLMAP database")->required();

@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "db_io/pairs.h"
+#include "db_io/points.h"
 #include "localization/localization_evaluation.h"
 #include "localization/localization_log.h"
 #include "localization/query_localizer.h"
@@ -75,9 +76,9 @@ std::vector<std::string> RenderDemoScene(const DemoFlags& flags) {
     if (!cv::imwrite(path, bytes)) throw std::runtime_error(path + ": cannot write image");
     posed.emplace_back(name, ToCameraPose(pose));
   }
-  // COLMAP puts the first pixel's centre at (0.5, 0.5); the renderer at (0, 0).
-  const Camera colmap_camera =
-      CameraFromParams("PINHOLE", camera.width, camera.height, {camera.fx, camera.fy, camera.cx + 0.5, camera.cy + 0.5});
+  // The renderer puts the first pixel's centre at (0, 0), as hloc does (db_io/points.h).
+  const Camera colmap_camera = CameraFromParams("PINHOLE", camera.width, camera.height,
+                                                {camera.fx, camera.fy, HlocToColmap(camera.cx), HlocToColmap(camera.cy)});
   WritePosedModel((fs::path(flags.output_path) / "gt_model").string(), colmap_camera, posed);
   std::vector<std::string> names;
   for (const auto& [name, pose] : posed) names.push_back(name);

@@ -1,6 +1,11 @@
 #include "plugin/evaluation.h"
 
+#include <cstdint>
+#include <filesystem>
+#include <map>
 #include <mutex>
+#include <system_error>
+#include <utility>
 #include <stdexcept>
 
 #include "localization/sift_baseline.h"
@@ -37,12 +42,29 @@ EvaluatedMatcher MakeEvaluatedMatcher(EvaluationMethod method, const MatcherOpti
   auto network = std::make_shared<const Matcher>(options);
   out.network = network;
   out.description = network->Describe();
-  // Image paths as the cache's names (the root is empty); one caller at a time per cache.
-  auto source = std::make_shared<NetworkMatchSource>(*network, "", cache_bytes);
-  auto lock = std::make_shared<std::mutex>();
-  out.match = [network, source, lock](const std::string& image0, const std::string& image1) {
-    const std::lock_guard<std::mutex> guard(*lock);
-    return ToPointMatches(source->Match({image0, image1}));
+  // Image paths are the cache's names (the root is empty). A benchmark may write a file again
+  // under the same path (the warps do): a path whose size or time changed empties the cache.
+  // One caller at a time.
+  struct State {
+    std::mutex lock;
+    std::unique_ptr<NetworkMatchSource> source;
+    std::map<std::string, std::pair<std::uintmax_t, std::filesystem::file_time_type>> stamps;
+  };
+  auto state = std::make_shared<State>();
+  out.match = [network, state, cache_bytes](const std::string& image0, const std::string& image1) {
+    const std::lock_guard<std::mutex> guard(state->lock);
+    for (const std::string* path : {&image0, &image1}) {
+      std::error_code error;
+      const auto stamp = std::make_pair(std::filesystem::file_size(*path, error), std::filesystem::last_write_time(*path, error));
+      const auto [it, added] = state->stamps.emplace(*path, stamp);
+      if (!added && it->second != stamp) {
+        state->source.reset();
+        state->stamps.clear();
+        state->stamps.emplace(*path, stamp);
+      }
+    }
+    if (!state->source) state->source = std::make_unique<NetworkMatchSource>(*network, "", cache_bytes);
+    return ToPointMatches(state->source->Match({image0, image1}));
   };
   return out;
 }

@@ -76,11 +76,13 @@ void RunMatchShard(const MatchFlags& flags, const std::vector<ImagePair>& pairs)
 }
 
 void RunMatch(const MatchFlags& flags) {
+  if (flags.shard.empty() && flags.database_path.empty()) {
+    throw std::invalid_argument("--database_path is required (or --shard with --output)");
+  }
   const auto names = ListImages(flags.image_path);
   if (!flags.shard.empty()) {
     return RunMatchShard(flags, ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end())));
   }
-  if (flags.database_path.empty()) throw std::invalid_argument("--database_path is required (or --shard with --output)");
   MatchImagesOptions options;
   options.database_path = flags.database_path;
   options.image_path = flags.image_path;
@@ -105,6 +107,33 @@ struct MergeShardsFlags {
   MatchImportOptions job;
 };
 
+// Every pair of the job in some shard and no shard pair outside the job: a missing shard
+// (or another job's) is one clear error before the database is touched.
+void CheckShardsHoldThePairs(const std::vector<ImagePair>& shard_pairs, const std::vector<ImagePair>& pairs,
+                             const std::string& pairs_path) {
+  auto key = [](const ImagePair& p) { return p.name0 < p.name1 ? p.name0 + '\n' + p.name1 : p.name1 + '\n' + p.name0; };
+  std::set<std::string> in_shards, in_job;
+  for (const auto& p : shard_pairs) in_shards.insert(key(p));
+  size_t missing = 0, extra = 0;
+  const ImagePair* first_missing = nullptr;
+  const ImagePair* first_extra = nullptr;
+  for (const auto& p : pairs) {
+    in_job.insert(key(p));
+    if (!in_shards.count(key(p)) && !missing++) first_missing = &p;
+  }
+  for (const auto& p : shard_pairs) {
+    if (!in_job.count(key(p)) && !extra++) first_extra = &p;
+  }
+  if (missing) {
+    throw std::runtime_error(std::to_string(missing) + " pairs of " + pairs_path + " are in no shard (the first: '" +
+                             first_missing->name0 + " " + first_missing->name1 + "'); is a shard missing?");
+  }
+  if (extra) {
+    throw std::runtime_error(std::to_string(extra) + " pairs of the shards are not in " + pairs_path + " (the first: '" +
+                             first_extra->name0 + " " + first_extra->name1 + "'); shards of another job?");
+  }
+}
+
 // The shards' raw matches through the same images, quantization and database as `match`.
 void RunMergeShards(const MergeShardsFlags& flags) {
   const auto names = ListImages(flags.image_path);
@@ -116,6 +145,7 @@ void RunMergeShards(const MergeShardsFlags& flags) {
   options.images = flags.image.ToOptions();
   options.job = flags.job;
   options.matches = &shards;
+  CheckShardsHoldThePairs(shards.Pairs(), options.pairs, flags.pairs_path);
   CliProgress progress;
   const MatchImagesResult result = MatchImagesIntoDatabase(options, progress.Callbacks());
   progress.Finish();
@@ -144,15 +174,33 @@ void RegisterMatchCommands(CLI::App& app) {
   match->add_option("--shard", flags->shard,
                     "K/N: match only the K-th of N contiguous runs of the pairs and write their raw matches to "
                     "--output (no database); `cgmatch database merge-shards` makes the job's database from them");
-  match->add_option("--output", flags->output, "Raw matches text file of --shard");
+  auto* output = match->add_option("--output", flags->output, "Raw matches text file of --shard");
+  const size_t before = match->get_options().size();
   AddImageOptionFlags(match, &flags->image);
   AddMatchJobFlags(match, &flags->job);
+  // What a shard does not do (images, quantization, the database): given with --shard, these
+  // belong to `database merge-shards`, and silently ignoring them would make another database.
+  const std::vector<CLI::Option*> options = match->get_options();
+  std::vector<const CLI::Option*> database_only(options.begin() + static_cast<std::ptrdiff_t>(before), options.end());
   AddMatcherFlags(match, &flags->matcher);
-  match->callback([=] { RunMatch(*flags); });
+  match->callback([=] {
+    if (!flags->shard.empty()) {
+      for (const CLI::Option* option : database_only) {
+        if (option->count() > 0) {
+          throw std::invalid_argument(option->get_name() + " applies to the database, not to --shard (give it to "
+                                      "`cgmatch database merge-shards`)");
+        }
+      }
+    } else if (output->count() > 0) {
+      throw std::invalid_argument("--output is the raw matches file of --shard; without --shard, match writes --database_path");
+    }
+    RunMatch(*flags);
+  });
+}
 
-  // Registered under `cgmatch database` (RegisterDatabaseCommands runs first).
+void RegisterMergeShardsCommand(CLI::App* database) {
   auto merge_flags = std::make_shared<MergeShardsFlags>();
-  auto* merge = app.get_subcommand("database")->add_subcommand(
+  auto* merge = database->add_subcommand(
       "merge-shards", "One database from the raw matches of `match --shard K/N` runs: the database `match` makes");
   merge->add_option("--database_path", merge_flags->database_path, "COLMAP database (created if missing)")->required();
   merge->add_option("--image_path", merge_flags->image_path, "Image root (as given to match)")->required();

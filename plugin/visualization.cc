@@ -5,6 +5,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "db_io/points.h"
+
 namespace cgmatch {
 namespace {
 
@@ -45,9 +47,9 @@ void WriteMatchVisualization(const std::string& path, const GrayImage& image0, c
   if (!result.scores.empty()) cv::applyColorMap(scores, colours, cv::COLORMAP_JET);
   for (size_t i = 0; i < result.scores.size(); ++i) {
     const cv::Vec3b c = colours.at<cv::Vec3b>(0, static_cast<int>(i));
-    // COLMAP coordinates: pixel centres at +0.5.
-    const cv::Point2f a(result.keypoints0[i].x - 0.5f, result.keypoints0[i].y - 0.5f);
-    const cv::Point2f b(result.keypoints1[i].x - 0.5f + image0.width, result.keypoints1[i].y - 0.5f);
+    // OpenCV draws in hloc's pixel convention (db_io/points.h).
+    const cv::Point2f a(ColmapToHloc(result.keypoints0[i].x), ColmapToHloc(result.keypoints0[i].y));
+    const cv::Point2f b(ColmapToHloc(result.keypoints1[i].x) + image0.width, ColmapToHloc(result.keypoints1[i].y));
     cv::line(canvas, a, b, cv::Scalar(c[0], c[1], c[2]), 1, cv::LINE_AA);
   }
   if (!cv::imwrite(path, canvas)) throw std::runtime_error(path + ": cannot write the visualization");

@@ -185,7 +185,9 @@ TEST(HostileInput, AbsurdQueryIntrinsicsAreRejectedBeforeColmapSeesThem) {
 }
 
 TEST(HostileInput, UsageErrorsAreOneLineAndExitCodeOne) {
-  ExpectOneLineError(RunCommand(Cgmatch("match")), "--database_path is required");
+  ExpectOneLineError(RunCommand(Cgmatch("match")), "--image_path is required");
+  ExpectOneLineError(RunCommand(Cgmatch("match --image_path /nonexistent --pairs /nonexistent")),
+                     "--database_path is required (or --shard with --output)");
   ExpectOneLineError(RunCommand(Cgmatch("")), "subcommand");
   ExpectOneLineError(RunCommand(Cgmatch("pairs exhaustive --output_path x --no_such_flag")), "no_such_flag");
   ExpectOneLineError(RunCommand(Cgmatch("import-matches --database_path x.db --cell_size abc")), "cell_size");

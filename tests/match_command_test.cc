@@ -107,6 +107,52 @@ TEST(MatchCommand, ShardsMergeIntoTheDatabaseOfOneRun) {
   const auto no_output = RunCommand(Cgmatch("match --shard 1/3" + ex.args));
   EXPECT_EQ(no_output.exit_code, 1);
   EXPECT_NE(no_output.output.find("--shard writes raw matches to --output"), std::string::npos) << no_output.output;
+  // What only the database step does is refused with --shard; a missing shard is refused by the merge.
+  const auto job_flag = RunCommand(Cgmatch("match --shard 1/3 --output " + ex.dir.File("s.txt") + " --quantization centroid" + ex.args));
+  EXPECT_EQ(job_flag.exit_code, 1);
+  EXPECT_NE(job_flag.output.find("--quantization applies to the database, not to --shard"), std::string::npos)
+      << job_flag.output;
+  const auto stray = RunCommand(Cgmatch("match --database_path " + ex.dir.File("y.db") + " --output " + ex.dir.File("s.txt") + ex.args));
+  EXPECT_EQ(stray.exit_code, 1);
+  EXPECT_NE(stray.output.find("--output is the raw matches file of --shard"), std::string::npos) << stray.output;
+  const auto missing = RunCommand(Cgmatch("database merge-shards --database_path " + ex.dir.File("z.db") + " --image_path " +
+                                          ex.root + "/images --pairs " + ex.root + "/pairs.txt --shards " +
+                                          ex.dir.File("shard1.txt") + " " + ex.dir.File("shard2.txt")));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.output.find("3 pairs of " + ex.root + "/pairs.txt are in no shard"), std::string::npos) << missing.output;
+  EXPECT_FALSE(std::filesystem::exists(ex.dir.File("z.db")));
+}
+
+// The matcher flags that set enums and process-wide state through callbacks: each choice
+// changes the points written (the shipped file's default is the quadratic fit + patch refinement).
+TEST(MatchCommand, SubpixelRefinementAndThreadFlagsTakeEffect) {
+  CGMATCH_REQUIRE_SHARED("homography/oxford_graf");
+  TempDir dir;
+  const std::string pair = " " + shared_dir + "/img1.png " + shared_dir + "/img2.png";
+  auto run = [&](const std::string& name, const std::string& flags) {
+    const std::string out = dir.File(name + ".txt");
+    const auto r = RunCommand(Cgmatch("match-pair" + pair + " --output " + out + flags));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return ReadRawMatchesText(out).at(0).matches;
+  };
+  const auto shipped = run("shipped", " --num_threads 1");
+  const auto unrefined = run("unrefined", " --refinement none");
+  const auto expectation = run("expectation", " --refinement none --subpixel expectation --num_threads 2");
+  ASSERT_GT(shipped.size(), 100u);
+  ASSERT_EQ(shipped.size(), unrefined.size());
+  ASSERT_EQ(unrefined.size(), expectation.size());
+  size_t refined = 0, refit = 0;
+  for (size_t i = 0; i < shipped.size(); ++i) {
+    EXPECT_EQ(shipped[i].x0, unrefined[i].x0);  // The first points stay.
+    refined += shipped[i].x1 != unrefined[i].x1;
+    refit += unrefined[i].x1 != expectation[i].x1;
+  }
+  EXPECT_GT(refined, shipped.size() / 2);
+  EXPECT_GT(refit, shipped.size() / 2);
+  for (const char* bad : {" --subpixel cubic", " --refinement lk", " --num_threads -1"}) {
+    const auto r = RunCommand(Cgmatch("match-pair" + pair + " --output " + dir.File("bad.txt") + bad));
+    EXPECT_EQ(r.exit_code, 1) << bad;
+  }
 }
 
 TEST(MatchCommand, MatchPairWritesTheTextFormatAndAVisualization) {

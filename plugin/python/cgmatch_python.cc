@@ -19,6 +19,7 @@
 #include "db_io/hloc_export.h"
 #include "db_io/hloc_files.h"
 #include "db_io/match_import_job.h"
+#include "db_io/points.h"
 #include "localization/image_files.h"
 #include "matcher/matcher.h"
 #include "plugin/weights_search.h"
@@ -63,8 +64,8 @@ FloatArray Points(const std::vector<Point2f>& points) {
   FloatArray out({static_cast<py::ssize_t>(points.size()), py::ssize_t{2}});
   auto view = out.mutable_unchecked<2>();
   for (size_t i = 0; i < points.size(); ++i) {
-    view(i, 0) = points[i].x - 0.5f;  // COLMAP -> hloc pixel convention.
-    view(i, 1) = points[i].y - 0.5f;
+    view(i, 0) = ColmapToHloc(points[i].x);
+    view(i, 1) = ColmapToHloc(points[i].y);
   }
   return out;
 }
