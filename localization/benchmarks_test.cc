@@ -75,10 +75,9 @@ TEST(Benchmarks, PosePairsOfProjectedMatchesGiveTheTruePoses) {
   synthetic.noise_px = 0;
   const ImagePairMatcher projected = [&](const std::string& image0, const std::string& image1) {
     const ImagePair pair{fs::path(image0).filename().string(), fs::path(image1).filename().string()};
+    const std::vector<PairMatches> synthesized = SynthesizeMatches(model, {pair}, synthetic);
     std::vector<PointMatch> matches;
-    for (const RawMatch& m : SynthesizeMatches(model, {pair}, synthetic).at(0).matches) {
-      matches.push_back(ToColmapPointMatch(m));
-    }
+    for (const RawMatch& m : synthesized.at(0).matches) matches.push_back(ToColmapPointMatch(m));
     return matches;
   };
   PoseBenchmarkOptions options;

@@ -31,17 +31,20 @@ test -x build/plugin/cgmatch
 phase "tests (ctest: unit + integration)"
 (cd build && ctest -j"$(nproc)" --output-on-failure --timeout 600)
 
+# The sanitizer settings hold for the build too: gtest_discover_tests runs each test binary
+# (--gtest_list_tests) as a build step, and LeakSanitizer checks that run as well.
+# LeakSanitizer is left on; COLMAP's and glog's static singletons are not leaks we own,
+# so leaks are reported for our own test binaries only through the suppressions file.
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+export LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp:print_suppressions=0
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+
 phase "sanitizer build (ASan + UBSan, torch-free unit test targets)"
 build_or_fail "${TMPDIR:-/tmp}/cgmatch-build-asan.log" cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCGMATCH_SANITIZE=ON
 build_or_fail "${TMPDIR:-/tmp}/cgmatch-build-asan.log" cmake --build build-asan -j"$(nproc)" --target db_io_tests localization_tests \
   safetensors_tests image_rotation_tests patch_refinement_tests
 
 phase "tests under ASan + UBSan (ctest -L unit -LE torch: the torch-free libraries)"
-# LeakSanitizer is left on; COLMAP's and glog's static singletons are not leaks we own,
-# so leaks are reported for our own test binaries only through the suppressions file.
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
-export LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp
-export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 (cd build-asan && ctest -j"$(nproc)" -L unit -LE torch --output-on-failure --timeout 600)
 
 phase "done"
