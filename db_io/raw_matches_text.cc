@@ -189,17 +189,16 @@ std::vector<RawMatch> TextMatchSource::Load(const ImagePair& pair) {
 std::vector<ImagePair> TextMatchSource::Pairs() const { return pairs_; }
 TextMatchSources::TextMatchSources(const std::vector<std::string>& paths) {
   if (paths.empty()) throw RawMatchesParseError("no raw matches files given");
-  std::map<std::pair<std::string, std::string>, std::string> path_of;
   for (const auto& path : paths) {
     files_.push_back(std::make_unique<TextMatchSource>(path));
     files_.back()->Close();  // Thousands of shards must not hold thousands of open files.
     for (const ImagePair& pair : files_.back()->Pairs()) {
       const auto key = pair.name0 < pair.name1 ? std::make_pair(pair.name0, pair.name1) : std::make_pair(pair.name1, pair.name0);
-      const auto [it, added] = path_of.emplace(key, path);
+      const auto [it, added] = file_of_.emplace(key, files_.size() - 1);
       if (!added) {
-        throw RawMatchesParseError("pair '" + pair.name0 + " " + pair.name1 + "' is in both " + it->second + " and " + path);
+        throw RawMatchesParseError("pair '" + pair.name0 + " " + pair.name1 + "' is in both " + paths[it->second] + " and " +
+                                   path);
       }
-      file_of_[key] = files_.size() - 1;
     }
   }
 }
