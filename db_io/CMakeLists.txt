@@ -11,6 +11,7 @@ add_library(cgmatch_db_io STATIC
   hloc_files.cc
   hloc_import.cc
   match_import_job.cc
+  pair_order.cc
   pairs.cc
   quantizer.cc
   query_list.cc
@@ -35,6 +36,7 @@ add_executable(db_io_tests
   hloc_files_test.cc
   hloc_import_test.cc
   match_import_job_test.cc
+  pair_order_test.cc
   pairs_test.cc
   parsers_fuzz_test.cc
   quantizer_test.cc

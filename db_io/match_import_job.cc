@@ -7,6 +7,7 @@
 #include <tuple>
 
 #include "db_io/hloc_files.h"
+#include "db_io/pair_order.h"
 
 namespace cgmatch {
 namespace {
@@ -229,6 +230,14 @@ void MatchImportJob::LoadState() {
     ++remaining_[pair_ids_[i].first];
     ++remaining_[pair_ids_[i].second];
   }
+  {
+    SqliteStatement staged(conn, "SELECT COUNT(*), COALESCE(SUM(LENGTH(data)), 0) FROM cgmatch_staged_matches;");
+    staged.Step();
+    staged_pairs_ = static_cast<size_t>(staged.ColumnInt64(0));
+    staged_bytes_ = static_cast<size_t>(staged.ColumnInt64(1));
+    stats_.most_staged_pairs = staged_pairs_;
+    stats_.most_staged_bytes = staged_bytes_;
+  }
   final_.clear();
   SqliteStatement scored(conn, "SELECT 1 FROM cgmatch_hloc_keypoints WHERE image_id = ?;");
   for (const auto& [image_id, mode] : mode_) {
@@ -276,6 +285,10 @@ void MatchImportJob::StagePair(size_t index, const std::vector<RawMatch>& matche
   stage.Step();
   SetPairState(index, kStaged);
   txn.Commit();
+  ++staged_pairs_;
+  staged_bytes_ += matches.size() * sizeof(RawMatch);
+  stats_.most_staged_pairs = std::max(stats_.most_staged_pairs, staged_pairs_);
+  stats_.most_staged_bytes = std::max(stats_.most_staged_bytes, staged_bytes_);
 }
 
 void MatchImportJob::SetPairState(size_t index, PairState state) {
@@ -350,6 +363,7 @@ void MatchImportJob::FinalizePair(size_t index, image_t shared_id, const HlocKey
     if (!stmt.Step()) return;
     raw = RawMatchesFromBytes(stmt.ColumnBlob(0));
   }
+  const size_t raw_bytes = raw.size() * sizeof(RawMatch);
   const double max_error = options_.quantizer.max_error;
   // The image whose pairs are being written has its tree built once for all of them.
   const HlocKeypointAssigner other(HlocKeypointsOf(id0 == shared_id ? id1 : id0), max_error);
@@ -362,6 +376,8 @@ void MatchImportJob::FinalizePair(size_t index, image_t shared_id, const HlocKey
   del.Step();
   SetPairState(index, kWritten);
   txn.Commit();
+  --staged_pairs_;
+  staged_bytes_ -= raw_bytes;
 }
 
 void MatchImportJob::FinalizeReadyPairs(image_t image_id) {
@@ -388,7 +404,42 @@ void MatchImportJob::ImageProcessed(image_t image_id) {
   FinalizeReadyPairs(image_id);
 }
 
+namespace {
+
+// A MatchSource asked for the pending pairs in the job's order.
+class SourceInOrder : public MatchStream {
+ public:
+  explicit SourceInOrder(MatchSource& source) : source_(source) {}
+  void Begin(const std::vector<ImagePair>& pairs, const std::vector<size_t>& pending) override {
+    pairs_ = &pairs;
+    pending_ = pending;
+  }
+  Arrival Next() override {
+    Arrival arrival;
+    arrival.pair = pending_.at(next_++);
+    try {
+      arrival.matches = source_.Load((*pairs_)[arrival.pair]);
+    } catch (const PairSourceError& e) {
+      arrival.failure = e.what();
+    }
+    return arrival;
+  }
+
+ private:
+  MatchSource& source_;
+  const std::vector<ImagePair>* pairs_ = nullptr;
+  std::vector<size_t> pending_;
+  size_t next_ = 0;
+};
+
+}  // namespace
+
 MatchImportStats MatchImportJob::Run(MatchSource& source, const ProgressFn& progress, const WarningFn& warn) {
+  SourceInOrder stream(source);
+  return Run(stream, progress, warn);
+}
+
+MatchImportStats MatchImportJob::Run(MatchStream& stream, const ProgressFn& progress, const WarningFn& warn) {
   stats_ = MatchImportStats{};
   stats_.num_pairs = pairs_.size();
   StartOrResume();
@@ -398,12 +449,23 @@ MatchImportStats MatchImportJob::Run(MatchSource& source, const ProgressFn& prog
   for (const auto& [image_id, mode] : mode_) ImageProcessed(image_id);
   size_t done = stats_.num_pairs_resumed;
   if (progress) progress(done, pairs_.size());
-  for (size_t i = 0; i < pairs_.size(); ++i) {
-    if (state_[i] != kPending) continue;
+  std::vector<size_t> pending;
+  for (size_t i : PairProcessingOrder(pairs_)) {
+    if (state_[i] == kPending) pending.push_back(i);
+  }
+  stream.Begin(pairs_, pending);
+  std::vector<bool> arrived(pairs_.size(), false);
+  for (size_t n = 0; n < pending.size(); ++n) {
+    MatchStream::Arrival arrival = stream.Next();
+    const size_t i = arrival.pair;
+    if (i >= pairs_.size() || state_[i] != kPending || arrived[i]) {
+      throw std::logic_error("the match stream delivered pair " + std::to_string(i) + ", which the job does not wait for");
+    }
+    arrived[i] = true;
     try {
-      const std::vector<RawMatch> matches = source.Load(pairs_[i]);
-      ValidateMatches(i, matches);
-      StagePair(i, matches);
+      if (arrival.failure) throw PairSourceError(*arrival.failure);
+      ValidateMatches(i, arrival.matches);
+      StagePair(i, arrival.matches);
     } catch (const PairSourceError& e) {
       if (!options_.skip_failed_pairs) throw;
       if (warn) warn(std::string("skipping pair: ") + e.what());

@@ -43,6 +43,10 @@ struct MatchImportStats {
   size_t num_pairs_failed = 0;
   size_t num_images_written = 0;
   size_t num_matches_written = 0;
+  // The most pairs (and bytes of raw matches) staged at once: what the database held for
+  // images whose pairs had not all arrived.
+  size_t most_staged_pairs = 0;
+  size_t most_staged_bytes = 0;
 };
 
 class MatchImportJob {
@@ -52,7 +56,10 @@ class MatchImportJob {
 
   // All images named in `pairs` must already be in the database.
   MatchImportJob(ColmapDatabase* database, std::vector<ImagePair> pairs, MatchImportOptions options);
+  // The pairs in PairProcessingOrder (db_io/pair_order.h), loaded one at a time.
   MatchImportStats Run(MatchSource& source, const ProgressFn& progress = {}, const WarningFn& warn = {});
+  // The pairs in the stream's order of arrival: the same database.
+  MatchImportStats Run(MatchStream& stream, const ProgressFn& progress = {}, const WarningFn& warn = {});
 
  private:
   enum PairState { kPending = 0, kStaged = 1, kWritten = 2, kFailed = 3 };
@@ -86,6 +93,7 @@ class MatchImportJob {
   std::map<image_t, std::pair<uint64_t, uint64_t>> image_size_;
   std::set<image_t> final_;
   std::vector<size_t> hloc_rank_;  // Position of each pair in hloc's processing order.
+  size_t staged_pairs_ = 0, staged_bytes_ = 0;
   MatchImportStats stats_;
 };
 

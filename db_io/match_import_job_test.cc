@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <random>
 
@@ -93,6 +94,76 @@ TEST(MatchImportJob, ResultDoesNotDependOnPairOrder) {
   const std::vector<ImagePair> forward = {{"a.png", "b.png"}, {"b.png", "c.png"}, {"a.png", "c.png"}, {"c.png", "d.png"}};
   const std::vector<ImagePair> shuffled = {{"d.png", "c.png"}, {"c.png", "a.png"}, {"b.png", "a.png"}, {"c.png", "b.png"}};
   EXPECT_SAME_DUMP(RunJob(dir.File("1.db"), forward), RunJob(dir.File("2.db"), shuffled));
+}
+
+// Pairs matched elsewhere arrive in an order of their producer's (MPI ranks): any order, and
+// interleaved failures, give the database of the job's own order; a pair the job does not
+// wait for is refused.
+class ShuffledStream : public MatchStream {
+ public:
+  ShuffledStream(MatchSource& source, unsigned seed) : source_(source), rng_(seed) {}
+  void Begin(const std::vector<ImagePair>& pairs, const std::vector<size_t>& pending) override {
+    pairs_ = pairs;
+    pending_ = pending;
+    std::shuffle(pending_.begin(), pending_.end(), rng_);
+  }
+  Arrival Next() override {
+    Arrival a;
+    a.pair = bogus_ ? pairs_.size() : pending_.at(next_++);
+    try {
+      a.matches = source_.Load(pairs_.at(a.pair));
+    } catch (const PairSourceError& e) {
+      a.failure = e.what();
+    }
+    return a;
+  }
+  bool bogus_ = false;
+
+ private:
+  MatchSource& source_;
+  std::mt19937 rng_;
+  std::vector<ImagePair> pairs_;
+  std::vector<size_t> pending_;
+  size_t next_ = 0;
+};
+
+TEST(MatchImportJob, ArrivalOrderDoesNotChangeTheDatabase) {
+  TempDir dir;
+  const std::vector<ImagePair> pairs = {{"a.png", "b.png"}, {"c.png", "a.png"}, {"b.png", "c.png"},
+                                        {"d.png", "b.png"}, {"c.png", "d.png"}, {"a.png", "d.png"}};
+  MatchImportOptions options;
+  options.skip_failed_pairs = true;
+  std::string reference;
+  MatchImportStats in_order;
+  {
+    ColmapDatabase db(dir.File("order.db"), ColmapDatabase::Mode::kCreateIfMissing);
+    AddImages(db);
+    TrackSource source(kNames, 40, 7);
+    source.broken = {"d.pngb.png"};
+    in_order = MatchImportJob(&db, pairs, options).Run(source);
+    reference = testing::ExactDump(db);
+  }
+  EXPECT_EQ(in_order.num_pairs_failed, 1u);
+  EXPECT_GE(in_order.most_staged_pairs, 1u);
+  EXPECT_LE(in_order.most_staged_pairs, pairs.size());
+  EXPECT_EQ(in_order.most_staged_bytes % sizeof(RawMatch), 0u);
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    ColmapDatabase db(dir.File("s" + std::to_string(seed) + ".db"), ColmapDatabase::Mode::kCreateIfMissing);
+    AddImages(db);
+    TrackSource source(kNames, 40, 7);
+    source.broken = {"d.pngb.png"};
+    ShuffledStream stream(source, seed);
+    const auto stats = MatchImportJob(&db, pairs, options).Run(stream);
+    EXPECT_EQ(stats.num_matches_written, in_order.num_matches_written);
+    EXPECT_EQ(db.CountRows("cgmatch_staged_matches"), 0u);
+    EXPECT_SAME_DUMP(testing::ExactDump(db), reference);
+  }
+  ColmapDatabase db(dir.File("bogus.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  AddImages(db);
+  TrackSource source(kNames, 40, 7);
+  ShuffledStream stream(source, 1);
+  stream.bogus_ = true;
+  EXPECT_THROW(MatchImportJob(&db, pairs, {}).Run(stream), std::logic_error);
 }
 
 TEST(MatchImportJob, ResumeAfterACrashGivesTheUninterruptedResult) {

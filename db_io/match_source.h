@@ -2,7 +2,10 @@
 // import job only sees this interface, so the database layer is tested without a network.
 #pragma once
 
+#include <cstddef>
+#include <optional>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "db_io/pairs.h"
@@ -23,6 +26,24 @@ class MatchSource {
   // Matches of pair.name0 -> pair.name1 in pixels of the original images (RawMatch: hloc's
   // convention).
   virtual std::vector<RawMatch> Load(const ImagePair& pair) = 0;
+};
+
+// Raw matches that arrive in an order of the producer's choosing: pairs matched elsewhere and
+// in parallel (the MPI ranks of plugin/mpi_match.h). The import job tells it which pairs it
+// still needs; its result does not depend on the order of arrival.
+class MatchStream {
+ public:
+  struct Arrival {
+    size_t pair = 0;                     // Index into the job's pairs.
+    std::vector<RawMatch> matches;
+    std::optional<std::string> failure;  // The text of the pair's PairSourceError.
+  };
+  virtual ~MatchStream() = default;
+  // Called once: the job's pairs, and the indices of those still to do in the order the job
+  // would take them (db_io/pair_order.h).
+  virtual void Begin(const std::vector<ImagePair>& pairs, const std::vector<size_t>& pending) = 0;
+  // One of the pending pairs; each exactly once.
+  virtual Arrival Next() = 0;
 };
 
 }  // namespace cgmatch

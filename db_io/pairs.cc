@@ -16,11 +16,11 @@
 namespace cgmatch {
 namespace {
 
-std::string UnorderedKey(const std::string& a, const std::string& b) {
-  return a < b ? a + '\n' + b : b + '\n' + a;
-}
-
 }  // namespace
+
+std::string UnorderedPairKey(const ImagePair& p) {
+  return p.name0 < p.name1 ? p.name0 + '\n' + p.name1 : p.name1 + '\n' + p.name0;
+}
 
 // As hloc reads a pairs file: parse_retrieval groups the pairs by their first image (in the
 // order of first appearance), then find_unique_new_pairs keeps the first orientation of each
@@ -37,7 +37,7 @@ std::vector<ImagePair> DeduplicatePairs(const std::vector<ImagePair>& pairs) {
   std::vector<ImagePair> unique;
   for (const auto& first : firsts) {
     for (size_t i : by_first.at(first)) {
-      if (seen.insert(UnorderedKey(pairs[i].name0, pairs[i].name1)).second) unique.push_back(pairs[i]);
+      if (seen.insert(UnorderedPairKey(pairs[i])).second) unique.push_back(pairs[i]);
     }
   }
   return unique;
@@ -97,30 +97,6 @@ std::vector<ImagePair> ExhaustivePairs(const std::vector<std::string>& names) {
     for (size_t j = i + 1; j < names.size(); ++j) pairs.push_back({names[i], names[j]});
   }
   return DeduplicatePairs(pairs);
-}
-
-PairShard ParsePairShard(const std::string& text) {
-  const auto slash = text.find('/');
-  PairShard shard;
-  try {
-    if (slash == std::string::npos) throw std::invalid_argument("no slash");
-    size_t used0 = 0, used1 = 0;
-    shard.index = std::stoi(text.substr(0, slash), &used0);
-    shard.count = std::stoi(text.substr(slash + 1), &used1);
-    if (used0 != slash || used1 != text.size() - slash - 1) throw std::invalid_argument("trailing text");
-  } catch (const std::logic_error&) {
-    throw std::invalid_argument("shard '" + text + "': expected K/N, e.g. 2/8");
-  }
-  if (shard.count < 1 || shard.index < 1 || shard.index > shard.count) {
-    throw std::invalid_argument("shard '" + text + "': K/N needs 1 <= K <= N");
-  }
-  return shard;
-}
-
-std::vector<ImagePair> ShardOfPairs(const std::vector<ImagePair>& pairs, const PairShard& shard) {
-  const size_t n = pairs.size(), k = static_cast<size_t>(shard.index - 1), c = static_cast<size_t>(shard.count);
-  return std::vector<ImagePair>(pairs.begin() + static_cast<std::ptrdiff_t>(k * n / c),
-                                pairs.begin() + static_cast<std::ptrdiff_t>((k + 1) * n / c));
 }
 
 std::vector<ImagePair> SequentialPairs(const std::vector<std::string>& names, int window) {

@@ -22,6 +22,9 @@ class PairsParseError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The same text for (a, b) and (b, a): a pair's identity whatever its orientation.
+std::string UnorderedPairKey(const ImagePair& pair);
+
 // Removes repeated pairs, treating (a, b) and (b, a) as the same pair; the first
 // occurrence wins, so the order of the list is kept.
 std::vector<ImagePair> DeduplicatePairs(const std::vector<ImagePair>& pairs);
@@ -39,16 +42,6 @@ void WritePairsFile(const std::string& path, const std::vector<ImagePair>& pairs
 std::vector<ImagePair> ExhaustivePairs(const std::vector<std::string>& names);
 // Each image with the next `window` images of the sorted list (a video or a capture sequence).
 std::vector<ImagePair> SequentialPairs(const std::vector<std::string>& names, int window);
-
-// Shard K of N (1-based, "K/N" on the command line) of a job's pairs: the K-th of N contiguous
-// runs of the list, as equal as can be. Contiguous, so that one machine's pairs share images
-// (and its feature cache) as the list's neighbours do; the union of the N shards is the list.
-struct PairShard {
-  int index = 1;  // K, in [1, count].
-  int count = 1;  // N.
-};
-PairShard ParsePairShard(const std::string& text);  // "K/N"; throws std::invalid_argument.
-std::vector<ImagePair> ShardOfPairs(const std::vector<ImagePair>& pairs, const PairShard& shard);
 
 // An image of a reference model with the ids of the 3D points it observes.
 struct ImageObservations {

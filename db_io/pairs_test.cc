@@ -22,32 +22,6 @@ std::string ErrorOf(const std::string& text, const std::set<std::string>& names 
   return "";
 }
 
-// Every split of every list: the shards in order are the list, each a contiguous run, sizes
-// within one of each other.
-TEST(Pairs, ShardsAreContiguousRunsThatMakeUpTheList) {
-  for (size_t n = 0; n <= 23; ++n) {
-    std::vector<ImagePair> pairs;
-    for (size_t i = 0; i < n; ++i) pairs.push_back({"a" + std::to_string(i), "b" + std::to_string(i)});
-    for (int count = 1; count <= 7; ++count) {
-      std::vector<ImagePair> joined;
-      size_t smallest = n, largest = 0;
-      for (int k = 1; k <= count; ++k) {
-        const auto shard = ShardOfPairs(pairs, {k, count});
-        joined.insert(joined.end(), shard.begin(), shard.end());
-        smallest = std::min(smallest, shard.size());
-        largest = std::max(largest, shard.size());
-      }
-      EXPECT_EQ(joined, pairs) << n << " pairs, " << count << " shards";
-      EXPECT_LE(largest - smallest, 1u);
-    }
-  }
-  EXPECT_EQ(ParsePairShard("2/8").index, 2);
-  EXPECT_EQ(ParsePairShard("2/8").count, 8);
-  for (const char* bad : {"0/3", "4/3", "3", "1/0", "a/b", "1/3x", "-1/3", ""}) {
-    EXPECT_THROW(ParsePairShard(bad), std::invalid_argument) << bad;
-  }
-}
-
 TEST(Pairs, ParsesCommentsBlankLinesAndWhitespace) {
   const auto pairs = ParsePairsText("# header\n\na.jpg b.jpg\n  c.jpg\td/e.jpg  # trailing\n\r\n", "p", kNames);
   ASSERT_EQ(pairs.size(), 2u);

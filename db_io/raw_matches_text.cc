@@ -193,8 +193,7 @@ TextMatchSources::TextMatchSources(const std::vector<std::string>& paths) {
     files_.push_back(std::make_unique<TextMatchSource>(path));
     files_.back()->Close();  // Thousands of shards must not hold thousands of open files.
     for (const ImagePair& pair : files_.back()->Pairs()) {
-      const auto key = pair.name0 < pair.name1 ? std::make_pair(pair.name0, pair.name1) : std::make_pair(pair.name1, pair.name0);
-      const auto [it, added] = file_of_.emplace(key, files_.size() - 1);
+      const auto [it, added] = file_of_.emplace(UnorderedPairKey(pair), files_.size() - 1);
       if (!added) {
         throw RawMatchesParseError("pair '" + pair.name0 + " " + pair.name1 + "' is in both " + paths[it->second] + " and " +
                                    path);
@@ -204,8 +203,7 @@ TextMatchSources::TextMatchSources(const std::vector<std::string>& paths) {
 }
 
 std::vector<RawMatch> TextMatchSources::Load(const ImagePair& pair) {
-  const auto key = pair.name0 < pair.name1 ? std::make_pair(pair.name0, pair.name1) : std::make_pair(pair.name1, pair.name0);
-  const auto it = file_of_.find(key);
+  const auto it = file_of_.find(UnorderedPairKey(pair));
   if (it == file_of_.end()) throw PairSourceError("no raw matches file holds pair '" + pair.name0 + " " + pair.name1 + "'");
   if (it->second != open_) files_[open_]->Close();
   open_ = it->second;

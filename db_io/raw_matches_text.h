@@ -84,7 +84,7 @@ class TextMatchSources : public MatchSource {
 
  private:
   std::vector<std::unique_ptr<TextMatchSource>> files_;
-  std::map<std::pair<std::string, std::string>, size_t> file_of_;  // Either orientation's key.
+  std::map<std::string, size_t> file_of_;  // By UnorderedPairKey.
   size_t open_ = 0;  // The one file that may be open.
 };
 

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "db_io/colmap_database.h"
+#include "db_io/match_import_job.h"
 
 namespace cgmatch::testing {
 
@@ -65,6 +66,26 @@ inline std::string CanonicalDump(const ColmapDatabase& db, bool with_keypoints =
       s << "  " << kp0.at(m.idx1).x << "," << kp0.at(m.idx1).y << " " << kp1.at(m.idx2).x << ","
         << kp1.at(m.idx2).y << "\n";
     }
+  }
+  return s.str();
+}
+
+// Everything, by id and bit for bit (hexadecimal floats): images with their ids and cameras,
+// keypoints, matches as keypoint indices, and cgmatch's scores, hloc keypoints and pair
+// orientations. Equal dumps: the same database for COLMAP, hloc export and a resume.
+inline std::string ExactDump(const ColmapDatabase& db) {
+  std::ostringstream s;
+  s << std::hexfloat;
+  for (const auto& image : db.ReadImages()) {
+    s << "image " << image.image_id << " " << image.name << " camera " << image.camera_id << "\n";
+    for (const auto& k : db.ReadKeypoints(image.image_id)) s << "  kp " << k.x << " " << k.y << "\n";
+    for (float v : ReadKeypointScores(db, image.image_id)) s << "  score " << v << "\n";
+    for (const auto& k : ReadHlocKeypoints(db, image.image_id)) s << "  hloc " << k.x << " " << k.y << " " << k.score << "\n";
+  }
+  for (const auto& [a, b] : db.ReadMatchedPairs()) {
+    s << "pair " << a << " " << b << " image0 " << ReadPairImage0(db, a, b).value_or(0) << "\n";
+    for (const auto& m : db.ReadMatches(a, b)) s << "  " << m.idx1 << " " << m.idx2 << "\n";
+    for (float v : ReadMatchScores(db, a, b)) s << "  score " << v << "\n";
   }
   return s.str();
 }

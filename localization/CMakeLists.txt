@@ -27,6 +27,7 @@ add_library(cgmatch_localization STATIC
   relative_pose_evaluation.cc
   sfm.cc
   sift_baseline.cc
+  synthetic_job.cc
   synthetic_scene.cc
 )
 # The SIFT baseline reuses the network's patch refinement (torch-free) as a control.
@@ -45,6 +46,7 @@ add_executable(localization_tests
   reference_model_test.cc
   relative_pose_evaluation_test.cc
   sift_baseline_test.cc
+  synthetic_job_test.cc
 )
 target_link_libraries(localization_tests PRIVATE cgmatch_localization ${OpenCV_LIBS} GTest::gtest_main)
 gtest_discover_tests(localization_tests PROPERTIES LABELS "unit")

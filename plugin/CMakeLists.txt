@@ -16,10 +16,20 @@ add_executable(plugin_tests evaluation_test.cc network_match_source_test.cc)
 target_link_libraries(plugin_tests PRIVATE cgmatch_plugin ${OpenCV_LIBS} GTest::gtest_main)
 gtest_discover_tests(plugin_tests PROPERTIES LABELS "unit;torch" DISCOVERY_TIMEOUT 60)
 
+# `mpirun -np N cgmatch match` (plugin/mpi_match.h): the ranks' side of the pipeline.
+add_library(cgmatch_mpi STATIC mpi_match.cc)
+target_link_libraries(cgmatch_mpi PUBLIC cgmatch_plugin)
+if(CGMATCH_WITH_MPI)
+  target_link_libraries(cgmatch_mpi PRIVATE MPI::MPI_C)
+  # OMPI_SKIP_MPICXX: the C API only (mpi.h would pull in the deprecated C++ bindings).
+  target_compile_definitions(cgmatch_mpi PRIVATE CGMATCH_WITH_MPI OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
+endif()
+
 # The command line as a library (RunCommandLine, plugin/cli_main.h): `cgmatch` is its main,
 # and so is the crash tests' executable (tests/killable_main.cc).
 add_library(cgmatch_cli STATIC
   bench_command.cc
+  bench_job_command.cc
   cpu_kernels.cc
   cli_main.cc
   curve_plot.cc
@@ -40,7 +50,7 @@ add_library(cgmatch_cli STATIC
   visualization.cc
 )
 target_compile_definitions(cgmatch_cli PRIVATE CGMATCH_VERSION="${PROJECT_VERSION}")
-target_link_libraries(cgmatch_cli PUBLIC cgmatch_plugin cgmatch_training PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
+target_link_libraries(cgmatch_cli PUBLIC cgmatch_plugin cgmatch_training PRIVATE cgmatch_mpi ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
 
 add_executable(cgmatch main.cc)
 target_link_libraries(cgmatch PRIVATE cgmatch_cli)

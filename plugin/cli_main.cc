@@ -11,6 +11,7 @@
 
 #include "localization/colmap_logging.h"
 #include "plugin/commands.h"
+#include "plugin/mpi_match.h"
 
 namespace {
 
@@ -57,6 +58,7 @@ int RunCommandLine(int argc, char** argv) {
   RegisterDemoCommand(app);
   RegisterMatchCommands(app);
   RegisterBenchCommand(app);
+  RegisterBenchJobCommand(app);
   RegisterSfmCommands(app);
   RegisterLocalizeCommand(app);
   RegisterTrainCommand(app);
@@ -70,16 +72,18 @@ int RunCommandLine(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
+  } catch (const FailedQuietly&) {  // An MPI rank whose job rank 0 reports.
+    return 1;
   } catch (const CLI::ParseError& e) {
     // CLI11 would print two lines and exit with its own codes (105, 106, 109, ...).
-    std::fprintf(stderr, "cgmatch: error: %s (see cgmatch --help)\n", e.what());
+    if (LauncherRank() == 0) std::fprintf(stderr, "cgmatch: error: %s (see cgmatch --help)\n", e.what());
     return 1;
   } catch (const c10::Error& e) {
     // A libtorch error's what() carries a C++ stack trace; the user needs the message.
-    std::fprintf(stderr, "cgmatch: error: %s\n", OneLine(e.what_without_backtrace()).c_str());
+    if (LauncherRank() == 0) std::fprintf(stderr, "cgmatch: error: %s\n", OneLine(e.what_without_backtrace()).c_str());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "cgmatch: error: %s\n", OneLine(e.what()).c_str());
+    if (LauncherRank() == 0) std::fprintf(stderr, "cgmatch: error: %s\n", OneLine(e.what()).c_str());
     return 1;
   }
   return 0;

@@ -19,9 +19,14 @@ class CliProgress {
   // executable (tests/killable_main.cc) stops itself there. Unset in `cgmatch`.
   static void SetMatchingHook(std::function<void(long)> hook) { MatchingHook() = std::move(hook); }
 
+  // Without bars: an MPI rank other than 0 (rank 0 shows the job's progress).
+  explicit CliProgress(bool show_bars = true) : show_bars_(show_bars) {}
+
   StepCallbacks Callbacks() {
     StepCallbacks callbacks;
     callbacks.progress = [this](PipelineStage stage, size_t done, size_t total) {
+      if (stage == PipelineStage::kMatching && MatchingHook()) MatchingHook()(++matching_calls_);
+      if (!show_bars_) return;
       auto& bar = bars_[stage];
       if (!bar) {
         bar = std::make_unique<ProgressBar>(ToString(stage), stage == PipelineStage::kLocalizing ? "queries"
@@ -29,7 +34,6 @@ class CliProgress {
                                                                                                   : "images");
       }
       bar->Update(done, total);
-      if (stage == PipelineStage::kMatching && MatchingHook()) MatchingHook()(++matching_calls_);
     };
     callbacks.warn = [](const std::string& warning) { std::fprintf(stderr, "\ncgmatch: warning: %s\n", warning.c_str()); };
     return callbacks;
@@ -39,6 +43,7 @@ class CliProgress {
   }
 
  private:
+  bool show_bars_;
   std::map<PipelineStage, std::unique_ptr<ProgressBar>> bars_;
   long matching_calls_ = -1;  // The first call reports 0 done.
   static std::function<void(long)>& MatchingHook() {

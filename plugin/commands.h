@@ -15,10 +15,15 @@ void RegisterExampleCommand(CLI::App& app);
 void RegisterDemoCommand(CLI::App& app);
 void RegisterMatchCommands(CLI::App& app);
 void RegisterBenchCommand(CLI::App& app);
+void RegisterBenchJobCommand(CLI::App& app);
 void RegisterSfmCommands(CLI::App& app);
 void RegisterLocalizeCommand(CLI::App& app);
 void RegisterTrainCommand(CLI::App& app);
 void RegisterEvaluateCommands(CLI::App& app);
 void RegisterMergeShardsCommand(CLI::App* database);  // `database merge-shards`, by RegisterDatabaseCommands.
+
+// A command that failed where another process reports why (an MPI rank other than 0): exit
+// code 1 and no line of its own.
+struct FailedQuietly {};
 
 }  // namespace cgmatch

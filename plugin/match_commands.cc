@@ -11,6 +11,7 @@
 #include "plugin/image_options.h"
 #include "plugin/cli_progress.h"
 #include "plugin/match_job_flags.h"
+#include "plugin/mpi_match.h"
 #include "plugin/pipeline.h"
 #include "plugin/matcher_flags.h"
 #include "plugin/network_match_source.h"
@@ -75,14 +76,8 @@ void RunMatchShard(const MatchFlags& flags, const std::vector<ImagePair>& pairs)
               result.num_pairs, pairs.size(), result.num_matches, flags.output.c_str(), result.num_backbone_runs);
 }
 
-void RunMatch(const MatchFlags& flags) {
-  if (flags.shard.empty() && flags.database_path.empty()) {
-    throw std::invalid_argument("--database_path is required (or --shard with --output)");
-  }
+MatchImagesOptions MatchOptionsOf(const MatchFlags& flags) {
   const auto names = ListImages(flags.image_path);
-  if (!flags.shard.empty()) {
-    return RunMatchShard(flags, ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end())));
-  }
   MatchImagesOptions options;
   options.database_path = flags.database_path;
   options.image_path = flags.image_path;
@@ -91,13 +86,48 @@ void RunMatch(const MatchFlags& flags) {
   options.images = flags.image.ToOptions();
   options.job = flags.job;
   options.matcher = flags.matcher;
-  CliProgress progress;
-  const MatchImagesResult result = MatchImagesIntoDatabase(options, progress.Callbacks());
-  progress.Finish();
+  return options;
+}
+
+void PrintMatchResult(const MatchImagesResult& result) {
   for (const auto& why : result.skipped_images) std::fprintf(stderr, "cgmatch: warning: skipped image %s\n", why.c_str());
   std::printf("matcher: %s\n", result.matcher.c_str());
   PrintStats(result.stats);
   std::printf("backbone runs: %zu for %zu images\n", result.num_backbone_runs, result.num_images);
+}
+
+// `mpirun -np N cgmatch match ...` (plugin/mpi_match.h): rank 0 writes the database and
+// prints; the other ranks match and say nothing.
+void RunMatchOnRanks(const MatchFlags& flags) {
+  if (!flags.shard.empty()) {
+    throw std::invalid_argument("--shard splits a job over machines without MPI; under an MPI launcher the ranks "
+                                "share the job (give --database_path)");
+  }
+  const MpiRanks ranks;
+  CliProgress progress(ranks.rank() == 0);
+  const RankMatchResult result = MatchImagesOnRanks(ranks, [&] { return MatchOptionsOf(flags); }, progress.Callbacks());
+  if (ranks.rank() != 0) {
+    if (result.stopped) throw FailedQuietly{};
+    return;
+  }
+  progress.Finish();
+  PrintMatchResult(result.job);
+  std::printf("ranks: %d (rank 0 matched %zu pairs)\n", ranks.size(), result.num_pairs_matched);
+}
+
+void RunMatch(const MatchFlags& flags) {
+  if (flags.shard.empty() && flags.database_path.empty()) {
+    throw std::invalid_argument("--database_path is required (or --shard with --output)");
+  }
+  if (LaunchedByMpiLauncher()) return RunMatchOnRanks(flags);
+  if (!flags.shard.empty()) {
+    const auto names = ListImages(flags.image_path);
+    return RunMatchShard(flags, ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end())));
+  }
+  CliProgress progress;
+  const MatchImagesResult result = MatchImagesIntoDatabase(MatchOptionsOf(flags), progress.Callbacks());
+  progress.Finish();
+  PrintMatchResult(result);
 }
 
 struct MergeShardsFlags {
@@ -111,18 +141,17 @@ struct MergeShardsFlags {
 // (or another job's) is one clear error before the database is touched.
 void CheckShardsHoldThePairs(const std::vector<ImagePair>& shard_pairs, const std::vector<ImagePair>& pairs,
                              const std::string& pairs_path) {
-  auto key = [](const ImagePair& p) { return p.name0 < p.name1 ? p.name0 + '\n' + p.name1 : p.name1 + '\n' + p.name0; };
   std::set<std::string> in_shards, in_job;
-  for (const auto& p : shard_pairs) in_shards.insert(key(p));
+  for (const auto& p : shard_pairs) in_shards.insert(UnorderedPairKey(p));
   size_t missing = 0, extra = 0;
   const ImagePair* first_missing = nullptr;
   const ImagePair* first_extra = nullptr;
   for (const auto& p : pairs) {
-    in_job.insert(key(p));
-    if (!in_shards.count(key(p)) && !missing++) first_missing = &p;
+    in_job.insert(UnorderedPairKey(p));
+    if (!in_shards.count(UnorderedPairKey(p)) && !missing++) first_missing = &p;
   }
   for (const auto& p : shard_pairs) {
-    if (!in_job.count(key(p)) && !extra++) first_extra = &p;
+    if (!in_job.count(UnorderedPairKey(p)) && !extra++) first_extra = &p;
   }
   if (missing) {
     throw std::runtime_error(std::to_string(missing) + " pairs of " + pairs_path + " are in no shard (the first: '" +

@@ -85,6 +85,10 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
     result.stats = job.Run(*options.matches, progress, callbacks.warn);
     return result;
   }
+  if (options.stream) {
+    result.stats = job.Run(*options.stream, progress, callbacks.warn);
+    return result;
+  }
   const Matcher matcher(WithShippedWeights(options.matcher, callbacks));
   result.matcher = matcher.Describe();
   NetworkMatchSource source(matcher, options.image_path, options.cache_bytes);

@@ -13,7 +13,7 @@
 
 #include "db_io/match_import_job.h"
 #include "db_io/match_source.h"
-#include "db_io/pairs.h"
+#include "db_io/pair_order.h"
 #include "localization/image_files.h"
 #include "localization/query_localizer.h"
 #include "matcher/matcher.h"
@@ -45,6 +45,9 @@ struct MatchImagesOptions {
   // Given raw matches instead of the network (the shards of a job: TextMatchSources); the
   // images, the quantization and the database are the same either way.
   MatchSource* matches = nullptr;
+  // Or raw matches computed in parallel elsewhere, taken as they arrive (the MPI ranks:
+  // plugin/mpi_match.h). The same database again.
+  MatchStream* stream = nullptr;
 };
 
 struct MatchImagesResult {

@@ -18,7 +18,11 @@ APT_PACKAGES=(
   libgtest-dev libgmock-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libhdf5-dev
   # The Python module and its tests (pybind11; Debian's NumPy, h5py, OpenCV and pytest)
   pybind11-dev python3-dev python3-pytest python3-h5py python3-opencv
+  # What hloc's modules import in the tests that drive them (SciPy's KDTree, torchvision, tqdm)
+  python3-scipy python3-torchvision python3-tqdm
   libopenblas0-pthread libopenblas-pthread-dev libopenblas0-openmp
+  # Sharded matching over ranks (`mpirun -np N cgmatch match ...`)
+  openmpi-bin libopenmpi-dev
   colmap
   # COLMAP 3.8 build dependencies (shared/docs/colmap_notes.md §2)
   libgoogle-glog-dev libflann-dev liblz4-dev libfreeimage-dev libglew-dev libmetis-dev

@@ -17,6 +17,11 @@ target_compile_definitions(integration_tests PRIVATE
   CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}"
   CGMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(integration_tests cgmatch cgmatch_killable)
+if(CGMATCH_WITH_MPI)
+  # mpirun over the real binary: the ranks' database is the single process's.
+  target_sources(integration_tests PRIVATE mpi_match_test.cc)
+  target_compile_definitions(integration_tests PRIVATE CGMATCH_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
 
 # `cgmatch` that SIGKILLs itself at an exact point of a run (killable_main.cc), for the
 # crash-and-resume tests.
