@@ -129,12 +129,12 @@ void MatchImportJob::RankPairsAsHloc() {
     ++count[p.name0];
     ++count[p.name1];
   }
-  std::vector<size_t> order(pairs_.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  auto key = [&](size_t i) {
-    return std::make_tuple(std::min(count[pairs_[i].name0], count[pairs_[i].name1]), std::cref(pairs_[i].name0),
-                           std::cref(pairs_[i].name1));
-  };
+  std::vector<size_t> order(pairs_.size()), smaller_count(pairs_.size());
+  for (size_t i = 0; i < order.size(); ++i) {
+    order[i] = i;
+    smaller_count[i] = std::min(count[pairs_[i].name0], count[pairs_[i].name1]);
+  }
+  auto key = [&](size_t i) { return std::tie(smaller_count[i], pairs_[i].name0, pairs_[i].name1); };
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key(a) < key(b); });
   hloc_rank_.assign(pairs_.size(), 0);
   for (size_t r = 0; r < order.size(); ++r) hloc_rank_[order[r]] = r;

@@ -109,7 +109,11 @@ class ShuffledStream : public MatchStream {
   }
   Arrival Next() override {
     Arrival a;
-    a.pair = bogus_ ? pairs_.size() : pending_.at(next_++);
+    if (bogus_) {  // A pair the job is not waiting for: one it has had already.
+      a.pair = pending_.at(0);
+      return a;
+    }
+    a.pair = pending_.at(next_++);
     try {
       a.matches = source_.Load(pairs_.at(a.pair));
     } catch (const PairSourceError& e) {
@@ -162,8 +166,14 @@ TEST(MatchImportJob, ArrivalOrderDoesNotChangeTheDatabase) {
   AddImages(db);
   TrackSource source(kNames, 40, 7);
   ShuffledStream stream(source, 1);
+  MatchImportJob job(&db, pairs, {});
   stream.bogus_ = true;
-  EXPECT_THROW(MatchImportJob(&db, pairs, {}).Run(stream), std::logic_error);
+  try {
+    job.Run(stream);
+    ADD_FAILURE() << "a pair delivered twice was taken";
+  } catch (const std::logic_error& e) {
+    EXPECT_NE(std::string(e.what()).find("which the job does not wait for"), std::string::npos) << e.what();
+  }
 }
 
 TEST(MatchImportJob, ResumeAfterACrashGivesTheUninterruptedResult) {

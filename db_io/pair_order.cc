@@ -11,7 +11,7 @@ namespace cgmatch {
 std::vector<size_t> PairProcessingOrder(const std::vector<ImagePair>& pairs) {
   // Images numbered by name, so that nothing below depends on the list's order.
   std::map<std::string, size_t> id;
-  for (const auto& p : pairs) id.emplace(p.name0, 0), id.emplace(p.name1, 0);
+  for (const auto& p : pairs) id.try_emplace(p.name0, 0), id.try_emplace(p.name1, 0);
   size_t next = 0;
   for (auto& [name, i] : id) i = next++;
   std::vector<std::vector<size_t>> neighbours(id.size());

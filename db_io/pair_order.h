@@ -18,8 +18,8 @@
 
 namespace cgmatch {
 
-// A permutation of the indices of `pairs`. It depends only on the set of pairs (names and
-// pair orientation do not matter), not on their order in the list.
+// A permutation of the indices of `pairs`. It depends on the set of pairs (the image names
+// break ties), not on their order in the list nor on their orientation.
 std::vector<size_t> PairProcessingOrder(const std::vector<ImagePair>& pairs);
 
 // Shard K of N (1-based, "K/N" on the command line) of a job's pairs: the K-th of N contiguous

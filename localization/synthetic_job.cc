@@ -95,7 +95,8 @@ std::vector<RawMatch> SyntheticMatchSource::Load(const ImagePair& pair) {
   const double lo = std::max(x0, x1) - half_w, hi = std::min(x0, x1) + half_w;
   std::mt19937_64 rng(PairSeed(o.seed, pair.name0, pair.name1));
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  std::normal_distribution<double> noise(0.0, o.noise_px);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const auto noise = [&](std::mt19937_64& r) { return o.noise_px * gauss(r); };
   // hloc's convention: pixel centres at integers, the image spans [-0.5, size - 0.5].
   const auto inside = [&](double u, double v) { return u >= -0.5 && u <= o.width - 0.5 && v >= -0.5 && v <= o.height - 0.5; };
   const auto project = [&](double camera_x, double X, double Y, double* u, double* v) {

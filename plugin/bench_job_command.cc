@@ -38,9 +38,6 @@ void PrintFigures(const BenchJobFlags& flags, const SyntheticJob& job, const Mat
 
 void RunBenchJob(BenchJobFlags flags) {
   flags.job.shuffle_pairs = !flags.ordered;
-  if (std::filesystem::exists(flags.database_path)) {
-    throw std::invalid_argument(flags.database_path + " exists: the benchmark writes a new database");
-  }
   const SyntheticJob job = MakeSyntheticJob(flags.job);
   SyntheticMatchSource source(flags.job);
   const auto start = std::chrono::steady_clock::now();
@@ -55,7 +52,10 @@ void RunBenchJob(BenchJobFlags flags) {
     return options;
   };
   const auto with_images = [&](bool writer) {
-    if (writer && first_call) {
+    if (writer && first_call) {  // Rank 0 (under MPI its errors stop every rank cleanly).
+      if (std::filesystem::exists(flags.database_path)) {
+        throw std::invalid_argument(flags.database_path + " exists: the benchmark writes a new database");
+      }
       ColmapDatabase db(flags.database_path, ColmapDatabase::Mode::kCreateIfMissing);
       AddSyntheticImages(&db, job, flags.job);
     }

@@ -11,6 +11,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -26,10 +27,16 @@
 namespace cgmatch {
 
 bool LaunchedByMpiLauncher() {
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"}) {
-    if (std::getenv(name)) return true;
+  // One process under a launcher (`srun` with PMIx on every task, `mpirun -np 1`) is a plain
+  // job: `--shard` under a Slurm array must still work.
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}) {
+    if (const char* size = std::getenv(name)) return std::atoi(size) > 1;
   }
-  return false;
+  if (!std::getenv("PMIX_RANK")) return false;
+  for (const char* name : {"SLURM_STEP_NUM_TASKS", "SLURM_NTASKS"}) {
+    if (const char* size = std::getenv(name)) return std::atoi(size) > 1;
+  }
+  return true;  // PMIx without a size: ask MPI.
 }
 
 int LauncherRank() {
@@ -68,6 +75,25 @@ std::string FirstLine(const std::string& text) { return text.substr(0, text.find
   std::fflush(stderr);
   MPI_Abort(MPI_COMM_WORLD, 1);
   std::abort();
+}
+
+// MPI_Wait spins on a core; a rank waiting for rank 0 (to start the job, or to take a pair)
+// should leave the core to the ranks that work, rank 0 among them when they share a machine.
+void WaitIdly(MPI_Request* request) {
+  for (int done = 0;;) {
+    MPI_Test(request, &done, MPI_STATUS_IGNORE);
+    if (done) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+// Rank 0 starts (or stops) the job for every rank: a status and the pending pairs' size,
+// then the pairs. Non-blocking on every rank (MPI pairs non-blocking collectives only with
+// each other), so that the others wait idly while rank 0 reads the images.
+void BroadcastIdly(void* data, int count, MPI_Datatype type) {
+  MPI_Request request;
+  MPI_Ibcast(data, count, type, 0, MPI_COMM_WORLD, &request);
+  WaitIdly(&request);
 }
 
 int MessageSize(size_t bytes) {
@@ -130,6 +156,7 @@ std::vector<char> EncodeArrival(const MatchStream::Arrival& arrival) {
 }
 
 MatchStream::Arrival DecodeArrival(const std::vector<char>& bytes) {
+  if (bytes.size() < sizeof(uint64_t) + 1) throw std::runtime_error("a malformed message from another rank");
   MatchStream::Arrival arrival;
   uint64_t index;
   std::memcpy(&index, bytes.data(), sizeof(index));
@@ -156,78 +183,54 @@ MatchStream::Arrival MatchOne(MatchSource& source, size_t index, const ImagePair
   return arrival;
 }
 
-// Rank 0's side: broadcasts the pending pairs, matches its own run in a thread (only this,
-// the calling thread, talks MPI) and hands the job the pairs as they come, its own or
-// received from the other ranks.
-class RankZeroStream : public MatchStream {
+// A rank's run of pairs matched in a thread of its own, one matched pair waiting at most. The
+// network makes no MPI calls; the rank's main thread takes the pairs and keeps MPI going
+// meanwhile (a large message over TCP moves only while its sender calls MPI).
+class BackgroundMatcher {
  public:
-  RankZeroStream(const MpiRanks& ranks, MatchSource& source, bool* begun)
-      : ranks_(ranks), source_(source), begun_(begun) {}
-  ~RankZeroStream() override {
+  BackgroundMatcher(MatchSource& source, std::vector<IndexedPair> run)
+      : source_(source), thread_([this, run = std::move(run)] { MatchRun(run); }) {}
+  ~BackgroundMatcher() {  // After the pair being matched.
     {
       std::lock_guard<std::mutex> lock(mutex_);
       stop_ = true;
     }
     changed_.notify_all();
-    if (thread_.joinable()) thread_.join();
+    thread_.join();
   }
+  BackgroundMatcher(const BackgroundMatcher&) = delete;
+  BackgroundMatcher& operator=(const BackgroundMatcher&) = delete;
 
-  void Begin(const std::vector<ImagePair>& pairs, const std::vector<size_t>& pending) override {
-    const std::vector<char> bytes = EncodePending(pairs, pending);
-    int64_t header[2] = {1, static_cast<int64_t>(bytes.size())};
-    MPI_Bcast(header, 2, MPI_INT64_T, 0, MPI_COMM_WORLD);
-    *begun_ = true;
-    MPI_Bcast(const_cast<char*>(bytes.data()), MessageSize(bytes.size()), MPI_CHAR, 0, MPI_COMM_WORLD);
-    const auto [first, last] = ShardRange(pending.size(), {1, ranks_.size()});
-    remote_left_ = pending.size() - (last - first);
-    std::vector<IndexedPair> own;
-    for (size_t k = first; k < last; ++k) own.push_back({pending[k], pairs[pending[k]]});
-    thread_ = std::thread([this, own = std::move(own)] { MatchOwnRun(own); });
+  // The next matched pair if one is ready; the thread's error (not a pair's) if it failed.
+  std::optional<MatchStream::Arrival> TryTake() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (error_) std::rethrow_exception(error_);
+    if (!ready_) return std::nullopt;
+    std::optional<MatchStream::Arrival> arrival = std::move(ready_);
+    ready_.reset();
+    ++num_taken_;
+    changed_.notify_all();
+    return arrival;
   }
-
-  Arrival Next() override {
-    for (;;) {
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        if (error_) std::rethrow_exception(error_);
-        if (!ready_.empty()) {
-          Arrival arrival = std::move(ready_.front());
-          ready_.pop_front();
-          changed_.notify_all();
-          return arrival;
-        }
-      }
-      if (remote_left_ > 0) {
-        int flag = 0;
-        MPI_Status status;
-        MPI_Iprobe(MPI_ANY_SOURCE, kArrivalTag, MPI_COMM_WORLD, &flag, &status);
-        if (flag) {
-          int count = 0;
-          MPI_Get_count(&status, MPI_CHAR, &count);
-          std::vector<char> bytes(static_cast<size_t>(count));
-          MPI_Recv(bytes.data(), count, MPI_CHAR, status.MPI_SOURCE, kArrivalTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-          --remote_left_;
-          return DecodeArrival(bytes);
-        }
-      }
-      std::unique_lock<std::mutex> lock(mutex_);
-      changed_.wait_for(lock, std::chrono::milliseconds(1), [&] { return !ready_.empty() || error_; });
-    }
+  // Until a pair is ready, or a millisecond.
+  void WaitBriefly() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait_for(lock, std::chrono::milliseconds(1), [&] { return ready_ || error_; });
   }
-
-  size_t num_matched() const { return num_matched_; }
+  size_t num_taken() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return num_taken_;
+  }
 
  private:
-  void MatchOwnRun(const std::vector<IndexedPair>& own) {
+  void MatchRun(const std::vector<IndexedPair>& run) {
     try {
-      for (const IndexedPair& p : own) {
-        Arrival arrival = MatchOne(source_, p.index, p.pair);
+      for (const IndexedPair& p : run) {
+        MatchStream::Arrival arrival = MatchOne(source_, p.index, p.pair);
         std::unique_lock<std::mutex> lock(mutex_);
-        // One pair waiting for the job at most: the same bound as the other ranks'.
-        changed_.wait(lock, [&] { return ready_.empty() || stop_; });
+        changed_.wait(lock, [&] { return !ready_ || stop_; });
         if (stop_) return;
-        ready_.push_back(std::move(arrival));
-        ++num_matched_;
+        ready_ = std::move(arrival);
         changed_.notify_all();
       }
     } catch (...) {
@@ -237,17 +240,66 @@ class RankZeroStream : public MatchStream {
     }
   }
 
+  MatchSource& source_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::optional<MatchStream::Arrival> ready_;
+  std::exception_ptr error_;
+  bool stop_ = false;
+  size_t num_taken_ = 0;
+  std::thread thread_;  // Last: it starts once the members it uses exist.
+};
+
+// Rank 0's side: broadcasts the pending pairs, matches its own run in the background and
+// hands the job the pairs as they come, its own or received from the other ranks.
+class RankZeroStream : public MatchStream {
+ public:
+  RankZeroStream(const MpiRanks& ranks, MatchSource& source, bool* begun)
+      : ranks_(ranks), source_(source), begun_(begun) {}
+
+  void Begin(const std::vector<ImagePair>& pairs, const std::vector<size_t>& pending) override {
+    // Everything that can fail before the header goes out: until then the others stop cleanly.
+    const std::vector<char> bytes = EncodePending(pairs, pending);
+    const int size = MessageSize(bytes.size());
+    int64_t header[2] = {1, static_cast<int64_t>(bytes.size())};
+    *begun_ = true;
+    BroadcastIdly(header, 2, MPI_INT64_T);
+    BroadcastIdly(const_cast<char*>(bytes.data()), size, MPI_BYTE);
+    const auto [first, last] = ShardRange(pending.size(), {1, ranks_.size()});
+    remote_left_ = pending.size() - (last - first);
+    std::vector<IndexedPair> own;
+    for (size_t k = first; k < last; ++k) own.push_back({pending[k], pairs[pending[k]]});
+    own_ = std::make_unique<BackgroundMatcher>(source_, std::move(own));
+  }
+
+  Arrival Next() override {
+    for (;;) {
+      if (auto arrival = own_->TryTake()) return std::move(*arrival);
+      if (remote_left_ > 0) {
+        int flag = 0;
+        MPI_Status status;
+        MPI_Iprobe(MPI_ANY_SOURCE, kArrivalTag, MPI_COMM_WORLD, &flag, &status);
+        if (flag) {
+          int count = 0;
+          MPI_Get_count(&status, MPI_BYTE, &count);
+          std::vector<char> bytes(static_cast<size_t>(count));
+          MPI_Recv(bytes.data(), count, MPI_BYTE, status.MPI_SOURCE, kArrivalTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+          --remote_left_;
+          return DecodeArrival(bytes);
+        }
+      }
+      own_->WaitBriefly();
+    }
+  }
+
+  size_t num_matched() const { return own_ ? own_->num_taken() : 0; }
+
+ private:
   const MpiRanks& ranks_;
   MatchSource& source_;
   bool* begun_;
   size_t remote_left_ = 0;
-  std::thread thread_;
-  std::mutex mutex_;
-  std::condition_variable changed_;
-  std::deque<Arrival> ready_;
-  std::exception_ptr error_;
-  bool stop_ = false;
-  size_t num_matched_ = 0;
+  std::unique_ptr<BackgroundMatcher> own_;
 };
 
 // This rank's raw matches: the network, or the source the options give (a benchmark's stand-in).
@@ -270,7 +322,9 @@ class RankSource {
 
 size_t SumOverRanks(size_t value) {
   uint64_t mine = value, total = 0;
-  MPI_Reduce(&mine, &total, 1, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD);
+  MPI_Request request;  // A rank done early waits here for rank 0's last pairs: idly.
+  MPI_Ireduce(&mine, &total, 1, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD, &request);
+  WaitIdly(&request);
   return static_cast<size_t>(total);
 }
 
@@ -291,56 +345,76 @@ RankMatchResult RunRankZero(const MpiRanks& ranks, const std::function<MatchImag
     }
     result.job.matcher = source.Describe();
     result.num_backbone_runs = source.num_backbone_runs();
-  } catch (const std::exception& e) {
-    if (begun) AbortRanks(e.what());
+  } catch (...) {
+    if (begun) {
+      try {
+        throw;
+      } catch (const std::exception& e) {
+        AbortRanks(e.what());
+      } catch (...) {
+        AbortRanks("unknown error");
+      }
+    }
     int64_t header[2] = {0, 0};  // Stopped before matching: the others return quietly.
-    MPI_Bcast(header, 2, MPI_INT64_T, 0, MPI_COMM_WORLD);
+    BroadcastIdly(header, 2, MPI_INT64_T);
     throw;
   }
   if (!begun) {  // The job never asked for pairs: the others have none to match.
     int64_t header[2] = {1, 0};
-    MPI_Bcast(header, 2, MPI_INT64_T, 0, MPI_COMM_WORLD);
-    MPI_Bcast(nullptr, 0, MPI_CHAR, 0, MPI_COMM_WORLD);
+    BroadcastIdly(header, 2, MPI_INT64_T);
+    BroadcastIdly(nullptr, 0, MPI_BYTE);
   }
   result.job.num_backbone_runs = SumOverRanks(result.num_backbone_runs);
   return result;
 }
 
-// A worker: its run of the pending pairs, each sent to rank 0 while the next is matched.
+// A worker: its run of the pending pairs matched in the background, each sent to rank 0 as
+// soon as rank 0 has taken the previous one (a pair in flight, one ready, one being matched).
 RankMatchResult RunWorker(const MpiRanks& ranks, const std::function<MatchImagesOptions()>& make_options,
                           const StepCallbacks& callbacks) {
   RankMatchResult result;
   int64_t header[2];
-  MPI_Bcast(header, 2, MPI_INT64_T, 0, MPI_COMM_WORLD);
+  BroadcastIdly(header, 2, MPI_INT64_T);
   if (header[0] == 0) {
     result.stopped = true;
     return result;
   }
-  std::vector<char> bytes(static_cast<size_t>(header[1]));
-  MPI_Bcast(bytes.data(), MessageSize(bytes.size()), MPI_CHAR, 0, MPI_COMM_WORLD);
   try {
+    std::vector<char> bytes(static_cast<size_t>(header[1]));
+    BroadcastIdly(bytes.data(), MessageSize(bytes.size()), MPI_BYTE);
     const std::vector<IndexedPair> pending = DecodePending(bytes);
     const auto [first, last] = ShardRange(pending.size(), {ranks.rank() + 1, ranks.size()});
     if (first < last) {
       const MatchImagesOptions options = make_options();
-      const RankSource rank_source(options, {});
-      MatchSource& source = rank_source.get();
-      std::vector<char> sending[2];
+      const RankSource source(options, {});
+      std::vector<char> sending;
       MPI_Request request = MPI_REQUEST_NULL;
       if (callbacks.progress) callbacks.progress(PipelineStage::kMatching, 0, last - first);
-      for (size_t k = first; k < last; ++k) {
-        std::vector<char>& buffer = sending[k % 2];
-        buffer = EncodeArrival(MatchOne(source, pending[k].index, pending[k].pair));
-        MPI_Wait(&request, MPI_STATUS_IGNORE);  // Rank 0 has taken the previous pair.
-        MPI_Issend(buffer.data(), MessageSize(buffer.size()), MPI_CHAR, 0, kArrivalTag, MPI_COMM_WORLD, &request);
-        ++result.num_pairs_matched;
-        if (callbacks.progress) callbacks.progress(PipelineStage::kMatching, result.num_pairs_matched, last - first);
+      {
+        BackgroundMatcher matcher(source.get(), {pending.begin() + static_cast<std::ptrdiff_t>(first),
+                                                 pending.begin() + static_cast<std::ptrdiff_t>(last)});
+        while (result.num_pairs_matched < last - first) {
+          int sent = 0;
+          MPI_Test(&request, &sent, MPI_STATUS_IGNORE);  // Rank 0 has taken the previous pair.
+          std::optional<MatchStream::Arrival> arrival;
+          if (sent) arrival = matcher.TryTake();
+          if (!arrival) {
+            matcher.WaitBriefly();
+            continue;
+          }
+          sending = EncodeArrival(*arrival);
+          MPI_Issend(sending.data(), MessageSize(sending.size()), MPI_BYTE, 0, kArrivalTag, MPI_COMM_WORLD, &request);
+          ++result.num_pairs_matched;
+          if (callbacks.progress) callbacks.progress(PipelineStage::kMatching, result.num_pairs_matched, last - first);
+        }
       }
-      MPI_Wait(&request, MPI_STATUS_IGNORE);
-      result.num_backbone_runs = rank_source.num_backbone_runs();
+      WaitIdly(&request);
+      result.num_backbone_runs = source.num_backbone_runs();
     }
   } catch (const std::exception& e) {
     AbortRanks("rank " + std::to_string(ranks.rank()) + ": " + e.what());
+  } catch (...) {
+    AbortRanks("rank " + std::to_string(ranks.rank()) + ": unknown error");
   }
   SumOverRanks(result.num_backbone_runs);
   return result;

@@ -28,8 +28,8 @@
 
 namespace cgmatch {
 
-// Whether the process was started by an MPI launcher (mpirun/mpiexec, srun): the variables
-// Open MPI, PMIx and PMI set for their ranks.
+// Whether the process is one of several an MPI launcher started (mpirun/mpiexec, srun): the
+// world size Open MPI, PMI or Slurm put in the environment is over 1.
 bool LaunchedByMpiLauncher();
 // This process's rank as the launcher numbers it (0 without a launcher): before MPI_Init,
 // where every rank meets the same bad flag, only rank 0 says so.

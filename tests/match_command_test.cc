@@ -63,7 +63,7 @@ TEST(MatchCommand, KilledRunResumes) {
                    CanonicalDump(ColmapDatabase(full, ColmapDatabase::Mode::kOpenExisting)));
 }
 
-// A job split over three machines (`match --shard K/3`, contiguous runs of the pair list) and
+// A job split over three machines (`match --shard K/3`, contiguous runs of the job's order) and
 // merged (`database merge-shards`) is the database of one `match`: the same images with the
 // same ids, keypoints, matches and cgmatch's side tables.
 TEST(MatchCommand, ShardsMergeIntoTheDatabaseOfOneRun) {
@@ -84,16 +84,8 @@ TEST(MatchCommand, ShardsMergeIntoTheDatabaseOfOneRun) {
                                     "/images --pairs " + ex.root + "/pairs.txt --shards" + shards));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const ColmapDatabase a(full, ColmapDatabase::Mode::kOpenExisting), b(merged, ColmapDatabase::Mode::kOpenExisting);
-  EXPECT_SAME_DUMP(CanonicalDump(b), CanonicalDump(a));
-  const auto images_a = a.ReadImages(), images_b = b.ReadImages();
-  ASSERT_EQ(images_a.size(), images_b.size());
-  for (size_t i = 0; i < images_a.size(); ++i) {
-    EXPECT_EQ(images_a[i].image_id, images_b[i].image_id);
-    EXPECT_EQ(images_a[i].name, images_b[i].name);
-  }
-  for (const char* table : {"cgmatch_hloc_keypoints", "cgmatch_pair_orientation"}) {
-    EXPECT_EQ(a.CountRows(table), b.CountRows(table)) << table;
-  }
+  ASSERT_EQ(b.ReadImages().size(), 5u);
+  EXPECT_SAME_DUMP(testing::ExactDump(b), testing::ExactDump(a));
   // A shard given twice, a shard number out of range, and --shard without --output are refused.
   const auto twice = RunCommand(Cgmatch("database merge-shards --database_path " + ex.dir.File("x.db") + " --image_path " +
                                         ex.root + "/images --pairs " + ex.root + "/pairs.txt --shards" + shards + " " +

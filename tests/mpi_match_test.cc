@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "db_io/colmap_database.h"
+#include "db_io/sqlite_handle.h"
 #include "db_io/testing.h"
 #include "tests/integration_util.h"
 
@@ -22,9 +23,17 @@ using testing::ExactDump;
 using testing::RunCommand;
 using testing::TempDir;
 
-// Three ranks on a 2-core machine, as root in CI containers.
+// Three ranks on a 2-core machine, as root in CI containers (where shared memory's single-copy
+// transfer is often not permitted), and a hung job is a failure, not a hung suite.
 std::string OnRanks(int n, const std::string& command) {
-  return std::string(CGMATCH_MPIEXEC) + " --oversubscribe --allow-run-as-root -np " + std::to_string(n) + " " + command;
+  return "OMPI_MCA_btl_vader_single_copy_mechanism=none timeout 300 " + std::string(CGMATCH_MPIEXEC) +
+         " --oversubscribe --allow-run-as-root -np " + std::to_string(n) + " " + command;
+}
+
+bool JobComplete(const std::string& path) {
+  const ColmapDatabase db(path, ColmapDatabase::Mode::kOpenExisting);
+  SqliteStatement stmt(db.connection(), "SELECT complete FROM cgmatch_job WHERE id = 1;");
+  return stmt.Step() && stmt.ColumnInt64(0) != 0;
 }
 
 // The crash tests' binary on `n` ranks, rank `rank` SIGKILLing itself after `pairs` progress calls.
@@ -63,7 +72,23 @@ TEST(MpiMatch, OneTwoAndThreeRanksWriteTheDatabaseOfOneProcess) {
     ASSERT_EQ(r.exit_code, 0) << r.output;
     EXPECT_SAME_DUMP(DumpOf(db), single);
     EXPECT_EQ(ColmapDatabase(db, ColmapDatabase::Mode::kOpenExisting).CountRows("cgmatch_staged_matches"), 0u);
+    // One rank is a plain process; with more, rank 0 matched its share of the 9 pairs only.
+    if (n == 3) {
+      EXPECT_NE(r.output.find("ranks: 3 (rank 0 matched 3 pairs)"), std::string::npos) << r.output;
+    }
   }
+  // A finished job again: with --resume there is nothing to match (every rank agrees); without,
+  // rank 0 refuses before matching begins and the others stop quietly (one line, no hang).
+  const std::string db = ex.dir.File("ranks3.db");
+  auto again = RunCommand(OnRanks(3, Cgmatch("match --database_path " + db + ex.args + " --resume")));
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("(9 resumed"), std::string::npos) << again.output;
+  again = RunCommand(OnRanks(3, Cgmatch("match --database_path " + db + ex.args)));
+  EXPECT_NE(again.exit_code, 0);
+  const std::string refused = "already has keypoints";
+  ASSERT_NE(again.output.find(refused), std::string::npos) << again.output;
+  EXPECT_EQ(again.output.find(refused, again.output.find(refused) + 1), std::string::npos) << again.output;
+  EXPECT_SAME_DUMP(DumpOf(db), single);
   // --shard is the way without MPI; under mpirun it is refused once, by rank 0.
   const auto shard = RunCommand(OnRanks(2, Cgmatch("match --shard 1/2 --output " + ex.dir.File("s.txt") + ex.args)));
   EXPECT_NE(shard.exit_code, 0);
@@ -79,7 +104,7 @@ TEST(MpiMatch, AKilledRankOrAKilledJobResumesToTheSameDatabase) {
   const std::string worker = ex.dir.File("worker.db");
   auto r = RunCommand(KilledOnRanks(3, 2, 1, "match --database_path " + worker + ex.args));
   EXPECT_NE(r.exit_code, 0) << r.output;
-  EXPECT_LT(ColmapDatabase(worker, ColmapDatabase::Mode::kOpenExisting).CountRows("cgmatch_pair_state"), 9u);
+  EXPECT_FALSE(JobComplete(worker));  // Rank 2 had its pairs: rank 0 had started the job.
   r = RunCommand(OnRanks(3, Cgmatch("match --database_path " + worker + ex.args + " --resume")));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_SAME_DUMP(DumpOf(worker), single);
@@ -90,8 +115,10 @@ TEST(MpiMatch, AKilledRankOrAKilledJobResumesToTheSameDatabase) {
   EXPECT_EQ(ColmapDatabase(writer, ColmapDatabase::Mode::kOpenExisting).CountRows("cgmatch_pair_state"), 4u);
   r = RunCommand(KilledOnRanks(2, 1, 1, "match --database_path " + writer + ex.args + " --resume"));
   EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_FALSE(JobComplete(writer));
   r = RunCommand(OnRanks(1, Cgmatch("match --database_path " + writer + ex.args + " --resume")));
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(JobComplete(writer));
   EXPECT_SAME_DUMP(DumpOf(writer), single);
 }
 
