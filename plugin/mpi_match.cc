@@ -272,21 +272,25 @@ class RankZeroStream : public MatchStream {
     own_ = std::make_unique<BackgroundMatcher>(source_, std::move(own));
   }
 
+  // The sources in turn when several have a pair ready — rank 0's own run, then the others
+  // one after another — so that every rank's run advances at the same pace: a run held back
+  // keeps the pairs of its images staged, and MPI alone serves the lowest rank first.
   Arrival Next() override {
     for (;;) {
-      if (auto arrival = own_->TryTake()) return std::move(*arrival);
-      if (remote_left_ > 0) {
-        int flag = 0;
-        MPI_Status status;
-        MPI_Iprobe(MPI_ANY_SOURCE, kArrivalTag, MPI_COMM_WORLD, &flag, &status);
-        if (flag) {
-          int count = 0;
-          MPI_Get_count(&status, MPI_BYTE, &count);
-          std::vector<char> bytes(static_cast<size_t>(count));
-          MPI_Recv(bytes.data(), count, MPI_BYTE, status.MPI_SOURCE, kArrivalTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-          --remote_left_;
-          return DecodeArrival(bytes);
+      if (!others_first_) {
+        if (auto arrival = own_->TryTake()) {
+          others_first_ = true;
+          return std::move(*arrival);
         }
+      }
+      if (remote_left_ > 0) {
+        if (auto arrival = TryReceive()) {
+          others_first_ = false;
+          return std::move(*arrival);
+        }
+      }
+      if (others_first_) {
+        if (auto arrival = own_->TryTake()) return std::move(*arrival);
       }
       own_->WaitBriefly();
     }
@@ -295,10 +299,31 @@ class RankZeroStream : public MatchStream {
   size_t num_matched() const { return own_ ? own_->num_taken() : 0; }
 
  private:
+  std::optional<Arrival> TryReceive() {
+    const int others = ranks_.size() - 1;
+    for (int k = 0; k < others; ++k) {
+      const int source = 1 + (next_source_ + k) % others;
+      int flag = 0;
+      MPI_Status status;
+      MPI_Iprobe(source, kArrivalTag, MPI_COMM_WORLD, &flag, &status);
+      if (!flag) continue;
+      int count = 0;
+      MPI_Get_count(&status, MPI_BYTE, &count);
+      std::vector<char> bytes(static_cast<size_t>(count));
+      MPI_Recv(bytes.data(), count, MPI_BYTE, source, kArrivalTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      --remote_left_;
+      next_source_ = source % others;  // The rank after it is asked first next time.
+      return DecodeArrival(bytes);
+    }
+    return std::nullopt;
+  }
+
   const MpiRanks& ranks_;
   MatchSource& source_;
   bool* begun_;
   size_t remote_left_ = 0;
+  bool others_first_ = false;
+  int next_source_ = 0;  // Index of the rank (1-based rank - 1) to ask first.
   std::unique_ptr<BackgroundMatcher> own_;
 };
 
