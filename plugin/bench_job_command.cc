@@ -42,25 +42,21 @@ void RunBenchJob(BenchJobFlags flags) {
   SyntheticMatchSource source(flags.job);
   const auto start = std::chrono::steady_clock::now();
   const auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-  // The images go in first, as `database create` would put them (the stand-in has no files).
-  bool first_call = true;
-  const auto make_options = [&] {
-    MatchImagesOptions options;
-    options.database_path = flags.database_path;
-    options.pairs = job.pairs;
-    options.matches = &source;
-    return options;
-  };
+  // The writer puts the images in first, as `database create` would (the stand-in has no
+  // files); under MPI that is rank 0, whose errors then stop every rank cleanly.
   const auto with_images = [&](bool writer) {
-    if (writer && first_call) {  // Rank 0 (under MPI its errors stop every rank cleanly).
+    if (writer) {
       if (std::filesystem::exists(flags.database_path)) {
         throw std::invalid_argument(flags.database_path + " exists: the benchmark writes a new database");
       }
       ColmapDatabase db(flags.database_path, ColmapDatabase::Mode::kCreateIfMissing);
       AddSyntheticImages(&db, job, flags.job);
     }
-    first_call = false;
-    return make_options();
+    MatchImagesOptions options;
+    options.database_path = flags.database_path;
+    options.pairs = job.pairs;
+    options.matches = &source;
+    return options;
   };
   if (LaunchedByMpiLauncher()) {
     const MpiRanks ranks;

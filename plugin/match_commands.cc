@@ -120,10 +120,7 @@ void RunMatch(const MatchFlags& flags) {
     throw std::invalid_argument("--database_path is required (or --shard with --output)");
   }
   if (LaunchedByMpiLauncher()) return RunMatchOnRanks(flags);
-  if (!flags.shard.empty()) {
-    const auto names = ListImages(flags.image_path);
-    return RunMatchShard(flags, ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end())));
-  }
+  if (!flags.shard.empty()) return RunMatchShard(flags, MatchOptionsOf(flags).pairs);
   CliProgress progress;
   const MatchImagesResult result = MatchImagesIntoDatabase(MatchOptionsOf(flags), progress.Callbacks());
   progress.Finish();
