@@ -10,6 +10,7 @@ add_library(cgmatch_db_io STATIC
   hloc_export.cc
   hloc_files.cc
   hloc_import.cc
+  keypoint_refinement.cc
   match_import_job.cc
   pair_order.cc
   pairs.cc
@@ -35,6 +36,7 @@ add_executable(db_io_tests
   colmap_model_files_test.cc
   hloc_files_test.cc
   hloc_import_test.cc
+  keypoint_refinement_test.cc
   match_import_job_test.cc
   pair_order_test.cc
   pairs_test.cc

@@ -30,6 +30,9 @@ CREATE TABLE IF NOT EXISTS cgmatch_hloc_keypoints
   (image_id INTEGER PRIMARY KEY NOT NULL, data BLOB NOT NULL);
 CREATE TABLE IF NOT EXISTS cgmatch_pair_orientation
   (pair_id INTEGER PRIMARY KEY NOT NULL, image_id0 INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS cgmatch_track_observations
+  (pair_index INTEGER PRIMARY KEY NOT NULL, image_id0 INTEGER NOT NULL,
+   image_id1 INTEGER NOT NULL, data BLOB NOT NULL);
 )SQL";
 
 std::vector<uint8_t> FloatsToBytes(const float* values, size_t n) {
@@ -92,6 +95,7 @@ std::string PairName(const ImagePair& p) { return "'" + p.name0 + " " + p.name1 
 
 void MatchImportOptions::Check() const {
   quantizer.Check();
+  refinement.Check();
   for (const auto& name : fixed_images) {
     if (raw_images.count(name)) {
       throw std::invalid_argument("image '" + name + "' cannot be both fixed and raw");
@@ -147,6 +151,10 @@ std::string MatchImportJob::Fingerprint() const {
   s << "rule=" << (options_.quantizer.rule == QuantizationRule::kHloc ? "hloc" : "centroid")
     << " cell=" << options_.quantizer.cell_size << " max_error=" << options_.quantizer.max_error
     << " max_kps=" << options_.quantizer.max_keypoints;
+  if (options_.refine_keypoints) {
+    s << " refine=" << options_.refinement.iterations << "," << options_.refinement.prior_weight << ","
+      << options_.refinement.local_radius;
+  }
   uint64_t hash = Fnv1a("pairs");
   for (const auto& p : pairs_) hash = Fnv1a(p.name0 + '\n' + p.name1 + '\n', hash);
   for (const auto& n : options_.fixed_images) hash = Fnv1a("fixed " + n + '\n', hash);
@@ -184,7 +192,9 @@ void MatchImportJob::StartOrResume() {
                              ": an interrupted cgmatch job is in this database; rerun with --resume "
                              "(same pairs and options) or --overwrite to start again");
   }
-  conn.Execute("DELETE FROM cgmatch_job; DELETE FROM cgmatch_pair_state; DELETE FROM cgmatch_staged_matches;");
+  conn.Execute(
+      "DELETE FROM cgmatch_job; DELETE FROM cgmatch_pair_state; DELETE FROM cgmatch_staged_matches; "
+      "DELETE FROM cgmatch_track_observations;");
   for (const auto& [image_id, mode] : mode_) {
     const bool has = db_->ExistsKeypoints(image_id);
     if (mode == ImageMode::kFixed) {
@@ -367,9 +377,22 @@ void MatchImportJob::FinalizePair(size_t index, image_t shared_id, const HlocKey
   const double max_error = options_.quantizer.max_error;
   // The image whose pairs are being written has its tree built once for all of them.
   const HlocKeypointAssigner other(HlocKeypointsOf(id0 == shared_id ? id1 : id0), max_error);
+  AssignedEnds ends;
   AssignedMatches assigned = AssignMatches(raw, id0 == shared_id ? shared : other, id0 == shared_id ? other : shared,
-                                           options_.quantizer.rule);
+                                           options_.quantizer.rule, &ends);
   stats_.num_matches_written += assigned.matches.size();
+  if (options_.refine_keypoints && mode_.at(id0) == ImageMode::kQuantized && mode_.at(id1) == ImageMode::kQuantized) {
+    const std::vector<TrackObservation> observations =
+        TrackObservationsOf(raw, ends.ids0, ends.ids1, assigned.matches, options_.refinement);
+    SqliteStatement keep(conn,
+                         "INSERT OR REPLACE INTO cgmatch_track_observations(pair_index, image_id0, image_id1, data) "
+                         "VALUES(?, ?, ?, ?);");
+    keep.BindInt64(1, static_cast<int64_t>(index));
+    keep.BindInt64(2, id0);
+    keep.BindInt64(3, id1);
+    keep.BindBlob(4, observations.data(), observations.size() * sizeof(TrackObservation));
+    keep.Step();
+  }
   WritePairMatches(*db_, id0, id1, std::move(assigned));
   SqliteStatement del(conn, "DELETE FROM cgmatch_staged_matches WHERE pair_index = ?;");
   del.BindInt64(1, static_cast<int64_t>(index));
@@ -477,8 +500,54 @@ MatchImportStats MatchImportJob::Run(MatchStream& stream, const ProgressFn& prog
     ImageProcessed(pair_ids_[i].second);
     if (progress) progress(++done, pairs_.size());
   }
+  SqliteTransaction txn(db_->connection());
+  if (options_.refine_keypoints) RefineWrittenKeypoints();
   db_->connection().Execute("UPDATE cgmatch_job SET complete = 1 WHERE id = 1;");
+  txn.Commit();
   return stats_;
+}
+
+void MatchImportJob::RefineWrittenKeypoints() {
+  auto& conn = db_->connection();
+  std::map<image_t, std::vector<ScoredKeypoint>> scored;
+  {
+    SqliteStatement images(conn,
+                           "SELECT image_id0 FROM cgmatch_track_observations UNION "
+                           "SELECT image_id1 FROM cgmatch_track_observations;");
+    while (images.Step()) {
+      const auto image_id = static_cast<image_t>(images.ColumnInt64(0));
+      scored[image_id] = ReadHlocKeypoints(*db_, image_id);
+    }
+  }
+  // A finished job's observations are gone: nothing is refined twice.
+  if (scored.empty()) return;
+  std::map<image_t, std::vector<Keypoint>> positions;
+  for (const auto& [image_id, keypoints] : scored) {
+    auto& p = positions[image_id];
+    for (const auto& k : keypoints) p.push_back({k.x, k.y});
+  }
+  const ObservationScan scan = [&](const std::function<void(const PairObservations&)>& visit) {
+    SqliteStatement stmt(conn,
+                         "SELECT image_id0, image_id1, data FROM cgmatch_track_observations ORDER BY pair_index;");
+    std::vector<TrackObservation> observations;
+    while (stmt.Step()) {
+      const std::vector<uint8_t> bytes = stmt.ColumnBlob(2);
+      observations.resize(bytes.size() / sizeof(TrackObservation));
+      if (!observations.empty()) std::memcpy(observations.data(), bytes.data(), observations.size() * sizeof(TrackObservation));
+      visit({static_cast<image_t>(stmt.ColumnInt64(0)), static_cast<image_t>(stmt.ColumnInt64(1)), &observations});
+    }
+  };
+  stats_.refinement = RefineKeypoints(positions, scan, options_.quantizer.max_error, options_.refinement);
+  stats_.refined = true;
+  for (auto& [image_id, keypoints] : scored) {
+    const auto& p = positions.at(image_id);
+    for (size_t k = 0; k < keypoints.size(); ++k) {
+      keypoints[k].x = p[k].x;
+      keypoints[k].y = p[k].y;
+    }
+    WriteImageKeypoints(*db_, image_id, keypoints);
+  }
+  conn.Execute("DELETE FROM cgmatch_track_observations;");
 }
 
 void CreateSideTables(ColmapDatabase& database) { database.connection().Execute(kJobSchema); }

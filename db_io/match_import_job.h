@@ -5,7 +5,9 @@
 // When the last pair of an image has been staged, that image's keypoints are computed
 // from all its staged matches and written (one transaction); when both images of a pair
 // are final, the pair's matches are assigned to the keypoints, written, and its staged
-// rows deleted (one transaction). The database is therefore valid after a kill at any
+// rows deleted (one transaction; with refine_keypoints, its track observations are kept in
+// their place). After the last pair, the optional keypoint refinement moves the keypoints and
+// drops the observations, and the job is marked complete (one transaction). The database is therefore valid after a kill at any
 // point, memory stays bounded by the images still open, and `resume` continues from the
 // staged state to the same final database as an uninterrupted run.
 #pragma once
@@ -18,6 +20,7 @@
 #include <vector>
 
 #include "db_io/colmap_database.h"
+#include "db_io/keypoint_refinement.h"
 #include "db_io/match_source.h"
 #include "db_io/pairs.h"
 #include "db_io/quantizer.h"
@@ -34,6 +37,10 @@ struct MatchImportOptions {
   std::set<std::string> fixed_images;
   // Images whose keypoints are the exact match positions (localization queries).
   std::set<std::string> raw_images;
+  // Move the quantized images' keypoints to sub-pixel positions that agree with the raw
+  // matches of their tracks once every pair is written (db_io/keypoint_refinement.h).
+  bool refine_keypoints = false;
+  KeypointRefinementOptions refinement;
   void Check() const;
 };
 
@@ -47,6 +54,8 @@ struct MatchImportStats {
   // images whose pairs had not all arrived.
   size_t most_staged_pairs = 0;
   size_t most_staged_bytes = 0;
+  bool refined = false;  // The keypoint refinement ran in this call (it runs once per job).
+  KeypointRefinementStats refinement;
 };
 
 class MatchImportJob {
@@ -78,6 +87,9 @@ class MatchImportJob {
   void FinalizeReadyPairs(image_t image_id);
   // `shared`: the assigner of `shared_id`, one of the pair's images.
   void FinalizePair(size_t index, image_t shared_id, const HlocKeypointAssigner& shared);
+  // After the last pair, in the caller's transaction: the quantized images' keypoints
+  // refined from the observations the pairs left, which are then deleted.
+  void RefineWrittenKeypoints();
   void RankPairsAsHloc();
   std::vector<ScoredKeypoint> HlocKeypointsOf(image_t image_id) const;
   void ValidateMatches(size_t index, const std::vector<RawMatch>& matches) const;

@@ -207,6 +207,94 @@ TEST(MatchImportJob, ResumeAfterACrashGivesTheUninterruptedResult) {
   }
 }
 
+// The refinement moves keypoints, never ids or matches: the matches by index and every score
+// are those of the unrefined job, and the keypoints come to their tracks' true positions
+// (TrackSource's tracks are exact, so each keypoint's matches agree on one point; its images
+// share no geometry, so the local maps mean nothing and only the robust weights keep them out).
+TEST(MatchImportJob, RefinedKeypointsKeepTheMatchesAndMoveToTheirTracks) {
+  TempDir dir;
+  const auto pairs = ExhaustivePairs(kNames);
+  MatchImportOptions refine;
+  refine.refine_keypoints = true;
+  RunJob(dir.File("plain.db"), pairs);
+  ColmapDatabase db(dir.File("refined.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  AddImages(db);
+  TrackSource source(kNames, 40, 7);
+  const MatchImportStats stats = MatchImportJob(&db, pairs, refine).Run(source);
+  ASSERT_TRUE(stats.refined);
+  EXPECT_GT(stats.refinement.num_keypoints_moved, 100u);
+  EXPECT_EQ(db.CountRows("cgmatch_track_observations"), 0u);
+  ColmapDatabase plain(dir.File("plain.db"), ColmapDatabase::Mode::kOpenExisting);
+  std::vector<double> before, after;
+  for (const auto& image : db.ReadImages()) {
+    const auto refined_kp = db.ReadKeypoints(image.image_id), plain_kp = plain.ReadKeypoints(image.image_id);
+    ASSERT_EQ(refined_kp.size(), plain_kp.size());
+    EXPECT_EQ(ReadKeypointScores(db, image.image_id), ReadKeypointScores(plain, image.image_id));
+    auto nearest_track = [&](const Keypoint& k) {
+      double best = 1e9;
+      for (const auto& p : source.positions_[image.name]) {
+        best = std::min<double>(best, std::hypot(HlocToColmap(p.x) - k.x, HlocToColmap(p.y) - k.y));
+      }
+      return best;
+    };
+    for (size_t k = 0; k < refined_kp.size(); ++k) {
+      EXPECT_LE(std::hypot(refined_kp[k].x - plain_kp[k].x, refined_kp[k].y - plain_kp[k].y), 4.0 + 1e-4);
+      before.push_back(nearest_track(plain_kp[k]));
+      after.push_back(nearest_track(refined_kp[k]));
+    }
+    // export-hloc's keypoints are the database's.
+    const auto hloc = ReadHlocKeypoints(db, image.image_id);
+    ASSERT_EQ(hloc.size(), refined_kp.size());
+    for (size_t k = 0; k < hloc.size(); ++k) EXPECT_EQ(HlocToColmap(hloc[k].x), refined_kp[k].x);
+  }
+  for (const auto& [a, b] : plain.ReadMatchedPairs()) {
+    EXPECT_EQ(db.ReadMatches(a, b), plain.ReadMatches(a, b));
+    EXPECT_EQ(ReadMatchScores(db, a, b), ReadMatchScores(plain, a, b));
+  }
+  std::sort(before.begin(), before.end());
+  std::sort(after.begin(), after.end());
+  EXPECT_GT(before[before.size() / 2], 0.3);
+  EXPECT_LT(after[after.size() / 2], 0.01);
+}
+
+TEST(MatchImportJob, RefinedJobResumesToTheUninterruptedResultAndRefinesOnce) {
+  TempDir dir;
+  const auto pairs = ExhaustivePairs(kNames);
+  MatchImportOptions refine;
+  refine.refine_keypoints = true;
+  const std::string expected = RunJob(dir.File("full.db"), pairs, refine);
+  EXPECT_NE(expected, RunJob(dir.File("plain.db"), pairs));
+  for (int crash_at : {2, 6}) {
+    const std::string path = dir.File("crash" + std::to_string(crash_at) + ".db");
+    {
+      ColmapDatabase db(path, ColmapDatabase::Mode::kCreateIfMissing);
+      AddImages(db);
+      TrackSource source(kNames, 40, 7);
+      source.fail_on = crash_at;
+      EXPECT_THROW(MatchImportJob(&db, pairs, refine).Run(source), std::runtime_error);
+      // With 5 of the 6 pairs staged, the two complete images' pair is written.
+      if (crash_at == 6) EXPECT_GT(db.CountRows("cgmatch_track_observations"), 0u);
+    }
+    MatchImportOptions resume = refine;
+    resume.resume = true;
+    {
+      // The refinement is part of the job: resuming without it is another job.
+      MatchImportOptions unrefined;
+      unrefined.resume = true;
+      ColmapDatabase db(path, ColmapDatabase::Mode::kOpenExisting);
+      TrackSource source(kNames, 40, 7);
+      EXPECT_THROW(MatchImportJob(&db, pairs, unrefined).Run(source), std::runtime_error);
+    }
+    ColmapDatabase db(path, ColmapDatabase::Mode::kOpenExisting);
+    TrackSource source(kNames, 40, 7);
+    EXPECT_TRUE(MatchImportJob(&db, pairs, resume).Run(source).refined);
+    EXPECT_SAME_DUMP(CanonicalDump(db), expected);
+    // A finished job resumed again: nothing pending, nothing refined twice.
+    EXPECT_FALSE(MatchImportJob(&db, pairs, resume).Run(source).refined);
+    EXPECT_SAME_DUMP(CanonicalDump(db), expected);
+  }
+}
+
 TEST(MatchImportJob, ResumeRefusesOtherPairsOrOptions) {
   TempDir dir;
   const auto pairs = ExhaustivePairs(kNames);

@@ -184,8 +184,13 @@ AssignedMatches UniqueMatches(const std::vector<int64_t>& ids0, const std::vecto
 }
 
 AssignedMatches AssignMatches(const std::vector<RawMatch>& raw, const HlocKeypointAssigner& image0,
-                              const HlocKeypointAssigner& image1, QuantizationRule rule) {
-  std::vector<int64_t> ids0(raw.size()), ids1(raw.size());
+                              const HlocKeypointAssigner& image1, QuantizationRule rule, AssignedEnds* ends) {
+  AssignedEnds local;
+  AssignedEnds& assigned = ends ? *ends : local;
+  std::vector<int64_t>& ids0 = assigned.ids0;
+  std::vector<int64_t>& ids1 = assigned.ids1;
+  ids0.assign(raw.size(), -1);
+  ids1.assign(raw.size(), -1);
   std::vector<float> scores(raw.size());
   for (size_t i = 0; i < raw.size(); ++i) {
     ids0[i] = image0.Assign(raw[i].x0, raw[i].y0);

@@ -134,8 +134,15 @@ struct AssignedMatches {
 AssignedMatches UniqueMatches(const std::vector<int64_t>& ids0, const std::vector<int64_t>& ids1,
                               const std::vector<float>& scores);
 
-// Both ends of every match assigned, then made one-to-one by options.rule's rule.
+// The keypoint each raw match's ends were assigned to (-1: none), in the raw matches' order.
+struct AssignedEnds {
+  std::vector<int64_t> ids0, ids1;
+};
+
+// Both ends of every match assigned, then made one-to-one by options.rule's rule; `ends`,
+// when given, receives the assignment (the keypoint refinement's evidence).
 AssignedMatches AssignMatches(const std::vector<RawMatch>& raw, const HlocKeypointAssigner& image0,
-                              const HlocKeypointAssigner& image1, QuantizationRule rule = QuantizationRule::kHloc);
+                              const HlocKeypointAssigner& image1, QuantizationRule rule = QuantizationRule::kHloc,
+                              AssignedEnds* ends = nullptr);
 
 }  // namespace cgmatch

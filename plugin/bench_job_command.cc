@@ -20,6 +20,7 @@ struct BenchJobFlags {
   std::string database_path;
   SyntheticJobOptions job;
   bool ordered = false;
+  bool refine_keypoints = false;
 };
 
 void PrintFigures(const BenchJobFlags& flags, const SyntheticJob& job, const MatchImagesResult& result, double seconds,
@@ -56,6 +57,7 @@ void RunBenchJob(BenchJobFlags flags) {
     options.database_path = flags.database_path;
     options.pairs = job.pairs;
     options.matches = &source;
+    options.job.refine_keypoints = flags.refine_keypoints;
     return options;
   };
   if (LaunchedByMpiLauncher()) {
@@ -87,6 +89,7 @@ void RegisterBenchJobCommand(CLI::App& app) {
   cmd->add_option("--noise_px", flags->job.noise_px, "Inliers' pixel noise (std)")->capture_default_str();
   cmd->add_option("--seed", flags->job.seed, "Random seed")->capture_default_str();
   cmd->add_flag("--ordered", flags->ordered, "Pairs in line order instead of shuffled");
+  cmd->add_flag("--refine_keypoints", flags->refine_keypoints, "The job with --refine_keypoints (its cost)");
   cmd->callback([=] { RunBenchJob(*flags); });
 }
 

@@ -4,7 +4,7 @@
 # network) at each size, in one process and on 2 MPI ranks: time, peak RSS of the writer,
 # database size and the most pairs held staged.
 # Usage: scripts/bench_large_job.sh [OUT] [IMAGES...]   (default: 200 2000 20000 images,
-# about 2k, 20k and 200k pairs)
+# about 2k, 20k and 200k pairs); BENCH_FLAGS adds bench-job flags (e.g. --refine_keypoints).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/large_job}
@@ -24,7 +24,7 @@ for ranks in $RANKS; do
       launch=(mpirun --oversubscribe --allow-run-as-root --bind-to none -np "$ranks")
     fi
     echo "== $n images, $ranks rank(s)"
-    "${launch[@]}" "$CGMATCH" bench-job --database_path "$db" --num_images "$n" 2>&1 | grep -v '^matching'
+    "${launch[@]}" "$CGMATCH" bench-job --database_path "$db" --num_images "$n" ${BENCH_FLAGS:-} 2>&1 | grep -v '^matching'
     rm -f "$db"
   done
 done

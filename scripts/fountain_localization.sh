@@ -6,7 +6,8 @@
 # Usage: scripts/fountain_localization.sh [OUT] [extra matcher flags, e.g. --weights W]
 # FOUNTAIN_QUICK=1 (the test suite's setting) matches each map image with its next two
 # only and each query with its three nearest map images: 22 pairs instead of 52.
-# QUANTIZATION=centroid quantizes with cgmatch's centroid rule instead of hloc's.
+# QUANTIZATION=centroid quantizes with cgmatch's centroid rule instead of hloc's; REFINE=1 adds
+# --refine_keypoints (sub-pixel keypoints for the map's tracks).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/fountain}
@@ -26,7 +27,7 @@ else
   $CGMATCH pairs exhaustive --database_path "$OUT/database.db" --output_path "$OUT/pairs.txt"
 fi
 $CGMATCH match --image_path "$DATA/images" --pairs "$OUT/pairs.txt" --database_path "$OUT/database.db" \
-  --quantization "${QUANTIZATION:-hloc}" "$@"
+  --quantization "${QUANTIZATION:-hloc}" $([ "${REFINE:-0}" = 1 ] && echo --refine_keypoints) "$@"
 $CGMATCH verify --database_path "$OUT/database.db" --reference_path "$OUT/reference"
 $CGMATCH triangulate --database_path "$OUT/database.db" --reference_path "$OUT/reference" \
   --image_path "$DATA/images" --output_path "$OUT/map"

@@ -26,14 +26,22 @@ using testing::ModelStat;
 using testing::TempDir;
 using testing::TempleDatabase;
 
+// import-matches' flags and the bound on the mean reprojection error COLMAP reaches with them.
+const std::pair<const char*, double> kQuantizations[] = {
+    {"--quantization hloc", 2.0}, {"--quantization centroid", 1.0}, {"--quantization hloc --refine_keypoints", 1.0},
+    {"--quantization hloc --refine_keypoints --refine_iterations 0", 0.7}};
+
 TEST(ColmapInterop, PointTriangulatorWithGroundTruthPoses) {
   CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
   CGMATCH_REQUIRE_COLMAP();
   // Matches are GT projections with 0.5 px noise. hloc's rule puts keypoints on the
   // int(max_error) = 4 px lattice, which bounds the rounding by 2 px per coordinate; the
-  // centroid rule keeps them at their matches' centre, about the noise.
-  for (const auto& [rule, bound] : {std::make_pair("hloc", 2.0), std::make_pair("centroid", 1.0)}) {
-    TempleDatabase t(shared_dir, true, rule);
+  // centroid rule keeps them at their matches' centre, about the noise. Here every pair sees the
+  // same points, so the ends in a cell are one point and their mean (the refinement with 0
+  // iterations) is right; the track iterations add the noise of the local maps
+  // (docs/quantization.md: on network matches they are what pays).
+  for (const auto& [flags, bound] : kQuantizations) {
+    TempleDatabase t(shared_dir, true, flags);
     {
       ColmapDatabase db(t.db, ColmapDatabase::Mode::kOpenExisting);
       EXPECT_GE(db.NumVerifiedPairs(), 40u);  // 16 images x 3 sequential partners = 42 pairs.
@@ -47,19 +55,19 @@ TEST(ColmapInterop, PointTriangulatorWithGroundTruthPoses) {
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const double points = ModelStat(r.output, "Points");
     const double error = ModelStat(r.output, "Mean reprojection error");
-    std::printf("point_triangulator (%s): %.0f points, track length %.2f, %.3f px mean reprojection error\n", rule,
+    std::printf("point_triangulator (%s): %.0f points, track length %.2f, %.3f px mean reprojection error\n", flags,
                 points, ModelStat(r.output, "Mean track length"), error);
-    EXPECT_GT(points, 2000) << rule;
-    EXPECT_GT(error, 0) << rule;
-    EXPECT_LT(error, bound) << rule;
+    EXPECT_GT(points, 2000) << flags;
+    EXPECT_GT(error, 0) << flags;
+    EXPECT_LT(error, bound) << flags;
   }
 }
 
 TEST(ColmapInterop, MapperReconstructsFromScratch) {
   CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
   CGMATCH_REQUIRE_COLMAP();
-  for (const auto& [rule, bound] : {std::make_pair("hloc", 2.0), std::make_pair("centroid", 1.0)}) {
-    TempleDatabase t(shared_dir, true, rule);
+  for (const auto& [flags, bound] : kQuantizations) {
+    TempleDatabase t(shared_dir, true, flags);
     // hloc's rule repeats keypoint positions (a lattice point on a cell border serves two
     // cells); the mapper must take such a database without aborting.
     size_t repeated = 0;
@@ -70,7 +78,7 @@ TEST(ColmapInterop, MapperReconstructsFromScratch) {
         for (const auto& k : db.ReadKeypoints(image.image_id)) repeated += !seen.insert({k.x, k.y}).second;
       }
     }
-    if (std::string(rule) == "hloc") EXPECT_GT(repeated, 100u);
+    if (std::string(flags) == "--quantization hloc") EXPECT_GT(repeated, 100u);
     const std::string out = t.dir.File("sparse");
     std::filesystem::create_directories(out);
     auto r = RunCommand("colmap mapper --database_path " + t.db + " --image_path " + t.images + " --output_path " +
@@ -80,10 +88,10 @@ TEST(ColmapInterop, MapperReconstructsFromScratch) {
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const double registered = ModelStat(r.output, "Registered images");
     std::printf("mapper (%s): %zu repeated keypoint positions, %.0f registered images, track length %.2f, %.3f px\n",
-                rule, repeated, registered, ModelStat(r.output, "Mean track length"),
+                flags, repeated, registered, ModelStat(r.output, "Mean track length"),
                 ModelStat(r.output, "Mean reprojection error"));
-    EXPECT_GE(registered, 14) << rule;
-    EXPECT_LT(ModelStat(r.output, "Mean reprojection error"), bound) << rule;
+    EXPECT_GE(registered, 14) << flags;
+    EXPECT_LT(ModelStat(r.output, "Mean reprojection error"), bound) << flags;
   }
 }
 

@@ -26,9 +26,9 @@ struct TempleDatabase {
   TempDir dir;
   std::string images, model, db, pairs, matches;
   // colmap_verify: let `colmap matches_importer` verify the pairs (else they stay unverified);
-  // quantization: import-matches' --quantization.
+  // import_flags: import-matches' quantization flags.
   explicit TempleDatabase(const std::string& shared_dir, bool colmap_verify = true,
-                          const std::string& quantization = "hloc") {
+                          const std::string& import_flags = "--quantization hloc") {
     images = shared_dir;
     model = shared_dir + "/colmap_gt_model";
     db = dir.File("database.db");
@@ -44,8 +44,7 @@ struct TempleDatabase {
     options.outlier_ratio = 0.2;
     options.seed = 1;
     WriteRawMatchesText(matches, SynthesizeMatches(model, ReadPairsFile(pairs, {}), options));
-    r = RunCommand(Cgmatch("import-matches --database_path " + db + " --matches_path " + matches + " --quantization " +
-                           quantization));
+    r = RunCommand(Cgmatch("import-matches --database_path " + db + " --matches_path " + matches + " " + import_flags));
     EXPECT_EQ(r.exit_code, 0) << r.output;
     if (!colmap_verify) return;
     r = RunCommand("colmap matches_importer --database_path " + db + " --match_list_path " + pairs +

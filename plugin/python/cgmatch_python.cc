@@ -132,7 +132,7 @@ class ArrayMatchSource : public MatchSource {
 py::dict ImportMatches(const std::string& database_path, const py::dict& matches, const std::string& image_path,
                        double cell_size, double max_error, int max_keypoints, bool resume, bool overwrite,
                        bool skip_failed_pairs, const std::string& camera_model, bool skip_bad_images,
-                       const std::string& preset, const std::string& quantization) {
+                       const std::string& preset, const std::string& quantization, bool refine_keypoints) {
   ArrayMatchSource source;
   for (const auto& item : matches) {
     const auto key = item.first.cast<std::pair<std::string, std::string>>();
@@ -161,6 +161,7 @@ py::dict ImportMatches(const std::string& database_path, const py::dict& matches
   job.resume = resume;
   job.overwrite = overwrite;
   job.skip_failed_pairs = skip_failed_pairs;
+  job.refine_keypoints = refine_keypoints;
   job.Check();
   ImageImportOptions images;
   images.camera_model = camera_model;
@@ -197,6 +198,7 @@ py::dict ImportMatches(const std::string& database_path, const py::dict& matches
   out["num_pairs_failed"] = stats.num_pairs_failed;
   out["num_images_written"] = stats.num_images_written;
   out["num_matches_written"] = stats.num_matches_written;
+  out["num_keypoints_refined"] = stats.refinement.num_keypoints_moved;
   out["skipped_images"] = skipped;
   out["warnings"] = warnings;
   return out;
@@ -263,10 +265,13 @@ PYBIND11_MODULE(cgmatch, m) {
         py::arg("cell_size") = 8.0, py::arg("max_error") = 4.0, py::arg("max_keypoints") = 8192,
         py::arg("resume") = false, py::arg("overwrite") = false, py::arg("skip_failed_pairs") = false,
         py::arg("camera_model") = "SIMPLE_RADIAL", py::arg("skip_bad_images") = false, py::arg("preset") = "", py::arg("quantization") = "hloc",
+        py::arg("refine_keypoints") = false,
         "Quantize raw matches {(name0, name1): (keypoints0, keypoints1, scores)} (hloc's pixel convention) into "
         "keypoints and matches of a COLMAP database exactly as hloc's match_dense does, as `cgmatch import-matches` "
         "does; preset (hloc's conf name: loftr, loftr_aachen, loftr_superpoint, or cgmatch) overrides cell_size and "
-        "max_error; quantization 'centroid' selects cgmatch's centroid rule instead; returns the job's counts.");
+        "max_error; quantization 'centroid' selects cgmatch's centroid rule instead; refine_keypoints moves the keypoints "
+        "to sub-pixel positions that agree with their tracks' raw matches (as --refine_keypoints); returns the job's "
+        "counts.");
   m.def("export_hloc", &ExportHlocFiles, py::arg("database_path"), py::arg("output_path"),
         "Write output_path/features.h5 and matches.h5 from a database, as `cgmatch export-hloc` does.");
 }

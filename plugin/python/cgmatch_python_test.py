@@ -120,6 +120,31 @@ def test_import_and_export_equal_the_cli(example, tmp_path):
                 np.testing.assert_array_equal(p[key][()], c[key][()])
 
 
+def test_refine_keypoints_equals_the_cli_and_keeps_the_matches(example, tmp_path):
+    matches = read_raw_matches(example / "matches.txt")
+    arrays = {k: (v[:, 0:2] - np.float32(0.5), v[:, 2:4] - np.float32(0.5), v[:, 4].copy()) for k, v in matches.items()}
+    images = str(example / "images")
+    plain = cgmatch.import_matches(str(tmp_path / "plain.db"), arrays, image_path=images)
+    refined = cgmatch.import_matches(str(tmp_path / "py.db"), arrays, image_path=images, refine_keypoints=True)
+    assert plain["num_keypoints_refined"] == 0 and refined["num_keypoints_refined"] > 0
+    run("import-matches", "--database_path", str(tmp_path / "cli.db"), "--image_path", images,
+        "--matches_path", str(example / "matches.txt"), "--refine_keypoints")
+
+    def table(path, name):
+        with sqlite3.connect(path) as db:
+            return db.execute(f"SELECT * FROM {name} ORDER BY 1").fetchall()
+
+    assert table(tmp_path / "py.db", "keypoints") == table(tmp_path / "cli.db", "keypoints")
+    assert table(tmp_path / "py.db", "keypoints") != table(tmp_path / "plain.db", "keypoints")
+    assert table(tmp_path / "py.db", "matches") == table(tmp_path / "plain.db", "matches")
+    for (_, rows, cols, data), (_, plain_rows, _, plain_data) in zip(table(tmp_path / "py.db", "keypoints"),
+                                                                      table(tmp_path / "plain.db", "keypoints")):
+        assert rows == plain_rows
+        moved = np.frombuffer(data, np.float32).reshape(rows, cols)[:, :2]
+        quantized = np.frombuffer(plain_data, np.float32).reshape(rows, cols)[:, :2]
+        assert np.all(np.linalg.norm(moved - quantized, axis=1) <= 4.0 + 1e-4)
+
+
 def test_import_errors_are_exceptions_not_crashes(example, tmp_path):
     k = np.zeros((3, 2), np.float32)
     s = np.ones(3, np.float32)

@@ -1,0 +1,321 @@
+#include "db_io/keypoint_refinement.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace cgmatch {
+namespace {
+
+struct Affine2 {
+  double a[2][2] = {{1, 0}, {0, 1}};
+};
+
+// Weighted least-squares affine map of the raw matches around (cx, cy), centred there:
+// [x1 y1] = A [x0 - cx, y0 - cy] + t. Returns false when the neighbourhood does not determine
+// it (fewer than 3 points, collinear, or a map that folds or scales by more than 8x).
+bool FitAffine(const std::vector<RawMatch>& raw, const std::vector<uint32_t>& neighbours, double cx, double cy,
+               const std::vector<double>& weights, Affine2* out) {
+  // Normal equations of [dx dy 1] -> x1 and -> y1 share the 3x3 matrix.
+  double m[3][3] = {}, bx[3] = {}, by[3] = {};
+  size_t used = 0;
+  for (size_t n = 0; n < neighbours.size(); ++n) {
+    const double w = weights[n];
+    if (w <= 0) continue;
+    const RawMatch& r = raw[neighbours[n]];
+    const double v[3] = {r.x0 - cx, r.y0 - cy, 1.0};
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) m[i][j] += w * v[i] * v[j];
+      bx[i] += w * v[i] * r.x1;
+      by[i] += w * v[i] * r.y1;
+    }
+    ++used;
+  }
+  if (used < 3) return false;
+  const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  // The spread of the points in image 0 must be two-dimensional: det scales with the total
+  // weight times the covariance determinant.
+  const double total = m[2][2];
+  if (!(total > 0) || det <= 1e-6 * total * total * total) return false;
+  double inv[3][3];
+  inv[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[2][1]) / det;
+  inv[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) / det;
+  inv[0][2] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) / det;
+  inv[1][0] = (m[1][2] * m[2][0] - m[1][0] * m[2][2]) / det;
+  inv[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det;
+  inv[1][2] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) / det;
+  Affine2 a;
+  for (int j = 0; j < 2; ++j) {
+    a.a[0][j] = inv[j][0] * bx[0] + inv[j][1] * bx[1] + inv[j][2] * bx[2];
+    a.a[1][j] = inv[j][0] * by[0] + inv[j][1] * by[1] + inv[j][2] * by[2];
+  }
+  const double jdet = a.a[0][0] * a.a[1][1] - a.a[0][1] * a.a[1][0];
+  if (!(jdet > 1.0 / 64 && jdet < 64)) return false;
+  *out = a;
+  return true;
+}
+
+// Residual of raw match r under the affine map fitted around (cx, cy), through (px1, py1).
+double AffineResidual(const RawMatch& r, const Affine2& a, double cx, double cy, double px1, double py1) {
+  const double dx = r.x0 - cx, dy = r.y0 - cy;
+  const double ex = px1 + a.a[0][0] * dx + a.a[0][1] * dy - r.x1;
+  const double ey = py1 + a.a[1][0] * dx + a.a[1][1] * dy - r.y1;
+  return std::hypot(ex, ey);
+}
+
+// The pair's raw matches bucketed on a grid of the local radius in image 0.
+class RawMatchGrid {
+ public:
+  RawMatchGrid(const std::vector<RawMatch>& raw, double cell) : cell_(cell) {
+    for (size_t i = 0; i < raw.size(); ++i) buckets_[Key(raw[i].x0, raw[i].y0)].push_back(static_cast<uint32_t>(i));
+  }
+  std::vector<uint32_t> Near(const std::vector<RawMatch>& raw, double x, double y, double radius) const {
+    std::vector<uint32_t> out;
+    const int64_t bx = Cell(x), by = Cell(y);
+    for (int64_t gy = by - 1; gy <= by + 1; ++gy) {
+      for (int64_t gx = bx - 1; gx <= bx + 1; ++gx) {
+        const auto it = buckets_.find(Pack(gx, gy));
+        if (it == buckets_.end()) continue;
+        for (uint32_t i : it->second) {
+          if (std::hypot(raw[i].x0 - x, raw[i].y0 - y) <= radius) out.push_back(i);
+        }
+      }
+    }
+    return out;
+  }
+
+ private:
+  int64_t Cell(double v) const { return static_cast<int64_t>(std::floor(v / cell_)); }
+  static uint64_t Pack(int64_t gx, int64_t gy) {
+    return (static_cast<uint64_t>(static_cast<uint32_t>(gx)) << 32) | static_cast<uint32_t>(gy);
+  }
+  uint64_t Key(double x, double y) const { return Pack(Cell(x), Cell(y)); }
+  double cell_;
+  std::unordered_map<uint64_t, std::vector<uint32_t>> buckets_;
+};
+
+// The local map around an observation: a score-weighted fit, then a refit on the raw matches
+// within 2 px of it (semi-dense matches carry outliers and, at depth edges, a second surface).
+Affine2 LocalAffine(const std::vector<RawMatch>& raw, const RawMatchGrid& grid, const TrackObservation& o,
+                    double radius) {
+  const std::vector<uint32_t> near = grid.Near(raw, o.x0, o.y0, radius);
+  std::vector<double> weights(near.size());
+  for (size_t n = 0; n < near.size(); ++n) weights[n] = std::max(raw[near[n]].score, 1e-6f);
+  Affine2 a;
+  if (!FitAffine(raw, near, o.x0, o.y0, weights, &a)) return Affine2{};
+  // The fit's translation at the centre, for the residuals.
+  double tx = 0, ty = 0, total = 0;
+  for (size_t n = 0; n < near.size(); ++n) {
+    const RawMatch& r = raw[near[n]];
+    const double dx = r.x0 - o.x0, dy = r.y0 - o.y0;
+    tx += weights[n] * (r.x1 - a.a[0][0] * dx - a.a[0][1] * dy);
+    ty += weights[n] * (r.y1 - a.a[1][0] * dx - a.a[1][1] * dy);
+    total += weights[n];
+  }
+  tx /= total;
+  ty /= total;
+  for (size_t n = 0; n < near.size(); ++n) {
+    if (AffineResidual(raw[near[n]], a, o.x0, o.y0, tx, ty) > 2.0) weights[n] = 0;
+  }
+  Affine2 refit;
+  return FitAffine(raw, near, o.x0, o.y0, weights, &refit) ? refit : a;
+}
+
+}  // namespace
+
+void KeypointRefinementOptions::Check() const {
+  if (iterations < 0) throw std::invalid_argument("refinement iterations must be >= 0");
+  if (!(prior_weight > 0)) throw std::invalid_argument("refinement prior weight must be > 0");
+  if (!(local_radius > 0)) throw std::invalid_argument("refinement local radius must be > 0");
+  if (!(robust_scale > 0)) throw std::invalid_argument("refinement robust scale must be > 0");
+}
+
+std::vector<TrackObservation> TrackObservationsOf(const std::vector<RawMatch>& raw, const std::vector<int64_t>& ids0,
+                                                  const std::vector<int64_t>& ids1,
+                                                  const std::vector<FeatureMatch>& matches,
+                                                  const KeypointRefinementOptions& options) {
+  std::unordered_map<uint64_t, size_t> written;
+  for (size_t m = 0; m < matches.size(); ++m) {
+    written[(static_cast<uint64_t>(matches[m].idx1) << 32) | matches[m].idx2] = m;
+  }
+  std::vector<TrackObservation> out(matches.size());
+  std::vector<double> sx0(matches.size()), sy0(matches.size()), sx1(matches.size()), sy1(matches.size()),
+      sw(matches.size());
+  for (size_t i = 0; i < raw.size(); ++i) {
+    if (ids0[i] < 0 || ids1[i] < 0) continue;
+    const auto it = written.find((static_cast<uint64_t>(ids0[i]) << 32) | static_cast<uint64_t>(ids1[i]));
+    if (it == written.end()) continue;
+    const size_t m = it->second;
+    // A zero score still says where the point is.
+    const double w = std::max(raw[i].score, 1e-6f);
+    sx0[m] += w * raw[i].x0;
+    sy0[m] += w * raw[i].y0;
+    sx1[m] += w * raw[i].x1;
+    sy1[m] += w * raw[i].y1;
+    sw[m] += w;
+  }
+  const RawMatchGrid grid(raw, options.local_radius);
+  std::vector<TrackObservation> kept;
+  kept.reserve(matches.size());
+  for (size_t m = 0; m < matches.size(); ++m) {
+    if (!(sw[m] > 0)) continue;
+    TrackObservation o;
+    o.keypoint0 = matches[m].idx1;
+    o.keypoint1 = matches[m].idx2;
+    o.x0 = static_cast<float>(sx0[m] / sw[m]);
+    o.y0 = static_cast<float>(sy0[m] / sw[m]);
+    o.x1 = static_cast<float>(sx1[m] / sw[m]);
+    o.y1 = static_cast<float>(sy1[m] / sw[m]);
+    o.weight = static_cast<float>(sw[m]);
+    const Affine2 a = LocalAffine(raw, grid, o, options.local_radius);
+    o.j00 = static_cast<float>(a.a[0][0]);
+    o.j01 = static_cast<float>(a.a[0][1]);
+    o.j10 = static_cast<float>(a.a[1][0]);
+    o.j11 = static_cast<float>(a.a[1][1]);
+    kept.push_back(o);
+  }
+  return kept;
+}
+
+namespace {
+
+struct PointSums {
+  double wx = 0, wy = 0, w = 0;
+  void Add(double weight, double x, double y) {
+    wx += weight * x;
+    wy += weight * y;
+    w += weight;
+  }
+};
+
+// Where x0 in image 0 maps in image 1 through an observation, and back.
+void Forward(const TrackObservation& o, double x0, double y0, double* x1, double* y1) {
+  const double dx = x0 - o.x0, dy = y0 - o.y0;
+  *x1 = o.x1 + o.j00 * dx + o.j01 * dy;
+  *y1 = o.y1 + o.j10 * dx + o.j11 * dy;
+}
+
+// Cauchy weight of a prediction that lands (dx, dy) from the keypoint's current estimate: an
+// outlier match (or a track that forks to another point) must not drag its keypoints.
+double Robust(double dx, double dy, double scale) { return 1.0 / (1.0 + (dx * dx + dy * dy) / (scale * scale)); }
+
+void Backward(const TrackObservation& o, double x1, double y1, double* x0, double* y0) {
+  const double det = static_cast<double>(o.j00) * o.j11 - static_cast<double>(o.j01) * o.j10;
+  const double dx = x1 - o.x1, dy = y1 - o.y1;
+  *x0 = o.x0 + (o.j11 * dx - o.j01 * dy) / det;
+  *y0 = o.y0 + (-o.j10 * dx + o.j00 * dy) / det;
+}
+
+}  // namespace
+
+KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>& keypoints, const ObservationScan& scan,
+                                        double max_shift, const KeypointRefinementOptions& options) {
+  options.Check();
+  KeypointRefinementStats stats;
+  std::map<image_t, std::vector<PointSums>> prior;
+  for (const auto& [image_id, points] : keypoints) {
+    prior[image_id].resize(points.size());
+    stats.num_keypoints += points.size();
+  }
+  auto checked = [&](std::map<image_t, std::vector<PointSums>>& sums, image_t image_id, uint32_t index) -> PointSums& {
+    auto it = sums.find(image_id);
+    if (it == sums.end() || index >= it->second.size()) {
+      throw std::runtime_error("track observation names keypoint " + std::to_string(index) + " of image " +
+                               std::to_string(image_id) + ", which is not among the refined keypoints");
+    }
+    return it->second[index];
+  };
+  scan([&](const PairObservations& pair) {
+    for (const TrackObservation& o : *pair.observations) {
+      checked(prior, pair.image_id0, o.keypoint0).Add(o.weight, o.x0, o.y0);
+      checked(prior, pair.image_id1, o.keypoint1).Add(o.weight, o.x1, o.y1);
+    }
+  });
+  const std::map<image_t, std::vector<Keypoint>> original = keypoints;
+  auto clamp = [&](image_t image_id, size_t k, double x, double y) {
+    const Keypoint& from = original.at(image_id)[k];
+    const double dx = x - from.x, dy = y - from.y, d = std::hypot(dx, dy);
+    const double s = d > max_shift ? max_shift / d : 1.0;
+    return Keypoint{static_cast<float>(from.x + s * dx), static_cast<float>(from.y + s * dy)};
+  };
+  // The median over observations, from a histogram of 0.01 px bins (memory independent of the
+  // job): wrong matches that survived quantization dominate any mean.
+  auto disagreement = [&]() {
+    constexpr double kBin = 0.01;
+    std::vector<size_t> histogram(2001, 0);
+    size_t count = 0;
+    scan([&](const PairObservations& pair) {
+      const auto& p0 = keypoints.at(pair.image_id0);
+      const auto& p1 = keypoints.at(pair.image_id1);
+      for (const TrackObservation& o : *pair.observations) {
+        double x1, y1;
+        Forward(o, p0[o.keypoint0].x, p0[o.keypoint0].y, &x1, &y1);
+        const double e = std::hypot(x1 - p1[o.keypoint1].x, y1 - p1[o.keypoint1].y);
+        ++histogram[std::min(histogram.size() - 1, static_cast<size_t>(e / kBin))];
+        ++count;
+      }
+    });
+    size_t seen = 0;
+    for (size_t b = 0; b < histogram.size(); ++b) {
+      seen += histogram[b];
+      if (2 * seen >= count && count > 0) return (static_cast<double>(b) + 0.5) * kBin;
+    }
+    return 0.0;
+  };
+  // Before: the quantizer's positions.
+  stats.median_disagreement_before_px = disagreement();
+  for (auto& [image_id, points] : keypoints) {
+    const auto& sums = prior.at(image_id);
+    for (size_t k = 0; k < points.size(); ++k) {
+      if (sums[k].w > 0) points[k] = clamp(image_id, k, sums[k].wx / sums[k].w, sums[k].wy / sums[k].w);
+    }
+  }
+  for (int iteration = 0; iteration < options.iterations; ++iteration) {
+    std::map<image_t, std::vector<PointSums>> next;
+    for (const auto& [image_id, sums] : prior) {
+      auto& n = next[image_id];
+      n.resize(sums.size());
+      for (size_t k = 0; k < sums.size(); ++k) {
+        // The prior counts as prior_weight times the keypoint's own observations.
+        if (sums[k].w > 0) n[k].Add(options.prior_weight * sums[k].w, sums[k].wx / sums[k].w, sums[k].wy / sums[k].w);
+      }
+    }
+    scan([&](const PairObservations& pair) {
+      const auto& p0 = keypoints.at(pair.image_id0);
+      const auto& p1 = keypoints.at(pair.image_id1);
+      for (const TrackObservation& o : *pair.observations) {
+        const Keypoint& k0 = p0[o.keypoint0];
+        const Keypoint& k1 = p1[o.keypoint1];
+        double x, y;
+        Forward(o, k0.x, k0.y, &x, &y);
+        next.at(pair.image_id1)[o.keypoint1].Add(o.weight * Robust(x - k1.x, y - k1.y, options.robust_scale), x, y);
+        Backward(o, k1.x, k1.y, &x, &y);
+        next.at(pair.image_id0)[o.keypoint0].Add(o.weight * Robust(x - k0.x, y - k0.y, options.robust_scale), x, y);
+      }
+    });
+    for (auto& [image_id, points] : keypoints) {
+      const auto& sums = next.at(image_id);
+      for (size_t k = 0; k < points.size(); ++k) {
+        if (sums[k].w > 0) points[k] = clamp(image_id, k, sums[k].wx / sums[k].w, sums[k].wy / sums[k].w);
+      }
+    }
+  }
+  stats.median_disagreement_after_px = disagreement();
+  double shift = 0;
+  for (const auto& [image_id, points] : keypoints) {
+    const auto& sums = prior.at(image_id);
+    const auto& from = original.at(image_id);
+    for (size_t k = 0; k < points.size(); ++k) {
+      if (!(sums[k].w > 0)) continue;
+      ++stats.num_keypoints_moved;
+      shift += std::hypot(points[k].x - from[k].x, points[k].y - from[k].y);
+    }
+  }
+  if (stats.num_keypoints_moved) stats.mean_shift_px = shift / stats.num_keypoints_moved;
+  return stats;
+}
+
+}  // namespace cgmatch
