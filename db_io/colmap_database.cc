@@ -417,6 +417,11 @@ void ColmapDatabase::DeleteFeatures(image_t image_id) {
     stmt.BindInt64(1, image_id);
     stmt.Step();
   }
+  if (db_.TableExists("cgmatch_track_observations")) {
+    SqliteStatement stmt(db_, "DELETE FROM cgmatch_track_observations WHERE image_id0 = ?1 OR image_id1 = ?1;");
+    stmt.BindInt64(1, image_id);
+    stmt.Step();
+  }
 }
 
 size_t ColmapDatabase::CountRows(const std::string& table) const {

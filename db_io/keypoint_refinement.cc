@@ -8,13 +8,22 @@
 namespace cgmatch {
 namespace {
 
+// The neighbourhood must spread at least this much (px^2, the smaller variance) in image 0:
+// matches along one edge give a map that is only known along it.
+constexpr double kMinSpread = 1.0;
+// A local map must neither fold nor change area by more than this factor.
+constexpr double kMaxAreaChange = 64.0;
+// The refit keeps the raw matches within at least this distance (px) of the first fit:
+// semi-dense matches carry outliers and, at depth edges, a second surface.
+constexpr double kRefitInlier = 2.0;
+
 struct Affine2 {
-  double a[2][2] = {{1, 0}, {0, 1}};
+  double a[2][2] = {{0, 0}, {0, 0}};  // Unknown.
 };
 
 // Weighted least-squares affine map of the raw matches around (cx, cy), centred there:
 // [x1 y1] = A [x0 - cx, y0 - cy] + t. Returns false when the neighbourhood does not determine
-// it (fewer than 3 points, collinear, or a map that folds or scales by more than 8x).
+// it (fewer than 3 points, too little spread, a map that folds or changes area too much).
 bool FitAffine(const std::vector<RawMatch>& raw, const std::vector<uint32_t>& neighbours, double cx, double cy,
                const std::vector<double>& weights, Affine2* out) {
   // Normal equations of [dx dy 1] -> x1 and -> y1 share the 3x3 matrix.
@@ -33,13 +42,19 @@ bool FitAffine(const std::vector<RawMatch>& raw, const std::vector<uint32_t>& ne
     ++used;
   }
   if (used < 3) return false;
+  const double total = m[2][2];
+  {
+    // The smaller eigenvalue of the weighted covariance of the points in image 0.
+    const double mx = m[0][2] / total, my = m[1][2] / total;
+    const double sxx = m[0][0] / total - mx * mx, syy = m[1][1] / total - my * my, sxy = m[0][1] / total - mx * my;
+    const double half_trace = 0.5 * (sxx + syy);
+    const double smaller = half_trace - std::sqrt(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy);
+    if (!(smaller >= kMinSpread)) return false;
+  }
   const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
                      m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
                      m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-  // The spread of the points in image 0 must be two-dimensional: det scales with the total
-  // weight times the covariance determinant.
-  const double total = m[2][2];
-  if (!(total > 0) || det <= 1e-6 * total * total * total) return false;
+  if (!(det > 0)) return false;
   double inv[3][3];
   inv[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[2][1]) / det;
   inv[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) / det;
@@ -53,7 +68,7 @@ bool FitAffine(const std::vector<RawMatch>& raw, const std::vector<uint32_t>& ne
     a.a[1][j] = inv[j][0] * by[0] + inv[j][1] * by[1] + inv[j][2] * by[2];
   }
   const double jdet = a.a[0][0] * a.a[1][1] - a.a[0][1] * a.a[1][0];
-  if (!(jdet > 1.0 / 64 && jdet < 64)) return false;
+  if (!(jdet > 1.0 / kMaxAreaChange && jdet < kMaxAreaChange)) return false;
   *out = a;
   return true;
 }
@@ -66,42 +81,72 @@ double AffineResidual(const RawMatch& r, const Affine2& a, double cx, double cy,
   return std::hypot(ex, ey);
 }
 
-// The pair's raw matches bucketed on a grid of the local radius in image 0.
+// The pair's raw matches bucketed in image 0 on a grid of about four matches per cell, for
+// nearest-neighbour queries: the matches' spacing follows the resolution the network ran at
+// (8 px at 640x480, 24 px on a 3072 px image matched at 1024), so neighbourhoods are counted,
+// not measured in pixels.
 class RawMatchGrid {
  public:
-  RawMatchGrid(const std::vector<RawMatch>& raw, double cell) : cell_(cell) {
+  explicit RawMatchGrid(const std::vector<RawMatch>& raw) : raw_(raw) {
+    if (raw.empty()) return;
+    double x0 = raw[0].x0, x1 = x0, y0 = raw[0].y0, y1 = y0;
+    for (const auto& m : raw) {
+      x0 = std::min<double>(x0, m.x0);
+      x1 = std::max<double>(x1, m.x0);
+      y0 = std::min<double>(y0, m.y0);
+      y1 = std::max<double>(y1, m.y0);
+    }
+    cell_ = std::max(1.0, 2.0 * std::sqrt((x1 - x0 + 1) * (y1 - y0 + 1) / static_cast<double>(raw.size())));
     for (size_t i = 0; i < raw.size(); ++i) buckets_[Key(raw[i].x0, raw[i].y0)].push_back(static_cast<uint32_t>(i));
   }
-  std::vector<uint32_t> Near(const std::vector<RawMatch>& raw, double x, double y, double radius) const {
-    std::vector<uint32_t> out;
+  // The k raw matches nearest to (x, y) in image 0 (fewer when the pair has fewer).
+  std::vector<uint32_t> Nearest(double x, double y, size_t k) const {
+    std::vector<uint32_t> found;
     const int64_t bx = Cell(x), by = Cell(y);
-    for (int64_t gy = by - 1; gy <= by + 1; ++gy) {
-      for (int64_t gx = bx - 1; gx <= bx + 1; ++gx) {
-        const auto it = buckets_.find(Pack(gx, gy));
-        if (it == buckets_.end()) continue;
-        for (uint32_t i : it->second) {
-          if (std::hypot(raw[i].x0 - x, raw[i].y0 - y) <= radius) out.push_back(i);
+    // Ring r holds the cells at Chebyshev distance r; once k are found, one more ring makes
+    // sure that nothing nearer lies outside the rings searched.
+    int extra = -1;
+    for (int64_t r = 0; r <= kMaxRings && extra != 0; ++r) {
+      for (int64_t gy = by - r; gy <= by + r; ++gy) {
+        for (int64_t gx = bx - r; gx <= bx + r; ++gx) {
+          if (std::max(std::abs(gx - bx), std::abs(gy - by)) != r) continue;
+          const auto it = buckets_.find(Pack(gx, gy));
+          if (it != buckets_.end()) found.insert(found.end(), it->second.begin(), it->second.end());
         }
       }
+      if (extra > 0) --extra;
+      if (extra < 0 && found.size() >= k) extra = 1;
     }
-    return out;
+    auto distance = [&](uint32_t i) { return std::hypot(raw_[i].x0 - x, raw_[i].y0 - y); };
+    if (found.size() > k) {
+      const auto nearer = [&](uint32_t a, uint32_t b) {
+        const double da = distance(a), db = distance(b);
+        return da < db || (da == db && a < b);
+      };
+      std::nth_element(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(k), found.end(), nearer);
+      found.resize(k);
+    }
+    return found;
   }
 
  private:
+  static constexpr int64_t kMaxRings = 16;
   int64_t Cell(double v) const { return static_cast<int64_t>(std::floor(v / cell_)); }
   static uint64_t Pack(int64_t gx, int64_t gy) {
     return (static_cast<uint64_t>(static_cast<uint32_t>(gx)) << 32) | static_cast<uint32_t>(gy);
   }
   uint64_t Key(double x, double y) const { return Pack(Cell(x), Cell(y)); }
-  double cell_;
+  const std::vector<RawMatch>& raw_;
+  double cell_ = 1;
   std::unordered_map<uint64_t, std::vector<uint32_t>> buckets_;
 };
 
-// The local map around an observation: a score-weighted fit, then a refit on the raw matches
-// within 2 px of it (semi-dense matches carry outliers and, at depth edges, a second surface).
+// The local map around an observation: a score-weighted fit on its nearest raw matches, then
+// a refit on those within max(kRefitInlier, 3 x the median residual) of the first fit; unknown
+// (0) when either fit fails.
 Affine2 LocalAffine(const std::vector<RawMatch>& raw, const RawMatchGrid& grid, const TrackObservation& o,
-                    double radius) {
-  const std::vector<uint32_t> near = grid.Near(raw, o.x0, o.y0, radius);
+                    size_t neighbours) {
+  const std::vector<uint32_t> near = grid.Nearest(o.x0, o.y0, neighbours);
   std::vector<double> weights(near.size());
   for (size_t n = 0; n < near.size(); ++n) weights[n] = std::max(raw[near[n]].score, 1e-6f);
   Affine2 a;
@@ -117,11 +162,16 @@ Affine2 LocalAffine(const std::vector<RawMatch>& raw, const RawMatchGrid& grid, 
   }
   tx /= total;
   ty /= total;
+  std::vector<double> residuals(near.size());
+  for (size_t n = 0; n < near.size(); ++n) residuals[n] = AffineResidual(raw[near[n]], a, o.x0, o.y0, tx, ty);
+  std::vector<double> sorted = residuals;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  const double inlier = std::max(kRefitInlier, 3.0 * sorted[sorted.size() / 2]);
   for (size_t n = 0; n < near.size(); ++n) {
-    if (AffineResidual(raw[near[n]], a, o.x0, o.y0, tx, ty) > 2.0) weights[n] = 0;
+    if (!(residuals[n] <= inlier)) weights[n] = 0;
   }
   Affine2 refit;
-  return FitAffine(raw, near, o.x0, o.y0, weights, &refit) ? refit : a;
+  return FitAffine(raw, near, o.x0, o.y0, weights, &refit) ? refit : Affine2{};
 }
 
 }  // namespace
@@ -129,7 +179,7 @@ Affine2 LocalAffine(const std::vector<RawMatch>& raw, const RawMatchGrid& grid, 
 void KeypointRefinementOptions::Check() const {
   if (iterations < 0) throw std::invalid_argument("refinement iterations must be >= 0");
   if (!(prior_weight > 0)) throw std::invalid_argument("refinement prior weight must be > 0");
-  if (!(local_radius > 0)) throw std::invalid_argument("refinement local radius must be > 0");
+  if (local_neighbours < 3) throw std::invalid_argument("refinement local neighbours must be >= 3");
   if (!(robust_scale > 0)) throw std::invalid_argument("refinement robust scale must be > 0");
 }
 
@@ -141,7 +191,6 @@ std::vector<TrackObservation> TrackObservationsOf(const std::vector<RawMatch>& r
   for (size_t m = 0; m < matches.size(); ++m) {
     written[(static_cast<uint64_t>(matches[m].idx1) << 32) | matches[m].idx2] = m;
   }
-  std::vector<TrackObservation> out(matches.size());
   std::vector<double> sx0(matches.size()), sy0(matches.size()), sx1(matches.size()), sy1(matches.size()),
       sw(matches.size());
   for (size_t i = 0; i < raw.size(); ++i) {
@@ -157,7 +206,7 @@ std::vector<TrackObservation> TrackObservationsOf(const std::vector<RawMatch>& r
     sy1[m] += w * raw[i].y1;
     sw[m] += w;
   }
-  const RawMatchGrid grid(raw, options.local_radius);
+  const RawMatchGrid grid(raw);
   std::vector<TrackObservation> kept;
   kept.reserve(matches.size());
   for (size_t m = 0; m < matches.size(); ++m) {
@@ -170,7 +219,7 @@ std::vector<TrackObservation> TrackObservationsOf(const std::vector<RawMatch>& r
     o.x1 = static_cast<float>(sx1[m] / sw[m]);
     o.y1 = static_cast<float>(sy1[m] / sw[m]);
     o.weight = static_cast<float>(sw[m]);
-    const Affine2 a = LocalAffine(raw, grid, o, options.local_radius);
+    const Affine2 a = LocalAffine(raw, grid, o, static_cast<size_t>(options.local_neighbours));
     o.j00 = static_cast<float>(a.a[0][0]);
     o.j01 = static_cast<float>(a.a[0][1]);
     o.j10 = static_cast<float>(a.a[1][0]);
@@ -204,6 +253,11 @@ double Robust(double dx, double dy, double scale) { return 1.0 / (1.0 + (dx * dx
 
 void Backward(const TrackObservation& o, double x1, double y1, double* x0, double* y0) {
   const double det = static_cast<double>(o.j00) * o.j11 - static_cast<double>(o.j01) * o.j10;
+  if (det == 0) {  // No local map: the observation says where its end is, nothing more.
+    *x0 = o.x0;
+    *y0 = o.y0;
+    return;
+  }
   const double dx = x1 - o.x1, dy = y1 - o.y1;
   *x0 = o.x0 + (o.j11 * dx - o.j01 * dy) / det;
   *y0 = o.y0 + (-o.j10 * dx + o.j00 * dy) / det;
@@ -211,8 +265,8 @@ void Backward(const TrackObservation& o, double x1, double y1, double* x0, doubl
 
 }  // namespace
 
-KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>& keypoints, const ObservationScan& scan,
-                                        double max_shift, const KeypointRefinementOptions& options) {
+KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>& keypoints,
+                                        const ObservationScan& scan, double max_shift, const KeypointRefinementOptions& options) {
   options.Check();
   KeypointRefinementStats stats;
   std::map<image_t, std::vector<PointSums>> prior;
@@ -238,6 +292,7 @@ KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>
   auto clamp = [&](image_t image_id, size_t k, double x, double y) {
     const Keypoint& from = original.at(image_id)[k];
     const double dx = x - from.x, dy = y - from.y, d = std::hypot(dx, dy);
+    if (!std::isfinite(d)) return from;  // A corrupt observation moves nothing.
     const double s = d > max_shift ? max_shift / d : 1.0;
     return Keypoint{static_cast<float>(from.x + s * dx), static_cast<float>(from.y + s * dy)};
   };
@@ -254,6 +309,7 @@ KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>
         double x1, y1;
         Forward(o, p0[o.keypoint0].x, p0[o.keypoint0].y, &x1, &y1);
         const double e = std::hypot(x1 - p1[o.keypoint1].x, y1 - p1[o.keypoint1].y);
+        if (!std::isfinite(e)) continue;
         ++histogram[std::min(histogram.size() - 1, static_cast<size_t>(e / kBin))];
         ++count;
       }
@@ -310,11 +366,11 @@ KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>
     const auto& from = original.at(image_id);
     for (size_t k = 0; k < points.size(); ++k) {
       if (!(sums[k].w > 0)) continue;
-      ++stats.num_keypoints_moved;
+      ++stats.num_keypoints_observed;
       shift += std::hypot(points[k].x - from[k].x, points[k].y - from[k].y);
     }
   }
-  if (stats.num_keypoints_moved) stats.mean_shift_px = shift / stats.num_keypoints_moved;
+  if (stats.num_keypoints_observed) stats.mean_shift_px = shift / stats.num_keypoints_observed;
   return stats;
 }
 

@@ -9,10 +9,11 @@
 // Per written match (k0, k1) of a pair, one TrackObservation: the score-weighted mean of the
 // raw matches whose ends were both assigned to k0 and k1 (p0, p1), and the local affine map
 // J of the pair's raw matches around p0 (how a shift of the point in image 0 moves it in
-// image 1). A point x0 near p0 in image 0 then corresponds to p1 + J (x0 - p0) in image 1.
-// The refinement minimises, over all keypoint positions x,
-//   sum_obs w (|x1 - p1 - J (x0 - p0)|^2 + |x0 - p0 - J^-1 (x1 - p1)|^2) + prior,
-// the prior pulling each keypoint to the weighted mean c of its observations' ends with
+// image 1). A point x0 near p0 in image 0 then corresponds to p1 + J (x0 - p0) in image 1;
+// where the neighbourhood does not determine J (too few or collinear matches), J = 0 and the
+// observation only says where its own ends are. The refinement drives the keypoints towards
+// agreement, x1 = p1 + J (x0 - p0) and x0 = p0 + J^-1 (x1 - p1) for every observation, with a
+// prior pulling each keypoint to the weighted mean c of its observations' ends with
 // prior_weight times their total weight (it fixes where along the matches a track sits), by
 // Jacobi iterations: each keypoint becomes the weighted mean of its prior and of the positions
 // that its neighbours' current estimates map to, each of those weighted down (Cauchy, scale
@@ -34,7 +35,7 @@ namespace cgmatch {
 struct TrackObservation {
   uint32_t keypoint0 = 0, keypoint1 = 0;  // Keypoint indices in the pair's image 0 and image 1.
   float x0 = 0, y0 = 0, x1 = 0, y1 = 0;    // Weighted mean raw positions (hloc's convention).
-  float j00 = 1, j01 = 0, j10 = 0, j11 = 1;  // d(x1, y1) / d(x0, y0) around (x0, y0).
+  float j00 = 0, j01 = 0, j10 = 0, j11 = 0;  // d(x1, y1) / d(x0, y0) around (x0, y0); 0: unknown.
   float weight = 0;                        // Sum of the supporting raw matches' scores.
 };
 static_assert(sizeof(TrackObservation) == 11 * 4, "stored as raw bytes in the database");
@@ -42,7 +43,7 @@ static_assert(sizeof(TrackObservation) == 11 * 4, "stored as raw bytes in the da
 struct KeypointRefinementOptions {
   int iterations = 20;         // Jacobi iterations; 0: each keypoint at its observations' mean.
   double prior_weight = 0.03;  // Weight of the pull to the observations' mean, relative to theirs.
-  double local_radius = 24;    // Raw matches within this radius (px, image 0) give the local map J.
+  int local_neighbours = 16;   // The raw matches nearest in image 0 that give the local map J.
   double robust_scale = 2.0;   // Predictions this far (px) from a keypoint count half (Cauchy).
   void Check() const;
 };
@@ -64,8 +65,8 @@ using ObservationScan = std::function<void(const std::function<void(const PairOb
 
 struct KeypointRefinementStats {
   size_t num_keypoints = 0;        // Keypoints of the refined images.
-  size_t num_keypoints_moved = 0;  // Keypoints with at least one observation.
-  double mean_shift_px = 0;        // Mean distance moved, over the moved keypoints.
+  size_t num_keypoints_observed = 0;  // Keypoints with at least one observation (the ones refined).
+  double mean_shift_px = 0;        // Mean distance moved, over the observed keypoints.
   // Median over observations of |x1 - p1 - J (x0 - p0)| (0.01 px resolution), before and
   // after: how far the keypoints of a match are from describing the same point.
   double median_disagreement_before_px = 0, median_disagreement_after_px = 0;
@@ -75,7 +76,7 @@ struct KeypointRefinementStats {
 // moves at most `max_shift` px from where it was (the quantizer's assignment radius, which
 // every supporting raw end lies within). `scan` is called iterations + 3 times: observations
 // stay in the database, and memory holds only the keypoints' positions and sums.
-KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>& keypoints, const ObservationScan& scan,
-                                        double max_shift, const KeypointRefinementOptions& options);
+KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>& keypoints,
+                                        const ObservationScan& scan, double max_shift, const KeypointRefinementOptions& options);
 
 }  // namespace cgmatch

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -52,9 +53,10 @@ struct Quantized {
   std::vector<Pair> pairs;
 };
 
-Quantized QuantizeViews(const PlaneImages& images, double noise_px, unsigned seed) {
+// outlier_ratio: that fraction of each pair's matches join random points of the two images.
+Quantized QuantizeViews(const PlaneImages& images, double noise_px, unsigned seed, double outlier_ratio = 0) {
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> plane(40, 160);
+  std::uniform_real_distribution<double> plane(40, 160), unit(0, 1);
   std::normal_distribution<double> noise(0, noise_px);
   Quantized q;
   for (size_t i = 0; i < images.maps.size(); ++i) {
@@ -64,7 +66,11 @@ Quantized QuantizeViews(const PlaneImages& images, double noise_px, unsigned see
         const double u = plane(rng), v = plane(rng);
         RawMatch m;
         images.Project(i, u, v, &m.x0, &m.y0);
-        images.Project(j, u, v, &m.x1, &m.y1);
+        if (unit(rng) < outlier_ratio) {
+          images.Project(j, plane(rng), plane(rng), &m.x1, &m.y1);
+        } else {
+          images.Project(j, u, v, &m.x1, &m.y1);
+        }
         m.x1 += static_cast<float>(noise(rng));
         m.y1 += static_cast<float>(noise(rng));
         m.score = 0.5f + 0.5f * static_cast<float>(n % 2);
@@ -91,11 +97,11 @@ Quantized QuantizeViews(const PlaneImages& images, double noise_px, unsigned see
   return q;
 }
 
-// How far, over all written matches, keypoint j is from where keypoint i's point lies in
-// image j (RMS, px): zero when both keypoints are views of one plane point.
+// How far keypoint j of a written match is from where keypoint i's point lies in image j
+// (px): zero when both keypoints are views of one plane point. The median over the written
+// matches (wrong matches are far whatever the keypoints do).
 double TrackError(const PlaneImages& images, const Quantized& q, const std::map<image_t, std::vector<Keypoint>>& kp) {
-  double sum = 0;
-  size_t n = 0;
+  std::vector<double> errors;
   for (const auto& p : q.pairs) {
     for (const auto& m : p.matches.matches) {
       const Keypoint& k0 = kp.at(static_cast<image_t>(p.i + 1))[m.idx1];
@@ -104,11 +110,11 @@ double TrackError(const PlaneImages& images, const Quantized& q, const std::map<
       images.Unproject(p.i, k0.x, k0.y, &u, &v);
       float x, y;
       images.Project(p.j, u, v, &x, &y);
-      sum += (x - k1.x) * (x - k1.x) + (y - k1.y) * (y - k1.y);
-      ++n;
+      errors.push_back(std::hypot(x - k1.x, y - k1.y));
     }
   }
-  return std::sqrt(sum / n);
+  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+  return errors[errors.size() / 2];
 }
 
 struct Refined {
@@ -163,32 +169,36 @@ TEST(KeypointRefinement, ObservationsAverageTheirRawMatchesAndFitTheLocalMap) {
 
 TEST(KeypointRefinement, TracksBecomeConsistentWithinTheAssignmentRadius) {
   const PlaneImages images = ThreeViews();
-  const Quantized q = QuantizeViews(images, 0.1, 5);
-  KeypointRefinementOptions mean_only;
-  mean_only.iterations = 0;
-  const Refined mean = Refine(q, mean_only);
-  const Refined tracks = Refine(q, {});
-  const double quantized = TrackError(images, q, mean.original);
-  const double by_mean = TrackError(images, q, mean.keypoints);
-  const double by_tracks = TrackError(images, q, tracks.keypoints);
-  // hloc's 4 px lattice, seen through the 1.3x zoom, leaves about 3 px; the mean of a cell's
-  // ends (different points of different pairs) halves it; making the tracks agree removes most
-  // of the rest. What remains is where tracks fork (a keypoint matched to two keypoints of
-  // another image through a third): no positions make such a track consistent.
-  EXPECT_GT(quantized, 2.0);
-  EXPECT_LT(by_mean, 0.6 * quantized);
-  EXPECT_LT(by_tracks, 0.5 * by_mean);
-  EXPECT_LT(by_tracks, 0.7);
-  // The stats measure the same thing through the observations.
-  EXPECT_NEAR(tracks.stats.median_disagreement_before_px, mean.stats.median_disagreement_before_px, 1e-9);
-  EXPECT_LT(tracks.stats.median_disagreement_after_px, 0.5 * tracks.stats.median_disagreement_before_px);
-  EXPECT_GT(tracks.stats.num_keypoints_moved, 100u);
-  EXPECT_GT(tracks.stats.mean_shift_px, 0.3);
-  for (const auto& [image_id, points] : tracks.keypoints) {
-    const auto& from = tracks.original.at(image_id);
-    ASSERT_EQ(points.size(), from.size());
-    for (size_t k = 0; k < points.size(); ++k) {
-      EXPECT_LE(std::hypot(points[k].x - from[k].x, points[k].y - from[k].y), 4.0 + 1e-4);
+  // Without wrong matches, and with a fifth of each pair's matches joining random points.
+  for (const double outlier_ratio : {0.0, 0.2}) {
+    SCOPED_TRACE(outlier_ratio);
+    const Quantized q = QuantizeViews(images, 0.1, 5, outlier_ratio);
+    KeypointRefinementOptions mean_only;
+    mean_only.iterations = 0;
+    const Refined mean = Refine(q, mean_only);
+    const Refined tracks = Refine(q, {});
+    const double quantized = TrackError(images, q, mean.original);
+    const double by_mean = TrackError(images, q, mean.keypoints);
+    const double by_tracks = TrackError(images, q, tracks.keypoints);
+    // hloc's 4 px lattice, seen through the 1.3x zoom, leaves 2.5-3.3 px (median); the mean of a
+    // cell's ends (different points of different pairs) removes most of it; making the tracks
+    // agree through the local maps removes most of the rest, and the robust weights keep the
+    // wrong matches from undoing it (0.13 px without them, 0.67 px with them).
+    EXPECT_GT(quantized, 2.0);
+    EXPECT_LT(by_mean, 0.6 * quantized);
+    EXPECT_LT(by_tracks, 0.6 * by_mean);
+    EXPECT_LT(by_tracks, 0.8);
+    // The stats measure agreement through the observations.
+    EXPECT_NEAR(tracks.stats.median_disagreement_before_px, mean.stats.median_disagreement_before_px, 1e-9);
+    EXPECT_LT(tracks.stats.median_disagreement_after_px, 0.5 * tracks.stats.median_disagreement_before_px);
+    EXPECT_GT(tracks.stats.num_keypoints_observed, 100u);
+    EXPECT_GT(tracks.stats.mean_shift_px, 0.3);
+    for (const auto& [image_id, points] : tracks.keypoints) {
+      const auto& from = tracks.original.at(image_id);
+      ASSERT_EQ(points.size(), from.size());
+      for (size_t k = 0; k < points.size(); ++k) {
+        EXPECT_LE(std::hypot(points[k].x - from[k].x, points[k].y - from[k].y), 4.0 + 1e-4);
+      }
     }
   }
 }
@@ -203,12 +213,13 @@ TEST(KeypointRefinement, KeypointsWithoutObservationsStayAndBadIndicesAreRefused
   observations[0].x1 = 13;
   observations[0].y1 = 10;
   observations[0].weight = 1;
+  observations[0].j00 = observations[0].j11 = 1;
   const ObservationScan scan = [&](const std::function<void(const PairObservations&)>& visit) {
     visit({1, 2, &observations});
   };
   const auto stats = RefineKeypoints(keypoints, scan, 4.0, {});
   EXPECT_EQ(stats.num_keypoints, 3u);
-  EXPECT_EQ(stats.num_keypoints_moved, 2u);
+  EXPECT_EQ(stats.num_keypoints_observed, 2u);
   EXPECT_FLOAT_EQ(keypoints.at(1)[0].x, 10);
   EXPECT_FLOAT_EQ(keypoints.at(1)[0].y, 10);
   // One observation with J = I: both ends land on it exactly.

@@ -54,8 +54,9 @@ std::vector<RawMatch> RawMatchesFromBytes(const std::vector<uint8_t>& bytes) {
   return matches;
 }
 
-// Keypoints in hloc's convention exactly as the quantizer made them: COLMAP's table holds
-// x + 0.5 in float32, which does not always give x back.
+// Keypoints in hloc's convention exactly as the quantizer made them (or, after
+// --refine_keypoints, as the refinement moved them): COLMAP's table holds x + 0.5 in float32,
+// which does not always give x back.
 // Stored as (x float32, y float32, score float64) records.
 std::vector<ScoredKeypoint> HlocKeypointsFromBytes(const std::vector<uint8_t>& bytes) {
   constexpr size_t kRecord = 2 * sizeof(float) + sizeof(double);
@@ -152,8 +153,8 @@ std::string MatchImportJob::Fingerprint() const {
     << " cell=" << options_.quantizer.cell_size << " max_error=" << options_.quantizer.max_error
     << " max_kps=" << options_.quantizer.max_keypoints;
   if (options_.refine_keypoints) {
-    s << " refine=" << options_.refinement.iterations << "," << options_.refinement.prior_weight << ","
-      << options_.refinement.local_radius;
+    const KeypointRefinementOptions& r = options_.refinement;
+    s << " refine=" << r.iterations << "," << r.prior_weight << "," << r.local_neighbours << "," << r.robust_scale;
   }
   uint64_t hash = Fnv1a("pairs");
   for (const auto& p : pairs_) hash = Fnv1a(p.name0 + '\n' + p.name1 + '\n', hash);
@@ -381,15 +382,28 @@ void MatchImportJob::FinalizePair(size_t index, image_t shared_id, const HlocKey
   AssignedMatches assigned = AssignMatches(raw, id0 == shared_id ? shared : other, id0 == shared_id ? other : shared,
                                            options_.quantizer.rule, &ends);
   stats_.num_matches_written += assigned.matches.size();
-  if (options_.refine_keypoints && mode_.at(id0) == ImageMode::kQuantized && mode_.at(id1) == ImageMode::kQuantized) {
-    const std::vector<TrackObservation> observations =
-        TrackObservationsOf(raw, ends.ids0, ends.ids1, assigned.matches, options_.refinement);
+  // Pairs with a fixed or raw image give no evidence: those keypoints do not move.
+  const bool both_quantized = mode_.at(id0) == ImageMode::kQuantized && mode_.at(id1) == ImageMode::kQuantized;
+  if (options_.refine_keypoints && both_quantized) {
+    // Observed from the image with the smaller id, whatever the pair list's orientation: the
+    // local maps are fitted in image 0's neighbourhoods, and a pair must give the same evidence
+    // both ways round.
+    std::vector<TrackObservation> observations;
+    if (id0 < id1) {
+      observations = TrackObservationsOf(raw, ends.ids0, ends.ids1, assigned.matches, options_.refinement);
+    } else {
+      std::vector<RawMatch> flipped = raw;
+      for (auto& m : flipped) m = {m.x1, m.y1, m.x0, m.y0, m.score};
+      std::vector<FeatureMatch> matches = assigned.matches;
+      for (auto& m : matches) std::swap(m.idx1, m.idx2);
+      observations = TrackObservationsOf(flipped, ends.ids1, ends.ids0, matches, options_.refinement);
+    }
     SqliteStatement keep(conn,
                          "INSERT OR REPLACE INTO cgmatch_track_observations(pair_index, image_id0, image_id1, data) "
                          "VALUES(?, ?, ?, ?);");
     keep.BindInt64(1, static_cast<int64_t>(index));
-    keep.BindInt64(2, id0);
-    keep.BindInt64(3, id1);
+    keep.BindInt64(2, std::min(id0, id1));
+    keep.BindInt64(3, std::max(id0, id1));
     keep.BindBlob(4, observations.data(), observations.size() * sizeof(TrackObservation));
     keep.Step();
   }
@@ -533,7 +547,9 @@ void MatchImportJob::RefineWrittenKeypoints() {
     while (stmt.Step()) {
       const std::vector<uint8_t> bytes = stmt.ColumnBlob(2);
       observations.resize(bytes.size() / sizeof(TrackObservation));
-      if (!observations.empty()) std::memcpy(observations.data(), bytes.data(), observations.size() * sizeof(TrackObservation));
+      if (!observations.empty()) {
+        std::memcpy(observations.data(), bytes.data(), observations.size() * sizeof(TrackObservation));
+      }
       visit({static_cast<image_t>(stmt.ColumnInt64(0)), static_cast<image_t>(stmt.ColumnInt64(1)), &observations});
     }
   };

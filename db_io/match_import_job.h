@@ -6,10 +6,11 @@
 // from all its staged matches and written (one transaction); when both images of a pair
 // are final, the pair's matches are assigned to the keypoints, written, and its staged
 // rows deleted (one transaction; with refine_keypoints, its track observations are kept in
-// their place). After the last pair, the optional keypoint refinement moves the keypoints and
-// drops the observations, and the job is marked complete (one transaction). The database is therefore valid after a kill at any
-// point, memory stays bounded by the images still open, and `resume` continues from the
-// staged state to the same final database as an uninterrupted run.
+// their place). After the last pair, the optional keypoint refinement moves the keypoints
+// and drops the observations, and the job is marked complete (one transaction). The
+// database is therefore valid after a kill at any point, memory stays bounded by the images
+// still open (the refinement's: by the refined images' keypoints), and `resume` continues
+// from the staged state to the same final database as an uninterrupted run.
 #pragma once
 
 #include <functional>

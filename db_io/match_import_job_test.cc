@@ -222,7 +222,7 @@ TEST(MatchImportJob, RefinedKeypointsKeepTheMatchesAndMoveToTheirTracks) {
   TrackSource source(kNames, 40, 7);
   const MatchImportStats stats = MatchImportJob(&db, pairs, refine).Run(source);
   ASSERT_TRUE(stats.refined);
-  EXPECT_GT(stats.refinement.num_keypoints_moved, 100u);
+  EXPECT_GT(stats.refinement.num_keypoints_observed, 100u);
   EXPECT_EQ(db.CountRows("cgmatch_track_observations"), 0u);
   ColmapDatabase plain(dir.File("plain.db"), ColmapDatabase::Mode::kOpenExisting);
   std::vector<double> before, after;
@@ -255,6 +255,22 @@ TEST(MatchImportJob, RefinedKeypointsKeepTheMatchesAndMoveToTheirTracks) {
   std::sort(after.begin(), after.end());
   EXPECT_GT(before[before.size() / 2], 0.3);
   EXPECT_LT(after[after.size() / 2], 0.01);
+  // Every pair given the other way round (and in another order): image 1 of the pair list is
+  // image 0 of the raw matches; the refined positions are the same up to the order of sums.
+  std::vector<ImagePair> reversed;
+  for (auto it = pairs.rbegin(); it != pairs.rend(); ++it) reversed.push_back({it->name1, it->name0});
+  ColmapDatabase other(dir.File("reversed.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  AddImages(other);
+  TrackSource again(kNames, 40, 7);
+  MatchImportJob(&other, reversed, refine).Run(again);
+  for (const auto& image : db.ReadImages()) {
+    const auto k = db.ReadKeypoints(image.image_id), r = other.ReadKeypoints(image.image_id);
+    ASSERT_EQ(k.size(), r.size());
+    for (size_t i = 0; i < k.size(); ++i) {
+      EXPECT_NEAR(k[i].x, r[i].x, 1e-3);
+      EXPECT_NEAR(k[i].y, r[i].y, 1e-3);
+    }
+  }
 }
 
 TEST(MatchImportJob, RefinedJobResumesToTheUninterruptedResultAndRefinesOnce) {
@@ -264,16 +280,22 @@ TEST(MatchImportJob, RefinedJobResumesToTheUninterruptedResultAndRefinesOnce) {
   refine.refine_keypoints = true;
   const std::string expected = RunJob(dir.File("full.db"), pairs, refine);
   EXPECT_NE(expected, RunJob(dir.File("plain.db"), pairs));
-  for (int crash_at : {2, 6}) {
+  // Killed while loading pair 2 or pair 6, or after the last pair is written and before the
+  // refinement's transaction (crash_at 7: the progress report of the 6th pair throws).
+  for (int crash_at : {2, 6, 7}) {
     const std::string path = dir.File("crash" + std::to_string(crash_at) + ".db");
     {
       ColmapDatabase db(path, ColmapDatabase::Mode::kCreateIfMissing);
       AddImages(db);
       TrackSource source(kNames, 40, 7);
       source.fail_on = crash_at;
-      EXPECT_THROW(MatchImportJob(&db, pairs, refine).Run(source), std::runtime_error);
+      const auto progress = [&](size_t done, size_t) {
+        if (crash_at == 7 && done == pairs.size()) throw std::runtime_error("killed before the refinement");
+      };
+      EXPECT_THROW(MatchImportJob(&db, pairs, refine).Run(source, progress), std::runtime_error);
       // With 5 of the 6 pairs staged, the two complete images' pair is written.
-      if (crash_at == 6) EXPECT_GT(db.CountRows("cgmatch_track_observations"), 0u);
+      if (crash_at >= 6) EXPECT_GT(db.CountRows("cgmatch_track_observations"), 0u);
+      if (crash_at == 7) EXPECT_EQ(db.CountRows("cgmatch_staged_matches"), 0u);
     }
     MatchImportOptions resume = refine;
     resume.resume = true;
@@ -439,30 +461,34 @@ TEST(MatchImportJob, RejectsMatchesOutsideTheImage) {
 
 TEST(MatchImportJob, LocalizationModeKeepsQueriesExactAndSnapsToFixedKeypoints) {
   TempDir dir;
-  ColmapDatabase db(dir.File("db.db"), ColmapDatabase::Mode::kCreateIfMissing);
-  AddImages(db);
-  TrackSource source(kNames, 40, 7);
-  MatchImportJob(&db, {{"a.png", "b.png"}}, {}).Run(source);
-  const image_t a = db.FindImage("a.png")->image_id, c = db.FindImage("c.png")->image_id;
-  const auto map_keypoints = db.ReadKeypoints(a);
-  MatchImportOptions loc;
-  loc.fixed_images = {"a.png"};
-  loc.raw_images = {"c.png"};
-  MatchImportJob(&db, {{"c.png", "a.png"}}, loc).Run(source);
-  const auto after = db.ReadKeypoints(a);
-  ASSERT_EQ(after.size(), map_keypoints.size());  // The map is untouched.
-  for (size_t i = 0; i < after.size(); ++i) EXPECT_EQ(after[i].x, map_keypoints[i].x);
-  const auto query = db.ReadKeypoints(c);
-  EXPECT_EQ(query.size(), 40u);  // One exact keypoint per match.
-  const auto matches = db.ReadMatches(c, a);
-  EXPECT_GT(matches.size(), 30u);
-  for (const auto& m : matches) {
-    bool exact = false;
-    // The source's positions are hloc's convention, the database COLMAP's.
-    for (const auto& p : source.positions_["c.png"]) {
-      exact |= (p.x + 0.5f == query[m.idx1].x && p.y + 0.5f == query[m.idx1].y);
+  for (const bool refine : {false, true}) {
+    ColmapDatabase db(dir.File(refine ? "refined.db" : "db.db"), ColmapDatabase::Mode::kCreateIfMissing);
+    AddImages(db);
+    TrackSource source(kNames, 40, 7);
+    MatchImportJob(&db, {{"a.png", "b.png"}}, {}).Run(source);
+    const image_t a = db.FindImage("a.png")->image_id, c = db.FindImage("c.png")->image_id;
+    const auto map_keypoints = db.ReadKeypoints(a);
+    MatchImportOptions loc;
+    loc.fixed_images = {"a.png"};
+    loc.raw_images = {"c.png"};
+    // Neither a fixed nor a raw image moves: the refinement has no evidence for them.
+    loc.refine_keypoints = refine;
+    MatchImportJob(&db, {{"c.png", "a.png"}}, loc).Run(source);
+    const auto after = db.ReadKeypoints(a);
+    ASSERT_EQ(after.size(), map_keypoints.size());  // The map is untouched.
+    for (size_t i = 0; i < after.size(); ++i) EXPECT_EQ(after[i].x, map_keypoints[i].x);
+    const auto query = db.ReadKeypoints(c);
+    EXPECT_EQ(query.size(), 40u);  // One exact keypoint per match.
+    const auto matches = db.ReadMatches(c, a);
+    EXPECT_GT(matches.size(), 30u);
+    for (const auto& m : matches) {
+      bool exact = false;
+      // The source's positions are hloc's convention, the database COLMAP's.
+      for (const auto& p : source.positions_["c.png"]) {
+        exact |= (p.x + 0.5f == query[m.idx1].x && p.y + 0.5f == query[m.idx1].y);
+      }
+      EXPECT_TRUE(exact);
     }
-    EXPECT_TRUE(exact);
   }
 }
 

@@ -189,8 +189,8 @@ AssignedMatches AssignMatches(const std::vector<RawMatch>& raw, const HlocKeypoi
   AssignedEnds& assigned = ends ? *ends : local;
   std::vector<int64_t>& ids0 = assigned.ids0;
   std::vector<int64_t>& ids1 = assigned.ids1;
-  ids0.assign(raw.size(), -1);
-  ids1.assign(raw.size(), -1);
+  ids0.resize(raw.size());
+  ids1.resize(raw.size());
   std::vector<float> scores(raw.size());
   for (size_t i = 0; i < raw.size(); ++i) {
     ids0[i] = image0.Assign(raw[i].x0, raw[i].y0);

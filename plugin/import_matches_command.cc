@@ -76,6 +76,10 @@ void RunImport(const ImportFlags& flags) {
     pairs = std::move(kept);
   }
   if (!source) {  // hloc's files are already quantized: imported as they are.
+    if (flags.job.refine_keypoints) {
+      throw std::invalid_argument("--refine_keypoints refines cgmatch's quantization; hloc's files are imported as "
+                                  "they are (their raw matches are not in them)");
+    }
     PrintStats(RunWithProgress([&](const auto& progress, const auto& warn) {
       return ImportHlocFiles(&db, flags.hloc_features, flags.hloc_matches, pairs, flags.job, progress, warn);
     }));

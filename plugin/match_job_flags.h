@@ -51,12 +51,13 @@ inline void AddMatchJobFlags(CLI::App* cmd, MatchImportOptions* options) {
   cmd->add_flag("--resume", options->resume, "Continue an interrupted job with the same pairs and options");
   cmd->add_flag("--overwrite", options->overwrite, "Replace keypoints (and their matches) of images that have them");
   cmd->add_flag("--skip_failed_pairs", options->skip_failed_pairs, "Report pairs that cannot be matched and go on");
-  cmd->add_flag("--refine_keypoints", options->refine_keypoints,
+  auto* refine = cmd->add_flag("--refine_keypoints", options->refine_keypoints,
                 "After the last pair, move each quantized keypoint (within max_error) to where the raw matches of its "
                 "tracks agree; ids and matches unchanged (docs/quantization.md)");
   cmd->add_option("--refine_iterations", options->refinement.iterations,
                   "Track-consistency iterations of --refine_keypoints (0: each keypoint at its matches' weighted mean)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->needs(refine);
 }
 
 // Runs `run(progress, warn)` — MatchImportJob::Run or ImportHlocFiles — with the command
@@ -82,8 +83,9 @@ inline void PrintStats(const MatchImportStats& stats) {
               stats.num_pairs_resumed, stats.num_pairs_failed, stats.num_images_written, stats.num_matches_written);
   if (stats.refined) {
     const KeypointRefinementStats& r = stats.refinement;
-    std::printf("keypoints refined: %zu of %zu, mean shift %.3f px, track disagreement %.2f -> %.2f px (median)\n",
-                r.num_keypoints_moved, r.num_keypoints, r.mean_shift_px, r.median_disagreement_before_px,
+    std::printf("keypoints refined: %zu of %zu (those with observations), mean shift %.3f px, "
+                "track disagreement %.2f -> %.2f px (median)\n",
+                r.num_keypoints_observed, r.num_keypoints, r.mean_shift_px, r.median_disagreement_before_px,
                 r.median_disagreement_after_px);
   }
 }

@@ -28,7 +28,7 @@ using testing::TempleDatabase;
 
 // import-matches' flags and the bound on the mean reprojection error COLMAP reaches with them.
 const std::pair<const char*, double> kQuantizations[] = {
-    {"--quantization hloc", 2.0}, {"--quantization centroid", 1.0}, {"--quantization hloc --refine_keypoints", 1.0},
+    {"--quantization hloc", 2.0}, {"--quantization centroid", 1.0}, {"--quantization hloc --refine_keypoints", 0.8},
     {"--quantization hloc --refine_keypoints --refine_iterations 0", 0.7}};
 
 TEST(ColmapInterop, PointTriangulatorWithGroundTruthPoses) {
@@ -38,8 +38,7 @@ TEST(ColmapInterop, PointTriangulatorWithGroundTruthPoses) {
   // int(max_error) = 4 px lattice, which bounds the rounding by 2 px per coordinate; the
   // centroid rule keeps them at their matches' centre, about the noise. Here every pair sees the
   // same points, so the ends in a cell are one point and their mean (the refinement with 0
-  // iterations) is right; the track iterations add the noise of the local maps
-  // (docs/quantization.md: on network matches they are what pays).
+  // iterations) is nearly right already; the refinement makes the tracks agree as well.
   for (const auto& [flags, bound] : kQuantizations) {
     TempleDatabase t(shared_dir, true, flags);
     {

@@ -198,7 +198,7 @@ py::dict ImportMatches(const std::string& database_path, const py::dict& matches
   out["num_pairs_failed"] = stats.num_pairs_failed;
   out["num_images_written"] = stats.num_images_written;
   out["num_matches_written"] = stats.num_matches_written;
-  out["num_keypoints_refined"] = stats.refinement.num_keypoints_moved;
+  out["num_keypoints_refined"] = stats.refinement.num_keypoints_observed;
   out["skipped_images"] = skipped;
   out["warnings"] = warnings;
   return out;
