@@ -266,7 +266,8 @@ void Backward(const TrackObservation& o, double x1, double y1, double* x0, doubl
 }  // namespace
 
 KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>& keypoints,
-                                        const ObservationScan& scan, double max_shift, const KeypointRefinementOptions& options) {
+                                        const ObservationScan& scan, double max_shift,
+                                        const KeypointRefinementOptions& options) {
   options.Check();
   KeypointRefinementStats stats;
   std::map<image_t, std::vector<PointSums>> prior;
@@ -323,12 +324,16 @@ KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>
   };
   // Before: the quantizer's positions.
   stats.median_disagreement_before_px = disagreement();
-  for (auto& [image_id, points] : keypoints) {
-    const auto& sums = prior.at(image_id);
-    for (size_t k = 0; k < points.size(); ++k) {
-      if (sums[k].w > 0) points[k] = clamp(image_id, k, sums[k].wx / sums[k].w, sums[k].wy / sums[k].w);
+  // Every keypoint with evidence to the weighted mean of its sums, clipped.
+  auto move_to = [&](const std::map<image_t, std::vector<PointSums>>& sums_of) {
+    for (auto& [image_id, points] : keypoints) {
+      const auto& sums = sums_of.at(image_id);
+      for (size_t k = 0; k < points.size(); ++k) {
+        if (sums[k].w > 0) points[k] = clamp(image_id, k, sums[k].wx / sums[k].w, sums[k].wy / sums[k].w);
+      }
     }
-  }
+  };
+  move_to(prior);
   for (int iteration = 0; iteration < options.iterations; ++iteration) {
     std::map<image_t, std::vector<PointSums>> next;
     for (const auto& [image_id, sums] : prior) {
@@ -352,12 +357,7 @@ KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>
         next.at(pair.image_id0)[o.keypoint0].Add(o.weight * Robust(x - k0.x, y - k0.y, options.robust_scale), x, y);
       }
     });
-    for (auto& [image_id, points] : keypoints) {
-      const auto& sums = next.at(image_id);
-      for (size_t k = 0; k < points.size(); ++k) {
-        if (sums[k].w > 0) points[k] = clamp(image_id, k, sums[k].wx / sums[k].w, sums[k].wy / sums[k].w);
-      }
-    }
+    move_to(next);
   }
   stats.median_disagreement_after_px = disagreement();
   double shift = 0;

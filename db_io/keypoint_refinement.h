@@ -77,6 +77,7 @@ struct KeypointRefinementStats {
 // every supporting raw end lies within). `scan` is called iterations + 3 times: observations
 // stay in the database, and memory holds only the keypoints' positions and sums.
 KeypointRefinementStats RefineKeypoints(std::map<image_t, std::vector<Keypoint>>& keypoints,
-                                        const ObservationScan& scan, double max_shift, const KeypointRefinementOptions& options);
+                                        const ObservationScan& scan, double max_shift,
+                                        const KeypointRefinementOptions& options);
 
 }  // namespace cgmatch
