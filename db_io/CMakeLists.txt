@@ -14,6 +14,7 @@ add_library(cgmatch_db_io STATIC
   match_import_job.cc
   pair_order.cc
   pairs.cc
+  covisibility_scores.cc
   quantizer.cc
   query_list.cc
   raw_matches_text.cc
@@ -34,6 +35,7 @@ add_executable(db_io_tests
   centroid_quantizer_test.cc
   colmap_database_test.cc
   colmap_model_files_test.cc
+  covisibility_scores_test.cc
   hloc_files_test.cc
   hloc_import_test.cc
   keypoint_refinement_test.cc

@@ -133,6 +133,20 @@ class Hdf5File {
     return values;
   }
 
+  // The dimensions of a dataset (empty when it is absent).
+  std::vector<hsize_t> Dims(const std::string& object) const {
+    if (!Exists(object)) return {};
+    const hid_t dset = H5Dopen2(id_, object.c_str(), H5P_DEFAULT);
+    const hid_t space = dset >= 0 ? H5Dget_space(dset) : -1;
+    const int rank = space >= 0 ? H5Sget_simple_extent_ndims(space) : -1;
+    std::vector<hsize_t> dims(static_cast<size_t>(std::max(rank, 0)));
+    const bool ok = rank >= 0 && H5Sget_simple_extent_dims(space, dims.data(), nullptr) == rank;
+    if (space >= 0) H5Sclose(space);
+    if (dset >= 0) H5Dclose(dset);
+    if (!ok) throw std::runtime_error(path_ + ": " + object + " is not a dataset");
+    return dims;
+  }
+
   const std::string& path() const { return path_; }
 
  private:
@@ -304,5 +318,54 @@ std::optional<std::vector<std::pair<uint32_t, uint32_t>>> HlocMatchesFile::ReadP
   return std::nullopt;
 }
 
+ConfidenceMapsFile::ConfidenceMapsFile(const std::string& path, Mode mode)
+    : file_(std::make_unique<Hdf5File>(path, mode == Mode::kWrite)) {}
+ConfidenceMapsFile::~ConfidenceMapsFile() = default;
+
+void ConfidenceMapsFile::Write(const std::string& name0, const std::string& name1, const PairConfidence& pair) {
+  const std::string key = HlocPairKey(name0, name1);
+  const auto write_map = [&](const ConfidenceGrid& map, const std::string& suffix) {
+    if (map.width <= 0 || map.height <= 0 ||
+        map.values.size() != static_cast<size_t>(map.width) * static_cast<size_t>(map.height)) {
+      throw std::invalid_argument(key + ": confidence map " + suffix + " does not fill its " + std::to_string(map.width) +
+                                  " x " + std::to_string(map.height) + " grid");
+    }
+    file_->WriteDataset(key + "/confidence" + suffix, map.values, static_cast<hsize_t>(map.width), H5T_NATIVE_FLOAT,
+                        H5T_IEEE_F32LE);
+    file_->WriteDataset(key + "/image_size" + suffix, std::vector<int32_t>{map.image_width, map.image_height}, 0,
+                        H5T_NATIVE_INT32, H5T_STD_I32LE);
+  };
+  write_map(pair.map0, "0");
+  write_map(pair.map1, "1");
+  file_->WriteDataset(key + "/score", std::vector<double>{pair.score}, 0, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE);
+}
+
+void ConfidenceMapsFile::Commit() { file_->Publish(); }
+
+std::optional<PairConfidence> ConfidenceMapsFile::Read(const std::string& name0, const std::string& name1) const {
+  const std::string key = HlocPairKey(name0, name1);
+  if (!file_->Exists(key + "/score")) return std::nullopt;
+  const auto read_map = [&](const std::string& suffix) {
+    const std::string object = key + "/confidence" + suffix;
+    ConfidenceGrid map;
+    const auto size = file_->ReadDataset<int32_t>(key + "/image_size" + suffix, 0, H5T_NATIVE_INT32);
+    if (!size || size->size() != 2) {
+      throw std::runtime_error(file_->path() + ": " + key + "/image_size" + suffix + " is not 2 integers");
+    }
+    map.image_width = (*size)[0];
+    map.image_height = (*size)[1];
+    const std::vector<hsize_t> dims = file_->Dims(object);
+    if (dims.size() != 2) throw std::runtime_error(file_->path() + ": " + object + " is not a 2-D dataset");
+    map.values = *file_->ReadDataset<float>(object, dims[1], H5T_NATIVE_FLOAT);
+    map.height = static_cast<int>(dims[0]);
+    map.width = static_cast<int>(dims[1]);
+    return map;
+  };
+  PairConfidence pair;
+  pair.map0 = read_map("0");
+  pair.map1 = read_map("1");
+  pair.score = file_->ReadDataset<double>(key + "/score", 0, H5T_NATIVE_DOUBLE)->at(0);
+  return pair;
+}
 
 }  // namespace cgmatch

@@ -71,4 +71,32 @@ class HlocMatchesFile {
 };
 
 
+// Confidence maps W1, W2 of image pairs (`match-pair --confidence_output`, `pairs score
+// --confidence_output`), in hloc's layout: per pair the group HlocPairKey(name0, name1) with
+// `confidence0` (height0 x width0 float32, row-major over the coarse grid), `confidence1`,
+// `image_size0` and `image_size1` (int32 width, height of the original images: a cell covers
+// image_size / grid size pixels) and `score` (float64, the pair's co-visibility score).
+struct ConfidenceGrid {
+  int width = 0, height = 0;  // Coarse grid.
+  std::vector<float> values;  // Row-major, width * height.
+  int image_width = 0, image_height = 0;
+};
+struct PairConfidence {
+  ConfidenceGrid map0, map1;
+  double score = 0;
+};
+
+class ConfidenceMapsFile {
+ public:
+  using Mode = HlocFeaturesFile::Mode;
+  ConfidenceMapsFile(const std::string& path, Mode mode);
+  ~ConfidenceMapsFile();
+  void Write(const std::string& name0, const std::string& name1, const PairConfidence& pair);
+  void Commit();  // Writes the file under its final name (until then it is a temporary).
+  std::optional<PairConfidence> Read(const std::string& name0, const std::string& name1) const;
+
+ private:
+  std::unique_ptr<Hdf5File> file_;
+};
+
 }  // namespace cgmatch

@@ -23,6 +23,36 @@ TEST(HlocFiles, HalfPixelConventionShift) {
   EXPECT_EQ(ColmapToHloc({0.5f, 1.5f}).y, 1.0f);
 }
 
+TEST(ConfidenceMapsFile, RoundTripAndRefusals) {
+  TempDir dir;
+  const std::string path = dir.File("confidence.h5");
+  PairConfidence pair;
+  pair.map0 = {3, 2, {0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f}, 24, 16};
+  pair.map1 = {2, 2, {0.9f, 0.8f, 0.7f, 0.6f}, 17, 15};
+  pair.score = 0.625;
+  {
+    ConfidenceMapsFile file(path, ConfidenceMapsFile::Mode::kWrite);
+    file.Write("db/a.jpg", "b.jpg", pair);
+    PairConfidence short_map = pair;
+    short_map.map1.values.pop_back();
+    EXPECT_THROW(file.Write("db/a.jpg", "c.jpg", short_map), std::invalid_argument);
+    EXPECT_FALSE(std::filesystem::exists(path));  // A temporary until Commit.
+    file.Commit();
+  }
+  const ConfidenceMapsFile file(path, ConfidenceMapsFile::Mode::kRead);
+  const auto read = file.Read("db/a.jpg", "b.jpg");
+  ASSERT_TRUE(read);
+  EXPECT_EQ(read->map0.width, 3);
+  EXPECT_EQ(read->map0.height, 2);
+  EXPECT_EQ(read->map0.values, pair.map0.values);
+  EXPECT_EQ(read->map1.values, pair.map1.values);
+  EXPECT_EQ(read->map1.image_width, 17);
+  EXPECT_EQ(read->map1.image_height, 15);
+  EXPECT_EQ(read->score, 0.625);
+  EXPECT_FALSE(file.Read("db/a.jpg", "c.jpg"));  // The refused pair left nothing.
+  EXPECT_FALSE(file.Read("b.jpg", "db/a.jpg"));
+}
+
 TEST(HlocFiles, FeaturesAndMatchesRoundTrip) {
   TempDir dir;
   {

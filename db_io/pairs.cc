@@ -4,6 +4,7 @@
 #include "db_io/text_fields.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <stdexcept>
 #include <filesystem>
@@ -143,6 +144,38 @@ std::vector<ImagePair> CovisibilityPairs(const std::vector<ImageObservations>& i
     }
   }
   return DeduplicatePairs(pairs);
+}
+
+void PairSelection::Check() const {
+  if (!std::isfinite(min_score)) throw std::invalid_argument("min_covisibility must be a number");
+  if (keep_top_k < 0) throw std::invalid_argument("keep_top_k must be >= 0");
+}
+
+std::vector<ImagePair> SelectScoredPairs(const std::vector<ImagePair>& pairs, const std::vector<double>& scores,
+                                         const PairSelection& selection) {
+  selection.Check();
+  if (scores.size() != pairs.size()) throw std::invalid_argument("SelectScoredPairs: one score per pair");
+  std::vector<bool> keep(pairs.size());
+  for (size_t i = 0; i < pairs.size(); ++i) keep[i] = scores[i] >= selection.min_score;
+  if (selection.keep_top_k > 0) {
+    std::map<std::string, std::vector<size_t>> of_image;
+    for (size_t i = 0; i < pairs.size(); ++i) {
+      if (!keep[i]) continue;
+      of_image[pairs[i].name0].push_back(i);
+      if (pairs[i].name1 != pairs[i].name0) of_image[pairs[i].name1].push_back(i);
+    }
+    std::vector<bool> top(pairs.size(), false);
+    for (auto& [name, indices] : of_image) {
+      std::stable_sort(indices.begin(), indices.end(), [&](size_t a, size_t b) { return scores[a] > scores[b]; });
+      for (size_t k = 0; k < indices.size() && k < static_cast<size_t>(selection.keep_top_k); ++k) top[indices[k]] = true;
+    }
+    for (size_t i = 0; i < pairs.size(); ++i) keep[i] = keep[i] && top[i];
+  }
+  std::vector<ImagePair> kept;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    if (keep[i]) kept.push_back(pairs[i]);
+  }
+  return kept;
 }
 
 }  // namespace cgmatch

@@ -52,4 +52,16 @@ struct ImageObservations {
 // most 3D points with it (ties by name); pairs without a shared point are not formed.
 std::vector<ImagePair> CovisibilityPairs(const std::vector<ImageObservations>& images, int num_matched);
 
+// Which scored pairs to keep (`match --min_covisibility T --keep_top_k K`, `pairs prune`):
+// a pair stays when its score is at least min_score and, with keep_top_k > 0, when it is among
+// the keep_top_k best-scored pairs of either of its images (ties by the pairs' order). Returns
+// the kept pairs in their given order. scores[i] belongs to pairs[i].
+struct PairSelection {
+  double min_score = 0;
+  int keep_top_k = 0;  // 0: no per-image cap.
+  void Check() const;
+};
+std::vector<ImagePair> SelectScoredPairs(const std::vector<ImagePair>& pairs, const std::vector<double>& scores,
+                                         const PairSelection& selection);
+
 }  // namespace cgmatch

@@ -99,6 +99,57 @@ TEST(Pairs, SequentialUsesAWindowOverSortedNames) {
   EXPECT_THROW(SequentialPairs({"a"}, 0), std::invalid_argument);
 }
 
+TEST(Pairs, SelectScoredPairsByThresholdAndPerImageRank) {
+  const std::vector<ImagePair> pairs = {{"a", "b"}, {"a", "c"}, {"a", "d"}, {"b", "c"}, {"b", "d"}, {"c", "d"}};
+  const std::vector<double> scores = {0.9, 0.2, 0.6, 0.6, 0.1, 0.3};
+  const auto names = [](const std::vector<ImagePair>& kept) {
+    std::vector<std::string> out;
+    for (const auto& p : kept) out.push_back(p.name0 + p.name1);
+    return out;
+  };
+  EXPECT_EQ(names(SelectScoredPairs(pairs, scores, {})), (std::vector<std::string>{"ab", "ac", "ad", "bc", "bd", "cd"}));
+  EXPECT_EQ(names(SelectScoredPairs(pairs, scores, {0.3, 0})), (std::vector<std::string>{"ab", "ad", "bc", "cd"}));
+  // Top 1 of each image: a->ab, b->ab, c->bc, d->ad (0.6 before cd's 0.3).
+  EXPECT_EQ(names(SelectScoredPairs(pairs, scores, {0, 1})), (std::vector<std::string>{"ab", "ad", "bc"}));
+  // The threshold first, then the rank among what is left: d's best left above 0.65 is none.
+  EXPECT_EQ(names(SelectScoredPairs(pairs, scores, {0.65, 1})), (std::vector<std::string>{"ab"}));
+  // Top 2: cd is the second best of both c and d.
+  EXPECT_EQ(names(SelectScoredPairs(pairs, scores, {0, 2})), (std::vector<std::string>{"ab", "ad", "bc", "cd"}));
+  EXPECT_THROW(SelectScoredPairs(pairs, {0.1}, {}), std::invalid_argument);
+  EXPECT_THROW(SelectScoredPairs(pairs, scores, {0, -1}), std::invalid_argument);
+}
+
+// Property: a stricter selection keeps a subset of a looser one, and the loosest keeps all.
+TEST(Pairs, StricterSelectionsKeepSubsets) {
+  std::vector<ImagePair> pairs;
+  std::vector<double> scores;
+  uint32_t state = 7;
+  const auto next = [&] { return (state = state * 1664525u + 1013904223u) >> 8; };
+  for (int i = 0; i < 12; ++i) {
+    for (int j = i + 1; j < 12; ++j) {
+      pairs.push_back({"i" + std::to_string(i), "i" + std::to_string(j)});
+      scores.push_back(static_cast<double>(next() % 1000) / 1000.0);
+    }
+  }
+  const auto keys = [](const std::vector<ImagePair>& kept) {
+    std::set<std::string> out;
+    for (const auto& p : kept) out.insert(p.name0 + " " + p.name1);
+    return out;
+  };
+  EXPECT_EQ(SelectScoredPairs(pairs, scores, {0, 0}).size(), pairs.size());
+  std::set<std::string> previous = keys(pairs);
+  for (const double t : {0.0, 0.1, 0.3, 0.5, 0.8, 1.0}) {
+    for (const int k : {0, 8, 4, 2, 1}) {
+      const auto kept = keys(SelectScoredPairs(pairs, scores, {t, k}));
+      const auto looser = keys(SelectScoredPairs(pairs, scores, {t, 0}));
+      EXPECT_TRUE(std::includes(looser.begin(), looser.end(), kept.begin(), kept.end())) << t << " " << k;
+    }
+    const auto at_t = keys(SelectScoredPairs(pairs, scores, {t, 0}));
+    EXPECT_TRUE(std::includes(previous.begin(), previous.end(), at_t.begin(), at_t.end())) << t;
+    previous = at_t;
+  }
+}
+
 TEST(Pairs, CovisibilityRanksBySharedPoints) {
   const std::vector<ImageObservations> images = {
       {"a", {1, 2, 3, 4}}, {"b", {1, 2, 3}}, {"c", {4}}, {"d", {9}}};

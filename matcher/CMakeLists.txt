@@ -15,6 +15,10 @@ target_include_directories(cgmatch_image_rotation PUBLIC $<BUILD_INTERFACE:${PRO
 add_library(cgmatch_patch_refinement STATIC patch_refinement.cc)
 target_include_directories(cgmatch_patch_refinement PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 
+# Co-visibility statistics of confidence maps: plain C++, covered by the sanitizer job.
+add_library(cgmatch_covisibility STATIC covisibility.cc)
+target_include_directories(cgmatch_covisibility PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+
 add_library(cgmatch_matcher STATIC
   backbone.cc
   coarse_matching.cc
@@ -28,7 +32,8 @@ add_library(cgmatch_matcher STATIC
   weights.cc
 )
 # PRIVATE: dependents get the torch libraries at link time but never its headers.
-target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement PRIVATE ${TORCH_LIBRARIES})
+target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement
+  cgmatch_covisibility PRIVATE ${TORCH_LIBRARIES})
 target_include_directories(cgmatch_matcher PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
@@ -60,6 +65,10 @@ gtest_discover_tests(image_rotation_tests PROPERTIES LABELS "unit")
 add_executable(patch_refinement_tests patch_refinement_test.cc)
 target_link_libraries(patch_refinement_tests PRIVATE cgmatch_patch_refinement GTest::gtest_main)
 gtest_discover_tests(patch_refinement_tests PROPERTIES LABELS "unit")
+
+add_executable(covisibility_tests covisibility_test.cc)
+target_link_libraries(covisibility_tests PRIVATE cgmatch_covisibility GTest::gtest_main)
+gtest_discover_tests(covisibility_tests PROPERTIES LABELS "unit")
 
 add_executable(matcher_tests
   matcher_test.cc

@@ -29,21 +29,45 @@ torch::Tensor ConfidenceEstimatorImpl::Squash(const torch::Tensor& max_corr, con
 }
 
 std::pair<torch::Tensor, torch::Tensor> ConfidenceEstimatorImpl::forward(const torch::Tensor& f0, const torch::Tensor& f1) {
+  const MapsAndMutual out = Correlate(f0, f1, false);
+  return {out.w0, out.w1};
+}
+
+ConfidenceEstimatorImpl::MapsAndMutual ConfidenceEstimatorImpl::ForwardWithMutual(const torch::Tensor& f0,
+                                                                                  const torch::Tensor& f1) {
+  return Correlate(f0, f1, true);
+}
+
+ConfidenceEstimatorImpl::MapsAndMutual ConfidenceEstimatorImpl::Correlate(const torch::Tensor& f0, const torch::Tensor& f1,
+                                                                          bool mutual) {
   const int64_t n = f0.size(0);
   const torch::Tensor a = f0.flatten(2).transpose(1, 2);                  // [N, L, C]
   const torch::Tensor bt = f1.flatten(2) / temperature_;                  // [N, C, S]
   const bool row_mean = config_.variant == ConfidenceVariant::kRowMean;
   // Row blocks of the correlation [N, L, S]: its row and column maxima (and means) without
-  // forming it (at 832 x 832 it would be 10816^2 floats).
+  // forming it (at 832 x 832 it would be 10816^2 floats). The maxima with their positions
+  // (mutual) are the same values as without.
   constexpr int64_t kBlockRows = 1024;
   const int64_t rows = a.size(1);
-  std::vector<torch::Tensor> row_max, row_sum;
-  torch::Tensor col_max, col_sum;
+  std::vector<torch::Tensor> row_max, row_arg, row_sum;
+  torch::Tensor col_max, col_arg, col_sum;
   for (int64_t r = 0; r < rows; r += kBlockRows) {
     const torch::Tensor s = torch::bmm(a.slice(1, r, std::min(r + kBlockRows, rows)), bt);
-    row_max.push_back(torch::amax(s, 2));
-    const torch::Tensor m = torch::amax(s, 1);
-    col_max = col_max.defined() ? torch::maximum(col_max, m) : m;
+    // Maxima with their positions in both calls (amax gave maps one rounding apart from
+    // these), so that the maps with and without the neighbours are the same bits.
+    auto [value, index] = s.max(2);
+    row_max.push_back(value);
+    if (mutual) row_arg.push_back(index);
+    auto [m, at] = s.max(1);
+    if (!col_max.defined()) {
+      col_max = m;
+      col_arg = at;
+    } else {
+      // Strictly greater: on ties the earlier row wins, as argmax over all rows.
+      const torch::Tensor better = m > col_max;
+      col_max = torch::where(better, m, col_max);
+      if (mutual) col_arg = torch::where(better, at + r, col_arg);
+    }
     if (row_mean) {
       row_sum.push_back(s.sum(2));
       col_sum = col_sum.defined() ? col_sum + s.sum(1) : s.sum(1);
@@ -52,7 +76,13 @@ std::pair<torch::Tensor, torch::Tensor> ConfidenceEstimatorImpl::forward(const t
   const double num_cols = static_cast<double>(bt.size(2)), num_rows = static_cast<double>(rows);
   const torch::Tensor w0 = Squash(torch::cat(row_max, 1), row_mean ? torch::cat(row_sum, 1) / num_cols : torch::Tensor());
   const torch::Tensor w1 = Squash(col_max, row_mean ? col_sum / num_rows : torch::Tensor());
-  return {w0.reshape({n, 1, f0.size(2), f0.size(3)}), w1.reshape({n, 1, f1.size(2), f1.size(3)})};
+  MapsAndMutual out{w0.reshape({n, 1, f0.size(2), f0.size(3)}), w1.reshape({n, 1, f1.size(2), f1.size(3)}), {}};
+  if (mutual) {
+    const torch::Tensor best = torch::cat(row_arg, 1);  // [N, L]
+    const torch::Tensor back = col_arg.gather(1, best);  // [N, L]
+    out.mutual = torch::where(back == torch::arange(rows, best.options()).unsqueeze(0), best, torch::full_like(best, -1));
+  }
+  return out;
 }
 
 }  // namespace cgmatch

@@ -324,6 +324,35 @@ MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& ima
   return best;
 }
 
+CovisibilityResult Matcher::Covisibility(const ImageFeatures& image0, const ImageFeatures& image1) const {
+  const auto& a = dynamic_cast<const TorchImageFeatures&>(image0);
+  const auto& b = dynamic_cast<const TorchImageFeatures&>(image1);
+  torch::InferenceMode guard;
+  // As Match: each searched turn of the second image, the best (the first listed on a tie) wins.
+  CovisibilityResult best;
+  bool have = false;
+  for (int turns : impl_->quarter_turns) {
+    const auto start = std::chrono::steady_clock::now();
+    const auto maps = impl_->model->CovisibilityMaps(a.View(0).features, b.View(turns).features);
+    CovisibilityResult r;
+    r.confidence0 = ToMap(maps.w0);
+    const ConfidenceMap turned = ToMap(maps.w1);  // The grid the mutual neighbours index.
+    const torch::Tensor mutual = maps.mutual[0].contiguous();
+    r.stats = CovisibilityStatsOf(r.confidence0, turned,
+                                  std::vector<int64_t>(mutual.data_ptr<int64_t>(), mutual.data_ptr<int64_t>() + mutual.numel()));
+    r.confidence1 = RotateClockwise(turned, 4 - turns);
+    r.score = CovisibilityScore(r.stats);
+    r.rotation_deg = 90 * turns;
+    StageTimes call;
+    call.ms["covisibility"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    impl_->AddTimes(call);
+    if (have && r.score <= best.score) continue;
+    best = std::move(r);
+    have = true;
+  }
+  return best;
+}
+
 MatchResult Matcher::Match(const GrayImage& image0, const GrayImage& image1) const {
   return Match(*Extract(image0), *Extract(image1));
 }

@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "matcher/config.h"
+#include "matcher/confidence_map.h"
+#include "matcher/covisibility.h"
 
 namespace cgmatch {
 
@@ -53,11 +55,6 @@ struct MatcherOptions {
   void Check() const;
 };
 
-struct ConfidenceMap {
-  int width = 0;  // Coarse grid (network input / 8).
-  int height = 0;
-  std::vector<float> values;
-};
 
 struct MatchResult {
   std::vector<Point2f> keypoints0, keypoints1;
@@ -67,6 +64,16 @@ struct MatchResult {
   // the outermost window pixels reach half a network pixel outside, nothing should go further.
   float max_clamp_px = 0;
   ConfidenceMap confidence0, confidence1;
+};
+
+// A pair's co-visibility from the confidence maps alone (Matcher::Covisibility).
+struct CovisibilityResult {
+  double score = 0;  // CovisibilityScore(stats): higher is more overlap.
+  CovisibilityStats stats;
+  // The maps of the searched rotation with the highest score, in the original images'
+  // orientation; a cell covers (image width / map width) x (image height / map height) pixels.
+  ConfidenceMap confidence0, confidence1;
+  int rotation_deg = 0;
 };
 
 // Per-image network work (backbone features), computed once per image and reused across
@@ -91,6 +98,9 @@ class Matcher {
   std::shared_ptr<const ImageFeatures> Extract(const GrayImage& image) const;
   MatchResult Match(const ImageFeatures& image0, const ImageFeatures& image1) const;
   MatchResult Match(const GrayImage& image0, const GrayImage& image1) const;
+  // W1, W2 of the pair from the cached backbone features and one correlation: no transformer,
+  // no fine stage. The maps are those Match's attention uses.
+  CovisibilityResult Covisibility(const ImageFeatures& image0, const ImageFeatures& image1) const;
   // Milliseconds per stage of the calls so far (backbone, confidence, transformer,
   // coarse_matching, fpn, fine, and refinement when on).
   std::map<std::string, double> StageMilliseconds() const;

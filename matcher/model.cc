@@ -79,6 +79,16 @@ BackboneFeatures CgMatchModelImpl::ExtractFeatures(const torch::Tensor& image) {
   return backbone->forward(image);
 }
 
+std::pair<torch::Tensor, torch::Tensor> CgMatchModelImpl::ConfidenceMaps(const BackboneFeatures& f0,
+                                                                        const BackboneFeatures& f1) {
+  return confidence->forward(f0.coarse, f1.coarse);
+}
+
+ConfidenceEstimatorImpl::MapsAndMutual CgMatchModelImpl::CovisibilityMaps(const BackboneFeatures& f0,
+                                                                          const BackboneFeatures& f1) {
+  return confidence->ForwardWithMutual(f0.coarse, f1.coarse);
+}
+
 ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const BackboneFeatures& f1,
                                             int64_t image0_height, const ForwardOptions& options) {
   StageTimer timer(options.times);
@@ -88,7 +98,7 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
   const torch::Tensor& c0 = out.features0.coarse;
   const torch::Tensor& c1 = out.features1.coarse;
   if (config_.confidence.mode != AttentionMode::kEloftr || options.confidence_maps) {
-    std::tie(out.w0, out.w1) = confidence->forward(c0, c1);
+    std::tie(out.w0, out.w1) = ConfidenceMaps(f0, f1);
   }
   timer.Lap("confidence");
   const bool guided = config_.confidence.mode != AttentionMode::kEloftr;

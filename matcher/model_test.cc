@@ -310,6 +310,33 @@ TEST(FinePreprocess, StripsEqualTheDenseMap) {
   }
 }
 
+// The maps with the mutual nearest neighbours are the maps without (bit for bit), and the
+// neighbours are the dense correlation's, on more rows than one block.
+TEST(Confidence, MutualNeighboursOfTheDenseCorrelation) {
+  torch::manual_seed(7);
+  const torch::Tensor f0 = torch::randn({1, 16, 32, 40}), f1 = torch::randn({1, 16, 24, 30});
+  ConfidenceEstimator estimator(16, ConfidenceConfig{});
+  // The thread pool is sized before the first call, as the CLI and the Python module do:
+  // torch's first call with its lazily sized pool sums in another order (one rounding apart).
+  torch::set_num_threads(2);
+  const auto [w0, w1] = estimator->forward(f0, f1);
+  const auto with = estimator->ForwardWithMutual(f0, f1);
+  const auto [again0, again1] = estimator->forward(f0, f1);
+  EXPECT_TRUE(torch::equal(again0, w0));  // Deterministic.
+  EXPECT_TRUE(torch::equal(with.w0, w0));
+  EXPECT_TRUE(torch::equal(with.w1, w1));
+  const torch::Tensor s = torch::bmm(f0.flatten(2).transpose(1, 2), f1.flatten(2));
+  const torch::Tensor row = s.argmax(2)[0], col = s.argmax(1)[0];
+  int64_t count = 0;
+  for (int64_t i = 0; i < row.size(0); ++i) {
+    const int64_t j = row[i].item<int64_t>();
+    const bool is_mutual = col[j].item<int64_t>() == i;
+    count += is_mutual;
+    EXPECT_EQ(with.mutual[0][i].item<int64_t>(), is_mutual ? j : -1) << "cell " << i;
+  }
+  EXPECT_GT(count, 0);
+}
+
 // W = sigmoid(max-correlation - mean) written out densely, against the blockwise estimator
 // on a grid of more cells than one block (40 x 32 = 1280 > 1024 rows).
 TEST(Confidence, BlockwiseMapsEqualTheDenseFormula) {

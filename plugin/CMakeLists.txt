@@ -5,6 +5,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(cgmatch_plugin STATIC
   evaluation.cc
   image_loading.cc
+  covisibility_step.cc
   network_match_source.cc
   pipeline.cc
   weights_search.cc
@@ -12,7 +13,7 @@ add_library(cgmatch_plugin STATIC
 target_include_directories(cgmatch_plugin PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(cgmatch_plugin PUBLIC cgmatch_localization cgmatch_matcher PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
 
-add_executable(plugin_tests evaluation_test.cc network_match_source_test.cc)
+add_executable(plugin_tests covisibility_step_test.cc evaluation_test.cc network_match_source_test.cc)
 target_link_libraries(plugin_tests PRIVATE cgmatch_plugin ${OpenCV_LIBS} GTest::gtest_main)
 gtest_discover_tests(plugin_tests PROPERTIES LABELS "unit;torch" DISCOVERY_TIMEOUT 60)
 

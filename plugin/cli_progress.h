@@ -30,7 +30,7 @@ class CliProgress {
       auto& bar = bars_[stage];
       if (!bar) {
         bar = std::make_unique<ProgressBar>(ToString(stage), stage == PipelineStage::kLocalizing ? "queries"
-                                                             : stage == PipelineStage::kMatching ? "pairs"
+                                                             : stage == PipelineStage::kMatching || stage == PipelineStage::kScoringPairs ? "pairs"
                                                                                                   : "images");
       }
       bar->Update(done, total);

@@ -1,7 +1,9 @@
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <set>
 
+#include "db_io/hloc_files.h"
 #include "db_io/pairs.h"
 #include "db_io/raw_matches_text.h"
 #include "db_io/text_fields.h"
@@ -21,7 +23,7 @@ namespace cgmatch {
 namespace {
 
 struct MatchPairFlags {
-  std::string image0, image1, output, visualize;
+  std::string image0, image1, output, visualize, confidence_output;
   MatcherOptions matcher;
 };
 
@@ -34,7 +36,8 @@ void RunMatchPair(const MatchPairFlags& flags) {
   options.confidence_maps = !flags.visualize.empty();
   const Matcher matcher(options);
   const GrayImage a = LoadGrayImage(flags.image0), b = LoadGrayImage(flags.image1);
-  const MatchResult result = matcher.Match(a, b);
+  const auto features0 = matcher.Extract(a), features1 = matcher.Extract(b);
+  const MatchResult result = matcher.Match(*features0, *features1);
   PairMatches block{{flags.image0, flags.image1}, {}};
   for (size_t i = 0; i < result.scores.size(); ++i) {
     block.matches.push_back(RawMatchFromColmap(result.keypoints0[i].x, result.keypoints0[i].y,
@@ -42,6 +45,16 @@ void RunMatchPair(const MatchPairFlags& flags) {
   }
   WriteRawMatchesText(flags.output, {block});
   if (!flags.visualize.empty()) WriteMatchVisualization(flags.visualize, a, b, result);
+  if (!flags.confidence_output.empty()) {
+    // The maps the attention uses (the same call on the same features), and the pair's score.
+    const CovisibilityResult c = matcher.Covisibility(*features0, *features1);
+    ConfidenceMapsFile maps(flags.confidence_output, ConfidenceMapsFile::Mode::kWrite);
+    maps.Write(flags.image0, flags.image1,
+               {{c.confidence0.width, c.confidence0.height, c.confidence0.values, a.width, a.height},
+                {c.confidence1.width, c.confidence1.height, c.confidence1.values, b.width, b.height},
+                c.score});
+    maps.Commit();
+  }
   std::printf("%s: %zu matches (%s)", flags.output.c_str(), result.scores.size(), matcher.Describe().c_str());
   if (flags.matcher.rotations.size() > 1) std::printf(", second image best at %d degrees", result.rotation_deg);
   std::printf("\n");
@@ -50,6 +63,7 @@ void RunMatchPair(const MatchPairFlags& flags) {
 struct MatchFlags {
   std::string database_path, image_path, pairs_path, shard, output;
   double cache_mb = kDefaultFeatureCacheBytes >> 20;
+  std::optional<PairSelection> covisibility;  // Set by --min_covisibility or --keep_top_k.
   ImageOptionFlags image;
   MatchImportOptions job;
   MatcherOptions matcher;
@@ -86,12 +100,17 @@ MatchImagesOptions MatchOptionsOf(const MatchFlags& flags) {
   options.images = flags.image.ToOptions();
   options.job = flags.job;
   options.matcher = flags.matcher;
+  options.covisibility = flags.covisibility;
   return options;
 }
 
-void PrintMatchResult(const MatchImagesResult& result) {
+void PrintMatchResult(const MatchImagesResult& result, bool pruned) {
   for (const auto& why : result.skipped_images) std::fprintf(stderr, "cgmatch: warning: skipped image %s\n", why.c_str());
   std::printf("matcher: %s\n", result.matcher.c_str());
+  if (pruned) {
+    std::printf("co-visibility: %zu pairs scored in this run, %zu left out\n", result.num_pairs_scored,
+                result.num_pairs_pruned);
+  }
   PrintStats(result.stats);
   std::printf("backbone runs: %zu for %zu images\n", result.num_backbone_runs, result.num_images);
 }
@@ -111,7 +130,7 @@ void RunMatchOnRanks(const MatchFlags& flags) {
     return;
   }
   progress.Finish();
-  PrintMatchResult(result.job);
+  PrintMatchResult(result.job, false);
   std::printf("ranks: %d (rank 0 matched %zu pairs)\n", ranks.size(), result.num_pairs_matched);
 }
 
@@ -119,12 +138,16 @@ void RunMatch(const MatchFlags& flags) {
   if (flags.shard.empty() && flags.database_path.empty()) {
     throw std::invalid_argument("--database_path is required (or --shard with --output)");
   }
+  if (flags.covisibility && (!flags.shard.empty() || LaunchedByMpiLauncher())) {
+    throw std::invalid_argument("--min_covisibility and --keep_top_k prune one machine's job; to split a pruned "
+                                "job over machines or ranks, prune its pairs file first (`cgmatch pairs prune`)");
+  }
   if (LaunchedByMpiLauncher()) return RunMatchOnRanks(flags);
   if (!flags.shard.empty()) return RunMatchShard(flags, MatchOptionsOf(flags).pairs);
   CliProgress progress;
   const MatchImagesResult result = MatchImagesIntoDatabase(MatchOptionsOf(flags), progress.Callbacks());
   progress.Finish();
-  PrintMatchResult(result);
+  PrintMatchResult(result, flags.covisibility.has_value());
 }
 
 struct MergeShardsFlags {
@@ -188,6 +211,8 @@ void RegisterMatchCommands(CLI::App& app) {
   pair->add_option("image1", pair_flags->image1, "Second image")->required();
   pair->add_option("--output", pair_flags->output, "Raw matches text file (COLMAP pixel coordinates)")->required();
   pair->add_option("--visualize", pair_flags->visualize, "PNG with the matches and both confidence maps");
+  pair->add_option("--confidence_output", pair_flags->confidence_output,
+                   "HDF5 file with both confidence maps and the co-visibility score (docs/formats.md)");
   AddMatcherFlags(pair, &pair_flags->matcher);
   pair->callback([=] { RunMatchPair(*pair_flags); });
 
@@ -209,7 +234,15 @@ void RegisterMatchCommands(CLI::App& app) {
   const std::vector<CLI::Option*> options = match->get_options();
   std::vector<const CLI::Option*> database_only(options.begin() + static_cast<std::ptrdiff_t>(before), options.end());
   AddMatcherFlags(match, &flags->matcher);
+  auto min_covisibility = std::make_shared<double>(0.0);
+  auto keep_top_k = std::make_shared<int>(0);
+  auto* min_cov = match->add_option("--min_covisibility", *min_covisibility,
+                                    "Score every pair from its confidence maps first and match only those scoring at "
+                                    "least this (docs/covisibility.md); the scores are kept in the database");
+  auto* top_k = match->add_option("--keep_top_k", *keep_top_k,
+                                  "With the same pre-pass, match only each image's K best-scored pairs");
   match->callback([=] {
+    if (min_cov->count() > 0 || top_k->count() > 0) flags->covisibility = PairSelection{*min_covisibility, *keep_top_k};
     if (!flags->shard.empty()) {
       for (const CLI::Option* option : database_only) {
         if (option->count() > 0) {

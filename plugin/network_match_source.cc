@@ -42,6 +42,12 @@ MatchResult NetworkMatchSource::Match(const ImagePair& pair) {
   return matcher_.Match(*f0, *f1);
 }
 
+CovisibilityResult NetworkMatchSource::Covisibility(const ImagePair& pair) {
+  const auto f0 = Features(pair.name0);
+  const auto f1 = Features(pair.name1);
+  return matcher_.Covisibility(*f0, *f1);
+}
+
 std::vector<RawMatch> NetworkMatchSource::Load(const ImagePair& pair) {
   const MatchResult result = Match(pair);
   // hloc's convention exactly as hloc's match_dense computes it from the same network

@@ -23,6 +23,8 @@ class NetworkMatchSource : public MatchSource {
   std::vector<RawMatch> Load(const ImagePair& pair) override;
   // The network's own output for the pair (COLMAP convention), with the same cache.
   MatchResult Match(const ImagePair& pair);
+  // The pair's co-visibility from the confidence maps alone, with the same cache.
+  CovisibilityResult Covisibility(const ImagePair& pair);
   size_t num_extracted() const { return num_extracted_; }
 
  private:

@@ -1,10 +1,17 @@
 #include <cstdio>
+#include <set>
 
+#include "db_io/atomic_file.h"
 #include "db_io/colmap_database.h"
 #include "db_io/pairs.h"
+#include "db_io/query_list.h"
+#include "db_io/text_fields.h"
 #include "localization/image_files.h"
 #include "localization/reference_model.h"
+#include "plugin/cli_progress.h"
 #include "plugin/commands.h"
+#include "plugin/covisibility_step.h"
+#include "plugin/matcher_flags.h"
 
 namespace cgmatch {
 namespace {
@@ -43,6 +50,93 @@ CLI::App* AddCommon(CLI::App* parent, const std::string& name, const std::string
   return cmd;
 }
 
+struct ScoreFlags {
+  std::string image_path, pairs_path, output_path, scores_output, confidence_output;
+  std::string queries_path, database_path;
+  PairSelection selection;
+  int num_matched = 20;
+  double cache_mb = kDefaultFeatureCacheBytes >> 20;
+  MatcherOptions matcher;
+};
+
+// name0 name1 score and the statistics it was chosen from, a pair per line.
+void WriteScores(const std::string& path, const std::vector<PairScore>& scores) {
+  AtomicFile file(path);
+  file.Write("# name0 name1 score mean q90 spread mutual mutual_weighted\n");
+  for (const auto& s : scores) {
+    CheckNameForTextFormats(s.pair.name0, path);
+    CheckNameForTextFormats(s.pair.name1, path);
+    char numbers[160];
+    std::snprintf(numbers, sizeof(numbers), " %.6f %.6f %.6f %.6f %.6f %.6f\n", s.score, s.stats.mean, s.stats.q90,
+                  s.stats.spread, s.stats.mutual, s.stats.mutual_weighted);
+    file.Write(s.pair.name0 + ' ' + s.pair.name1 + numbers);
+  }
+  file.Commit();
+}
+
+ScorePairsResult ScoreWithProgress(const ScoreFlags& flags, std::vector<ImagePair> pairs) {
+  ScorePairsOptions options;
+  options.image_path = flags.image_path;
+  options.pairs = std::move(pairs);
+  options.cache_bytes = static_cast<size_t>(flags.cache_mb * (1 << 20));
+  options.matcher = ResolveMatcherOptions(flags.matcher);
+  options.confidence_output = flags.confidence_output;
+  CliProgress progress;
+  ScorePairsResult result = ScorePairs(options, progress.Callbacks());
+  progress.Finish();
+  if (!flags.scores_output.empty()) WriteScores(flags.scores_output, result.scores);
+  std::printf("matcher: %s\n", result.matcher.c_str());
+  std::printf("scored %zu pairs: %.1f ms per pair in the network (backbone runs: %zu)\n", result.scores.size(),
+              result.scores.empty() ? 0.0 : result.network_ms / static_cast<double>(result.scores.size()),
+              result.num_backbone_runs);
+  return result;
+}
+
+void RunPrune(const ScoreFlags& flags) {
+  const auto names = ListImages(flags.image_path);
+  const std::vector<ImagePair> pairs = ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end()));
+  flags.selection.Check();
+  const ScorePairsResult result = ScoreWithProgress(flags, pairs);
+  std::vector<double> scores;
+  for (const auto& s : result.scores) scores.push_back(s.score);
+  const std::vector<ImagePair> kept = SelectScoredPairs(pairs, scores, flags.selection);
+  WritePairsFile(flags.output_path, kept);
+  std::printf("%s: %zu of %zu pairs\n", flags.output_path.c_str(), kept.size(), pairs.size());
+}
+
+// hloc's retrieval step: each query scored against every database image.
+void RunFromCovisibility(const ScoreFlags& flags) {
+  std::vector<std::string> queries;
+  for (const auto& q : ReadQueryList(flags.queries_path)) queries.push_back(q.name);
+  std::vector<std::string> database;
+  {
+    const ColmapDatabase db(flags.database_path, ColmapDatabase::Mode::kOpenExisting);
+    for (const auto& image : db.ReadImages()) database.push_back(image.name);
+  }
+  std::sort(database.begin(), database.end());
+  const std::set<std::string> query_set(queries.begin(), queries.end());
+  std::vector<ImagePair> candidates;
+  for (const auto& q : queries) {
+    for (const auto& d : database) {
+      if (!query_set.count(d)) candidates.push_back({q, d});
+    }
+  }
+  const ScorePairsResult result = ScoreWithProgress(flags, candidates);
+  const std::vector<ImagePair> pairs = BestPairsPerQuery(result.scores, flags.num_matched);
+  WritePairsFile(flags.output_path, pairs);
+  std::printf("%s: %zu pairs for %zu queries\n", flags.output_path.c_str(), pairs.size(), queries.size());
+}
+
+void AddScoreFlags(CLI::App* cmd, ScoreFlags* flags) {
+  cmd->add_option("--image_path", flags->image_path, "Image root")->required();
+  cmd->add_option("--output_path", flags->output_path, "Pairs file to write")->required();
+  cmd->add_option("--scores_output", flags->scores_output, "Text file: name0 name1 score and its statistics per pair");
+  cmd->add_option("--confidence_output", flags->confidence_output,
+                  "HDF5 file with every scored pair's confidence maps (docs/formats.md)");
+  cmd->add_option("--cache_mb", flags->cache_mb, "Memory cap of the per-image feature cache (MiB)")->capture_default_str();
+  AddMatcherFlags(cmd, &flags->matcher);
+}
+
 }  // namespace
 
 void RegisterPairsCommand(CLI::App& app) {
@@ -71,6 +165,26 @@ void RegisterPairsCommand(CLI::App& app) {
   cov->callback([=] {
     Write(*cov_flags, CovisibilityPairs(ModelObservations(ReadReferenceModel(*reference_path)), *num_matched));
   });
+
+  auto prune_flags = std::make_shared<ScoreFlags>();
+  auto* prune = pairs->add_subcommand(
+      "prune", "Score every pair from its confidence maps (backbone + one correlation) and keep the covisible ones");
+  prune->add_option("--pairs", prune_flags->pairs_path, "Pairs file to score")->required();
+  prune->add_option("--min_covisibility", prune_flags->selection.min_score, "Keep pairs scoring at least this")
+      ->capture_default_str();
+  prune->add_option("--keep_top_k", prune_flags->selection.keep_top_k,
+                    "Keep only each image's K best-scored pairs (0: no cap)")->capture_default_str();
+  AddScoreFlags(prune, prune_flags.get());
+  prune->callback([=] { RunPrune(*prune_flags); });
+
+  auto retrieval_flags = std::make_shared<ScoreFlags>();
+  auto* retrieval = pairs->add_subcommand(
+      "from-covisibility", "For each query, the database images with the highest co-visibility score (hloc retrieval)");
+  retrieval->add_option("--queries", retrieval_flags->queries_path, "Query list (hloc: name MODEL W H params)")->required();
+  retrieval->add_option("--database_path", retrieval_flags->database_path, "Database whose images are ranked")->required();
+  retrieval->add_option("--num_matched", retrieval_flags->num_matched, "Database images per query")->capture_default_str();
+  AddScoreFlags(retrieval, retrieval_flags.get());
+  retrieval->callback([=] { RunFromCovisibility(*retrieval_flags); });
 }
 
 }  // namespace cgmatch

@@ -7,10 +7,12 @@
 #include <stdexcept>
 
 #include "db_io/colmap_database.h"
+#include "db_io/covisibility_scores.h"
 #include "db_io/query_list.h"
 #include "db_io/raw_matches_text.h"
 #include "localization/localization_log.h"
 #include "matcher/enum_names.h"
+#include "plugin/covisibility_step.h"
 #include "plugin/network_match_source.h"
 #include "plugin/new_database_guard.h"
 #include "plugin/weights_search.h"
@@ -19,6 +21,7 @@ namespace cgmatch {
 
 std::string ToString(PipelineStage stage) {
   static constexpr NameTable<PipelineStage> kStages = {{PipelineStage::kReadingImages, "reading images"},
+                                                       {PipelineStage::kScoringPairs, "scoring pairs"},
                                                        {PipelineStage::kMatching, "matching"},
                                                        {PipelineStage::kLocalizing, "localizing"}};
   return EnumName(stage, kStages);
@@ -42,6 +45,47 @@ void CheckQueryImageSizes(const std::vector<QueryWithIntrinsics>& queries, const
                                std::to_string(q.camera.width) + "x" + std::to_string(q.camera.height));
     }
   }
+}
+
+// The match job's pre-pass: the pairs without a stored score are scored (and stored, a batch
+// per transaction, so that a killed run keeps what it scored), then `selection` picks the
+// pairs to match from all the scores.
+std::vector<ImagePair> CovisiblePairs(ColmapDatabase* db, const std::vector<ImagePair>& pairs,
+                                      const PairSelection& selection, const std::string& scorer, bool overwrite,
+                                      NetworkMatchSource& source, const StepCallbacks& callbacks,
+                                      MatchImagesResult* result) {
+  selection.Check();
+  CovisibilityScores stored(db, scorer, overwrite ? CovisibilityScores::Stored::kReplace : CovisibilityScores::Stored::kKeep);
+  std::map<pair_id_t, double> scores = stored.ReadAll();
+  std::map<std::string, image_t> ids;
+  const auto id_of = [&](const std::string& name) {
+    auto it = ids.find(name);
+    if (it == ids.end()) it = ids.emplace(name, db->FindImage(name)->image_id).first;
+    return it->second;
+  };
+  const auto pair_id = [&](const ImagePair& p) { return ImagePairToPairId(id_of(p.name0), id_of(p.name1)); };
+  std::vector<ImagePair> unscored;
+  for (const auto& p : pairs) {
+    if (!scores.count(pair_id(p))) unscored.push_back(p);
+  }
+  constexpr size_t kPairsPerTransaction = 32;
+  ScorePairsWith(
+      source, unscored, kPairsPerTransaction,
+      [&](const std::vector<PairScore>& batch) {
+        std::vector<std::pair<pair_id_t, double>> rows;
+        for (const auto& s : batch) rows.push_back({pair_id(s.pair), s.score});
+        stored.Write(rows);
+        for (const auto& [id, score] : rows) scores[id] = score;
+      },
+      [&](size_t done, size_t total) {
+        if (callbacks.progress) callbacks.progress(PipelineStage::kScoringPairs, done, total);
+      });
+  std::vector<double> ordered;
+  for (const auto& p : pairs) ordered.push_back(scores.at(pair_id(p)));
+  std::vector<ImagePair> kept = SelectScoredPairs(pairs, ordered, selection);
+  result->num_pairs_scored = unscored.size();
+  result->num_pairs_pruned = pairs.size() - kept.size();
+  return kept;
 }
 
 }  // namespace
@@ -80,19 +124,26 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
   const auto progress = [&](size_t done, size_t total) {
     if (callbacks.progress) callbacks.progress(PipelineStage::kMatching, done, total);
   };
-  MatchImportJob job(&db, kept, options.job);
-  if (options.matches) {
-    result.stats = job.Run(*options.matches, progress, callbacks.warn);
+  if (options.covisibility && (options.matches || options.stream)) {
+    throw std::invalid_argument("the co-visibility pre-pass scores pairs with the network; with given raw matches "
+                                "(shards, MPI ranks) prune the pairs file first: `cgmatch pairs prune`");
+  }
+  if (options.matches || options.stream) {
+    MatchImportJob job(&db, kept, options.job);
+    result.stats = options.matches ? job.Run(*options.matches, progress, callbacks.warn)
+                                   : job.Run(*options.stream, progress, callbacks.warn);
     return result;
   }
-  if (options.stream) {
-    result.stats = job.Run(*options.stream, progress, callbacks.warn);
-    return result;
-  }
-  const Matcher matcher(WithShippedWeights(options.matcher, callbacks));
+  const MatcherOptions matcher_options = WithShippedWeights(options.matcher, callbacks);
+  const Matcher matcher(matcher_options);
   result.matcher = matcher.Describe();
   NetworkMatchSource source(matcher, options.image_path, options.cache_bytes);
-  result.stats = job.Run(source, progress, callbacks.warn);
+  if (options.covisibility) {
+    kept = CovisiblePairs(&db, kept, *options.covisibility, CovisibilityScorerName(matcher, matcher_options),
+                          options.job.overwrite, source, callbacks, &result);
+  }
+  MatchImportJob network_job(&db, kept, options.job);
+  result.stats = network_job.Run(source, progress, callbacks.warn);
   result.num_backbone_runs = source.num_extracted();
   return result;
 }

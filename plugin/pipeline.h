@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,8 +23,8 @@
 namespace cgmatch {
 
 // What a step is doing when it reports progress.
-enum class PipelineStage { kReadingImages, kMatching, kLocalizing };
-std::string ToString(PipelineStage stage);  // "reading images", "matching", "localizing"
+enum class PipelineStage { kReadingImages, kScoringPairs, kMatching, kLocalizing };
+std::string ToString(PipelineStage stage);  // "reading images", "scoring pairs", "matching", "localizing"
 
 struct StepCallbacks {
   std::function<void(PipelineStage stage, size_t done, size_t total)> progress;
@@ -48,6 +49,10 @@ struct MatchImagesOptions {
   // Or raw matches computed in parallel elsewhere, taken as they arrive (the MPI ranks:
   // plugin/mpi_match.h). The same database again.
   MatchStream* stream = nullptr;
+  // A pre-pass that scores every pair from its confidence maps (plugin/covisibility_step.h)
+  // and matches only the pairs this selection keeps; the scores are kept in the database, so
+  // that a resumed job scores only what it had not. Network matching only.
+  std::optional<PairSelection> covisibility;
 };
 
 struct MatchImagesResult {
@@ -56,6 +61,8 @@ struct MatchImagesResult {
   MatchImportStats stats;
   size_t num_images = 0;          // Images named by the pairs.
   size_t num_backbone_runs = 0;   // Backbone passes (cache misses).
+  size_t num_pairs_scored = 0;    // By the co-visibility pre-pass in this run.
+  size_t num_pairs_pruned = 0;    // Left out by it.
 };
 
 // The network on every pair, streamed into the quantizer and the database; resumable.

@@ -1,0 +1,93 @@
+#include "plugin/covisibility_step.h"
+
+#include <algorithm>
+#include <map>
+#include <memory>
+#include <stdexcept>
+
+#include "db_io/hloc_files.h"
+
+namespace cgmatch {
+namespace {
+
+ConfidenceGrid GridOf(const ConfidenceMap& map, int image_width, int image_height) {
+  return {map.width, map.height, map.values, image_width, image_height};
+}
+
+}  // namespace
+
+std::string CovisibilityScorerName(const Matcher& matcher, const MatcherOptions& options) {
+  std::string rotations;
+  for (int r : options.rotations) rotations += (rotations.empty() ? "" : ",") + std::to_string(r);
+  return matcher.Describe() + "; resize_max " + std::to_string(options.resize_max) + "; rotations " + rotations;
+}
+
+void ScorePairsWith(NetworkMatchSource& source, const std::vector<ImagePair>& pairs, size_t batch,
+                    const std::function<void(const std::vector<PairScore>&)>& on_batch,
+                    const std::function<void(size_t done, size_t total)>& progress) {
+  if (batch == 0) throw std::invalid_argument("ScorePairsWith: batch must be >= 1");
+  std::vector<PairScore> scored;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const CovisibilityResult r = source.Covisibility(pairs[i]);
+    scored.push_back({pairs[i], r.score, r.stats});
+    if (scored.size() == batch || i + 1 == pairs.size()) {
+      on_batch(scored);
+      scored.clear();
+    }
+    if (progress) progress(i + 1, pairs.size());
+  }
+}
+
+ScorePairsResult ScorePairs(const ScorePairsOptions& options, const StepCallbacks& callbacks) {
+  const MatcherOptions matcher_options = WithShippedWeights(options.matcher, callbacks);
+  const Matcher matcher(matcher_options);
+  ScorePairsResult result;
+  result.matcher = matcher.Describe();
+  NetworkMatchSource source(matcher, options.image_path, options.cache_bytes);
+  std::unique_ptr<ConfidenceMapsFile> maps;
+  if (!options.confidence_output.empty()) {
+    maps = std::make_unique<ConfidenceMapsFile>(options.confidence_output, ConfidenceMapsFile::Mode::kWrite);
+  }
+  for (size_t i = 0; i < options.pairs.size(); ++i) {
+    const ImagePair& pair = options.pairs[i];
+    const CovisibilityResult r = source.Covisibility(pair);
+    result.scores.push_back({pair, r.score, r.stats});
+    if (maps) {
+      const ImageFileInfo a = ReadImageFileInfo(options.image_path, pair.name0);
+      const ImageFileInfo b = ReadImageFileInfo(options.image_path, pair.name1);
+      maps->Write(pair.name0, pair.name1,
+                  {GridOf(r.confidence0, a.width, a.height), GridOf(r.confidence1, b.width, b.height), r.score});
+    }
+    if (callbacks.progress) callbacks.progress(PipelineStage::kScoringPairs, i + 1, options.pairs.size());
+  }
+  if (maps) maps->Commit();
+  result.num_backbone_runs = source.num_extracted();
+  const auto ms = matcher.StageMilliseconds();
+  for (const char* stage : {"backbone", "covisibility"}) {
+    if (ms.count(stage)) result.network_ms += ms.at(stage);
+  }
+  return result;
+}
+
+std::vector<ImagePair> BestPairsPerQuery(const std::vector<PairScore>& scores, int num_matched) {
+  if (num_matched < 1) throw std::invalid_argument("num_matched must be >= 1");
+  std::map<std::string, std::vector<const PairScore*>> of_query;
+  std::vector<std::string> order;  // Queries in their first appearance.
+  for (const auto& s : scores) {
+    auto& list = of_query[s.pair.name0];
+    if (list.empty()) order.push_back(s.pair.name0);
+    list.push_back(&s);
+  }
+  std::vector<ImagePair> pairs;
+  for (const auto& query : order) {
+    auto& list = of_query[query];
+    std::sort(list.begin(), list.end(), [](const PairScore* a, const PairScore* b) {
+      if (a->score != b->score) return a->score > b->score;
+      return a->pair.name1 < b->pair.name1;
+    });
+    for (size_t k = 0; k < list.size() && k < static_cast<size_t>(num_matched); ++k) pairs.push_back(list[k]->pair);
+  }
+  return pairs;
+}
+
+}  // namespace cgmatch
