@@ -20,6 +20,7 @@ using testing::TempDir;
 struct Images {
   TempDir dir;
   Images() {
+    cv::theRNG().state = 12345;  // The same images whatever ran before in the process.
     cv::Mat big(160, 224, CV_8U);
     cv::randu(big, 0, 255);
     cv::GaussianBlur(big, big, cv::Size(0, 0), 1.5);

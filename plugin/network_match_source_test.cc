@@ -16,6 +16,7 @@ using testing::TempDir;
 struct Images {
   TempDir dir;
   Images() {
+    cv::theRNG().state = 2;  // Fixed images whatever ran before; with random weights some draws match nothing.
     for (int i = 0; i < 4; ++i) {
       cv::Mat noise(96, 128, CV_8U);
       cv::randu(noise, 0, 255);
