@@ -50,24 +50,13 @@ ConfidenceEstimatorImpl::MapsAndMutual ConfidenceEstimatorImpl::Correlate(const 
   constexpr int64_t kBlockRows = 1024;
   const int64_t rows = a.size(1);
   std::vector<torch::Tensor> row_max, row_arg, row_sum;
-  torch::Tensor col_max, col_arg, col_sum;
+  torch::Tensor col_max, col_sum;
   for (int64_t r = 0; r < rows; r += kBlockRows) {
     const torch::Tensor s = torch::bmm(a.slice(1, r, std::min(r + kBlockRows, rows)), bt);
-    // Maxima with their positions in both calls (amax gave maps one rounding apart from
-    // these), so that the maps with and without the neighbours are the same bits.
-    auto [value, index] = s.max(2);
-    row_max.push_back(value);
-    if (mutual) row_arg.push_back(index);
-    auto [m, at] = s.max(1);
-    if (!col_max.defined()) {
-      col_max = m;
-      col_arg = at;
-    } else {
-      // Strictly greater: on ties the earlier row wins, as argmax over all rows.
-      const torch::Tensor better = m > col_max;
-      col_max = torch::where(better, m, col_max);
-      if (mutual) col_arg = torch::where(better, at + r, col_arg);
-    }
+    row_max.push_back(torch::amax(s, 2));
+    if (mutual) row_arg.push_back(s.argmax(2));
+    const torch::Tensor m = torch::amax(s, 1);
+    col_max = col_max.defined() ? torch::maximum(col_max, m) : m;
     if (row_mean) {
       row_sum.push_back(s.sum(2));
       col_sum = col_sum.defined() ? col_sum + s.sum(1) : s.sum(1);
@@ -78,9 +67,11 @@ ConfidenceEstimatorImpl::MapsAndMutual ConfidenceEstimatorImpl::Correlate(const 
   const torch::Tensor w1 = Squash(col_max, row_mean ? col_sum / num_rows : torch::Tensor());
   MapsAndMutual out{w0.reshape({n, 1, f0.size(2), f0.size(3)}), w1.reshape({n, 1, f1.size(2), f1.size(3)}), {}};
   if (mutual) {
-    const torch::Tensor best = torch::cat(row_arg, 1);  // [N, L]
-    const torch::Tensor back = col_arg.gather(1, best);  // [N, L]
-    out.mutual = torch::where(back == torch::arange(rows, best.options()).unsqueeze(0), best, torch::full_like(best, -1));
+    // i and j are mutual nearest neighbours when i's best cell is j and i reaches j's column
+    // maximum: the value of i's row maximum is j's column maximum.
+    const torch::Tensor best = torch::cat(row_arg, 1);                       // [N, L]
+    const torch::Tensor reaches = torch::cat(row_max, 1) == col_max.gather(1, best);
+    out.mutual = torch::where(reaches, best, torch::full_like(best, -1));
   }
   return out;
 }

@@ -15,8 +15,8 @@ class ConfidenceEstimatorImpl : public torch::nn::Module {
   // [N, 1, H0, W0] and [N, 1, H1, W1] in (0, 1).
   std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& f0, const torch::Tensor& f1);
   // The same maps, and from the same correlation its mutual nearest neighbours: cells i, j
-  // whose correlation is both i's row maximum and j's column maximum (mutual[n][i] = j, or
-  // -1 when i has none; [N, H0*W0] int64).
+  // where j is i's best cell (the first on a tie) and i reaches j's column maximum
+  // (mutual[n][i] = j, or -1; [N, H0*W0] int64). Tied rows all reach it.
   struct MapsAndMutual {
     torch::Tensor w0, w1, mutual;
   };

@@ -311,7 +311,8 @@ TEST(FinePreprocess, StripsEqualTheDenseMap) {
 }
 
 // The maps with the mutual nearest neighbours are the maps without (bit for bit), and the
-// neighbours are the dense correlation's, on more rows than one block.
+// neighbours are the dense correlation's argmax pairs, on more rows than one block (random
+// features: no ties).
 TEST(Confidence, MutualNeighboursOfTheDenseCorrelation) {
   torch::manual_seed(7);
   const torch::Tensor f0 = torch::randn({1, 16, 32, 40}), f1 = torch::randn({1, 16, 24, 30});

@@ -15,8 +15,9 @@ namespace cgmatch {
 
 class CliProgress {
  public:
-  // Called with the count of "matching" progress calls so far, after each: the crash tests'
-  // executable (tests/killable_main.cc) stops itself there. Unset in `cgmatch`.
+  // Called with the count of "matching" and "scoring pairs" progress calls so far, after
+  // each: the crash tests' executable (tests/killable_main.cc) stops itself there. Unset in
+  // `cgmatch`.
   static void SetMatchingHook(std::function<void(long)> hook) { MatchingHook() = std::move(hook); }
 
   // Without bars: an MPI rank other than 0 (rank 0 shows the job's progress).
@@ -25,7 +26,8 @@ class CliProgress {
   StepCallbacks Callbacks() {
     StepCallbacks callbacks;
     callbacks.progress = [this](PipelineStage stage, size_t done, size_t total) {
-      if (stage == PipelineStage::kMatching && MatchingHook()) MatchingHook()(++matching_calls_);
+      const bool counted = stage == PipelineStage::kMatching || stage == PipelineStage::kScoringPairs;
+      if (counted && MatchingHook()) MatchingHook()(++matching_calls_);
       if (!show_bars_) return;
       auto& bar = bars_[stage];
       if (!bar) {

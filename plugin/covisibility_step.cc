@@ -63,9 +63,8 @@ ScorePairsResult ScorePairs(const ScorePairsOptions& options, const StepCallback
   if (maps) maps->Commit();
   result.num_backbone_runs = source.num_extracted();
   const auto ms = matcher.StageMilliseconds();
-  for (const char* stage : {"backbone", "covisibility"}) {
-    if (ms.count(stage)) result.network_ms += ms.at(stage);
-  }
+  if (ms.count("backbone")) result.backbone_ms = ms.at("backbone");
+  if (ms.count("covisibility")) result.covisibility_ms = ms.at("covisibility");
   return result;
 }
 

@@ -35,7 +35,8 @@ struct ScorePairsResult {
   std::string matcher;            // Matcher::Describe().
   std::vector<PairScore> scores;  // In the pairs' order.
   size_t num_backbone_runs = 0;
-  double network_ms = 0;          // Backbone and co-visibility stage times, all pairs.
+  double backbone_ms = 0;      // All backbone runs.
+  double covisibility_ms = 0;  // All pairs' correlations and statistics.
 };
 
 ScorePairsResult ScorePairs(const ScorePairsOptions& options, const StepCallbacks& callbacks = {});

@@ -86,9 +86,10 @@ ScorePairsResult ScoreWithProgress(const ScoreFlags& flags, std::vector<ImagePai
   progress.Finish();
   if (!flags.scores_output.empty()) WriteScores(flags.scores_output, result.scores);
   std::printf("matcher: %s\n", result.matcher.c_str());
-  std::printf("scored %zu pairs: %.1f ms per pair in the network (backbone runs: %zu)\n", result.scores.size(),
-              result.scores.empty() ? 0.0 : result.network_ms / static_cast<double>(result.scores.size()),
-              result.num_backbone_runs);
+  const auto per = [](double ms, size_t n) { return n ? ms / static_cast<double>(n) : 0.0; };
+  std::printf("scored %zu pairs: backbone %.1f ms per run (%zu runs), co-visibility %.1f ms per pair\n",
+              result.scores.size(), per(result.backbone_ms, result.num_backbone_runs), result.num_backbone_runs,
+              per(result.covisibility_ms, result.scores.size()));
   return result;
 }
 

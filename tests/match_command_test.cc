@@ -63,6 +63,45 @@ TEST(MatchCommand, KilledRunResumes) {
                    CanonicalDump(ColmapDatabase(full, ColmapDatabase::Mode::kOpenExisting)));
 }
 
+// The co-visibility pre-pass (`--keep_top_k 2`: 9 pairs scored, each image's 2 best matched)
+// killed while scoring and while matching resumes to the uninterrupted database, with every
+// score kept; the pairs file of `pairs prune` with the same selection makes the same database;
+// a shard refuses the pre-pass.
+TEST(MatchCommand, CovisibilityPrePassResumesAndEqualsPairsPrune) {
+  MatchExample ex;
+  const std::string prune = " --keep_top_k 2";
+  const std::string full = ex.dir.File("full.db");
+  auto r = RunCommand(Cgmatch("match --database_path " + full + ex.args + prune));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto dump = [](const std::string& db) { return CanonicalDump(ColmapDatabase(db, ColmapDatabase::Mode::kOpenExisting)); };
+  const auto num_pairs = [](const std::string& db) {
+    return ColmapDatabase(db, ColmapDatabase::Mode::kOpenExisting).ReadMatchedPairs().size();
+  };
+  ASSERT_GT(num_pairs(full), 0u);
+  ASSERT_LT(num_pairs(full), 9u);
+  EXPECT_EQ(ColmapDatabase(full, ColmapDatabase::Mode::kOpenExisting).CountRows("cgmatch_covisibility"), 9u);
+  for (int kill_after : {5, 12}) {  // 9 scoring calls, then the matching ones.
+    const std::string killed = ex.dir.File("killed" + std::to_string(kill_after) + ".db");
+    r = RunCommand(CgmatchKilledAfter(kill_after, "match --database_path " + killed + ex.args + prune));
+    EXPECT_EQ(r.exit_code, 128 + SIGKILL) << r.output;
+    r = RunCommand(Cgmatch("match --database_path " + killed + ex.args + prune + " --resume"));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_SAME_DUMP(dump(killed), dump(full));
+    EXPECT_EQ(ColmapDatabase(killed, ColmapDatabase::Mode::kOpenExisting).CountRows("cgmatch_covisibility"), 9u);
+  }
+  const std::string kept = ex.dir.File("kept.txt"), from_file = ex.dir.File("from_file.db");
+  r = RunCommand(Cgmatch("pairs prune --image_path " + ex.root + "/images --pairs " + ex.root +
+                         "/pairs.txt --config cgmatch_tiny --output_path " + kept + prune));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = RunCommand(Cgmatch("match --database_path " + from_file + " --image_path " + ex.root + "/images --pairs " + kept +
+                         " --config cgmatch_tiny --match_threshold 0"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_SAME_DUMP(dump(from_file), dump(full));
+  r = RunCommand(Cgmatch("match --shard 1/2 --output " + ex.dir.File("shard.txt") + ex.args + prune));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_FALSE(std::filesystem::exists(ex.dir.File("shard.txt")));
+}
+
 // A job split over three machines (`match --shard K/3`, contiguous runs of the job's order) and
 // merged (`database merge-shards`) is the database of one `match`: the same images with the
 // same ids, keypoints, matches and cgmatch's side tables.
