@@ -38,6 +38,33 @@ void ScorePairsWith(NetworkMatchSource& source, const std::vector<ImagePair>& pa
   }
 }
 
+namespace {
+
+// The pair's score, and its maps into `maps` when there is one.
+PairScore ScoreOne(NetworkMatchSource& source, const std::string& image_path, const ImagePair& pair,
+                   ConfidenceMapsFile* maps) {
+  const CovisibilityResult r = source.Covisibility(pair);
+  if (maps) {
+    const ImageFileInfo a = ReadImageFileInfo(image_path, pair.name0);
+    const ImageFileInfo b = ReadImageFileInfo(image_path, pair.name1);
+    maps->Write(pair.name0, pair.name1,
+                {GridOf(r.confidence0, a.width, a.height), GridOf(r.confidence1, b.width, b.height), r.score});
+  }
+  return {pair, r.score, r.stats};
+}
+
+}  // namespace
+
+void WriteConfidenceMaps(NetworkMatchSource& source, const std::string& image_path, const std::vector<ImagePair>& pairs,
+                         const std::string& path, const std::function<void(size_t done, size_t total)>& progress) {
+  ConfidenceMapsFile maps(path, ConfidenceMapsFile::Mode::kWrite);
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    ScoreOne(source, image_path, pairs[i], &maps);
+    if (progress) progress(i + 1, pairs.size());
+  }
+  maps.Commit();
+}
+
 ScorePairsResult ScorePairs(const ScorePairsOptions& options, const StepCallbacks& callbacks) {
   const MatcherOptions matcher_options = WithShippedWeights(options.matcher, callbacks);
   const Matcher matcher(matcher_options);
@@ -49,15 +76,7 @@ ScorePairsResult ScorePairs(const ScorePairsOptions& options, const StepCallback
     maps = std::make_unique<ConfidenceMapsFile>(options.confidence_output, ConfidenceMapsFile::Mode::kWrite);
   }
   for (size_t i = 0; i < options.pairs.size(); ++i) {
-    const ImagePair& pair = options.pairs[i];
-    const CovisibilityResult r = source.Covisibility(pair);
-    result.scores.push_back({pair, r.score, r.stats});
-    if (maps) {
-      const ImageFileInfo a = ReadImageFileInfo(options.image_path, pair.name0);
-      const ImageFileInfo b = ReadImageFileInfo(options.image_path, pair.name1);
-      maps->Write(pair.name0, pair.name1,
-                  {GridOf(r.confidence0, a.width, a.height), GridOf(r.confidence1, b.width, b.height), r.score});
-    }
+    result.scores.push_back(ScoreOne(source, options.image_path, options.pairs[i], maps.get()));
     if (callbacks.progress) callbacks.progress(PipelineStage::kScoringPairs, i + 1, options.pairs.size());
   }
   if (maps) maps->Commit();

@@ -51,6 +51,11 @@ void ScorePairsWith(NetworkMatchSource& source, const std::vector<ImagePair>& pa
                     const std::function<void(const std::vector<PairScore>&)>& on_batch,
                     const std::function<void(size_t done, size_t total)>& progress);
 
+// Every pair's maps and score into a ConfidenceMapsFile at `path` (renamed into place when
+// complete), through `source` and its cache.
+void WriteConfidenceMaps(NetworkMatchSource& source, const std::string& image_path, const std::vector<ImagePair>& pairs,
+                         const std::string& path, const std::function<void(size_t done, size_t total)>& progress);
+
 // hloc's retrieval step from the scores: for each query, its `num_matched` best-scored
 // database images (ties by name), best first. Every score's pair is (query, database image).
 std::vector<ImagePair> BestPairsPerQuery(const std::vector<PairScore>& scores, int num_matched);

@@ -115,8 +115,9 @@ TEST(CovisibilityStep, BestPairsPerQueryRanksByScoreThenName) {
 TEST(CovisibilityStep, MatchJobPrePassKeepsSelectsAndResumes) {
   const Images images;
   const auto run = [&](const std::string& db, std::optional<PairSelection> selection, bool resume = false,
-                       int resize_max = 1024) {
+                       int resize_max = 1024, const std::string& confidence_output = "") {
     MatchImagesOptions options;
+    options.confidence_output = confidence_output;
     options.database_path = images.dir.File(db);
     options.image_path = images.path();
     options.pairs = kPairs;
@@ -148,8 +149,19 @@ TEST(CovisibilityStep, MatchJobPrePassKeepsSelectsAndResumes) {
   std::vector<double> sorted = scores;
   std::sort(sorted.begin(), sorted.end());
   const PairSelection half{sorted[sorted.size() / 2], 0};
-  const MatchImagesResult pruned = run("pruned.db", half);
+  const std::string maps_path = images.dir.File("pruned_maps.h5");
+  const MatchImagesResult pruned = run("pruned.db", half, false, 1024, maps_path);
   const std::vector<ImagePair> want = SelectScoredPairs(kPairs, scores, half);
+  // The exported maps are the matched pairs' (their scores are the pre-pass's), and only theirs.
+  const ConfidenceMapsFile maps(maps_path, ConfidenceMapsFile::Mode::kRead);
+  for (size_t i = 0; i < kPairs.size(); ++i) {
+    const bool matched = std::any_of(want.begin(), want.end(), [&](const ImagePair& p) {
+      return p.name0 == kPairs[i].name0 && p.name1 == kPairs[i].name1;
+    });
+    const auto exported = maps.Read(kPairs[i].name0, kPairs[i].name1);
+    ASSERT_EQ(exported.has_value(), matched) << kPairs[i].name0 << " " << kPairs[i].name1;
+    if (exported) EXPECT_EQ(exported->score, scores[i]);
+  }
   ASSERT_LT(want.size(), kPairs.size());
   EXPECT_EQ(pruned.num_pairs_pruned, kPairs.size() - want.size());
   EXPECT_EQ(pruned.stats.num_pairs, want.size());

@@ -64,6 +64,7 @@ struct MatchFlags {
   std::string database_path, image_path, pairs_path, shard, output;
   double cache_mb = kDefaultFeatureCacheBytes >> 20;
   std::optional<PairSelection> covisibility;  // Set by --min_covisibility or --keep_top_k.
+  std::string confidence_output;
   ImageOptionFlags image;
   MatchImportOptions job;
   MatcherOptions matcher;
@@ -101,6 +102,7 @@ MatchImagesOptions MatchOptionsOf(const MatchFlags& flags) {
   options.job = flags.job;
   options.matcher = flags.matcher;
   options.covisibility = flags.covisibility;
+  options.confidence_output = flags.confidence_output;
   return options;
 }
 
@@ -138,9 +140,9 @@ void RunMatch(const MatchFlags& flags) {
   if (flags.shard.empty() && flags.database_path.empty()) {
     throw std::invalid_argument("--database_path is required (or --shard with --output)");
   }
-  if (flags.covisibility && (!flags.shard.empty() || LaunchedByMpiLauncher())) {
-    throw std::invalid_argument("--min_covisibility and --keep_top_k prune one machine's job; to split a pruned "
-                                "job over machines or ranks, prune its pairs file first (`cgmatch pairs prune`)");
+  if ((flags.covisibility || !flags.confidence_output.empty()) && (!flags.shard.empty() || LaunchedByMpiLauncher())) {
+    throw std::invalid_argument("--min_covisibility, --keep_top_k and --export_confidence run on one machine's job; "
+                                "for a job split over machines or ranks, prune or export with `cgmatch pairs prune`");
   }
   if (LaunchedByMpiLauncher()) return RunMatchOnRanks(flags);
   if (!flags.shard.empty()) return RunMatchShard(flags, MatchOptionsOf(flags).pairs);
@@ -241,6 +243,8 @@ void RegisterMatchCommands(CLI::App& app) {
                                     "least this (docs/covisibility.md); the scores are kept in the database");
   auto* top_k = match->add_option("--keep_top_k", *keep_top_k,
                                   "With the same pre-pass, match only each image's K best-scored pairs");
+  match->add_option("--export_confidence", flags->confidence_output,
+                    "HDF5 file with the matched pairs' confidence maps and scores (docs/formats.md)");
   match->callback([=] {
     if (min_cov->count() > 0 || top_k->count() > 0) flags->covisibility = PairSelection{*min_covisibility, *keep_top_k};
     if (!flags->shard.empty()) {

@@ -124,9 +124,9 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
   const auto progress = [&](size_t done, size_t total) {
     if (callbacks.progress) callbacks.progress(PipelineStage::kMatching, done, total);
   };
-  if (options.covisibility && (options.matches || options.stream)) {
-    throw std::invalid_argument("the co-visibility pre-pass scores pairs with the network; with given raw matches "
-                                "(shards, MPI ranks) prune the pairs file first: `cgmatch pairs prune`");
+  if ((options.covisibility || !options.confidence_output.empty()) && (options.matches || options.stream)) {
+    throw std::invalid_argument("co-visibility scores and maps come from the network; with given raw matches "
+                                "(shards, MPI ranks) prune or export from the pairs file: `cgmatch pairs prune`");
   }
   if (options.matches || options.stream) {
     MatchImportJob job(&db, kept, options.job);
@@ -144,6 +144,11 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
   }
   MatchImportJob network_job(&db, kept, options.job);
   result.stats = network_job.Run(source, progress, callbacks.warn);
+  if (!options.confidence_output.empty()) {
+    WriteConfidenceMaps(source, options.image_path, kept, options.confidence_output, [&](size_t done, size_t total) {
+      if (callbacks.progress) callbacks.progress(PipelineStage::kScoringPairs, done, total);
+    });
+  }
   result.num_backbone_runs = source.num_extracted();
   return result;
 }

@@ -53,6 +53,10 @@ struct MatchImagesOptions {
   // and matches only the pairs this selection keeps; the scores are kept in the database, so
   // that a resumed job scores only what it had not. Network matching only.
   std::optional<PairSelection> covisibility;
+  // Also writes the matched pairs' confidence maps and scores (db_io/hloc_files.h's
+  // ConfidenceMapsFile) after the job, through the same feature cache; empty: none. A resumed
+  // job writes the whole file again (the maps cost a tenth of the matching). Network only.
+  std::string confidence_output;
 };
 
 struct MatchImagesResult {
