@@ -1,8 +1,12 @@
 #include "plugin/covisibility_step.h"
 
 #include <algorithm>
+#include <cstdint>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 
 #include "db_io/hloc_files.h"
@@ -14,31 +18,11 @@ ConfidenceGrid GridOf(const ConfidenceMap& map, int image_width, int image_heigh
   return {map.width, map.height, map.values, image_width, image_height};
 }
 
-}  // namespace
-
-std::string CovisibilityScorerName(const Matcher& matcher, const MatcherOptions& options) {
-  std::string rotations;
-  for (int r : options.rotations) rotations += (rotations.empty() ? "" : ",") + std::to_string(r);
-  return matcher.Describe() + "; resize_max " + std::to_string(options.resize_max) + "; rotations " + rotations;
+std::string HexOf(uint64_t value) {
+  std::ostringstream s;
+  s << std::hex << value;
+  return s.str();
 }
-
-void ScorePairsWith(NetworkMatchSource& source, const std::vector<ImagePair>& pairs, size_t batch,
-                    const std::function<void(const std::vector<PairScore>&)>& on_batch,
-                    const std::function<void(size_t done, size_t total)>& progress) {
-  if (batch == 0) throw std::invalid_argument("ScorePairsWith: batch must be >= 1");
-  std::vector<PairScore> scored;
-  for (size_t i = 0; i < pairs.size(); ++i) {
-    const CovisibilityResult r = source.Covisibility(pairs[i]);
-    scored.push_back({pairs[i], r.score, r.stats});
-    if (scored.size() == batch || i + 1 == pairs.size()) {
-      on_batch(scored);
-      scored.clear();
-    }
-    if (progress) progress(i + 1, pairs.size());
-  }
-}
-
-namespace {
 
 // The pair's score, and its maps into `maps` when there is one.
 PairScore ScoreOne(NetworkMatchSource& source, const std::string& image_path, const ImagePair& pair,
@@ -54,6 +38,39 @@ PairScore ScoreOne(NetworkMatchSource& source, const std::string& image_path, co
 }
 
 }  // namespace
+
+std::string CovisibilityScorerName(const Matcher& matcher, const MatcherOptions& options) {
+  // The weights by their bytes, not their path: a moved or reinstalled file scores the same.
+  uint64_t hash = 1469598103934665603ull;  // FNV-1a.
+  if (!options.weights.empty()) {
+    std::ifstream in(options.weights, std::ios::binary);
+    if (!in) throw std::runtime_error(options.weights + ": cannot read the weights");
+    for (std::istreambuf_iterator<char> it(in), end; it != end; ++it) {
+      hash = (hash ^ static_cast<unsigned char>(*it)) * 1099511628211ull;
+    }
+  }
+  std::ostringstream name;
+  name << "config " << matcher.config().name << "; weights "
+       << (options.weights.empty() ? std::string("random, seed 0") : "fnv1a " + HexOf(hash)) << "; resize_max "
+       << options.resize_max << "; rotations";
+  for (int r : options.rotations) name << ' ' << r;
+  return name.str();
+}
+
+void ScorePairsWith(NetworkMatchSource& source, const std::vector<ImagePair>& pairs, size_t batch,
+                    const std::function<void(const std::vector<PairScore>&)>& on_batch,
+                    const std::function<void(size_t done, size_t total)>& progress) {
+  if (batch == 0) throw std::invalid_argument("ScorePairsWith: batch must be >= 1");
+  std::vector<PairScore> scored;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    scored.push_back(ScoreOne(source, "", pairs[i], nullptr));
+    if (scored.size() == batch || i + 1 == pairs.size()) {
+      on_batch(scored);
+      scored.clear();
+    }
+    if (progress) progress(i + 1, pairs.size());
+  }
+}
 
 void WriteConfidenceMaps(NetworkMatchSource& source, const std::string& image_path, const std::vector<ImagePair>& pairs,
                          const std::string& path, const std::function<void(size_t done, size_t total)>& progress) {
