@@ -45,8 +45,8 @@ ConfidenceEstimatorImpl::MapsAndMutual ConfidenceEstimatorImpl::Correlate(const 
   const torch::Tensor bt = f1.flatten(2) / temperature_;                  // [N, C, S]
   const bool row_mean = config_.variant == ConfidenceVariant::kRowMean;
   // Row blocks of the correlation [N, L, S]: its row and column maxima (and means) without
-  // forming it (at 832 x 832 it would be 10816^2 floats). The maxima with their positions
-  // (mutual) are the same values as without.
+  // forming it (at 832 x 832 it would be 10816^2 floats); with `mutual`, each row's argmax
+  // too, the maxima computed as without it.
   constexpr int64_t kBlockRows = 1024;
   const int64_t rows = a.size(1);
   std::vector<torch::Tensor> row_max, row_arg, row_sum;

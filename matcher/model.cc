@@ -79,11 +79,6 @@ BackboneFeatures CgMatchModelImpl::ExtractFeatures(const torch::Tensor& image) {
   return backbone->forward(image);
 }
 
-std::pair<torch::Tensor, torch::Tensor> CgMatchModelImpl::ConfidenceMaps(const BackboneFeatures& f0,
-                                                                        const BackboneFeatures& f1) {
-  return confidence->forward(f0.coarse, f1.coarse);
-}
-
 ConfidenceEstimatorImpl::MapsAndMutual CgMatchModelImpl::CovisibilityMaps(const BackboneFeatures& f0,
                                                                           const BackboneFeatures& f1) {
   return confidence->ForwardWithMutual(f0.coarse, f1.coarse);
@@ -98,7 +93,7 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
   const torch::Tensor& c0 = out.features0.coarse;
   const torch::Tensor& c1 = out.features1.coarse;
   if (config_.confidence.mode != AttentionMode::kEloftr || options.confidence_maps) {
-    std::tie(out.w0, out.w1) = ConfidenceMaps(f0, f1);
+    std::tie(out.w0, out.w1) = confidence->forward(c0, c1);
   }
   timer.Lap("confidence");
   const bool guided = config_.confidence.mode != AttentionMode::kEloftr;

@@ -53,10 +53,8 @@ class CgMatchModelImpl : public torch::nn::Module {
   BackboneFeatures ExtractFeatures(const torch::Tensor& image);
   ModelOutput MatchFeatures(const BackboneFeatures& f0, const BackboneFeatures& f1, int64_t image0_height,
                             const ForwardOptions& options = {});
-  // W1, W2 of the pair ([N, 1, H/8, W/8] each) from the backbone's coarse maps: what the
-  // attention of MatchFeatures uses, by the same call, and all a co-visibility score needs.
-  std::pair<torch::Tensor, torch::Tensor> ConfidenceMaps(const BackboneFeatures& f0, const BackboneFeatures& f1);
-  // The same maps and the correlation's mutual nearest neighbours (a co-visibility score's inputs).
+  // W1, W2 of the pair ([N, 1, H/8, W/8] each, the maps MatchFeatures' attention uses) and
+  // their correlation's mutual nearest neighbours: a co-visibility score's inputs.
   ConfidenceEstimatorImpl::MapsAndMutual CovisibilityMaps(const BackboneFeatures& f0, const BackboneFeatures& f1);
   // Inference form: fused RepVGG and folded BNs (exact up to rounding).
   void Fuse();

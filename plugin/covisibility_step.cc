@@ -9,7 +9,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "db_io/hloc_files.h"
 
 namespace cgmatch {
 namespace {
@@ -25,12 +24,11 @@ std::string HexOf(uint64_t value) {
 }
 
 // The pair's score, and its maps into `maps` when there is one.
-PairScore ScoreOne(NetworkMatchSource& source, const std::string& image_path, const ImagePair& pair,
-                   ConfidenceMapsFile* maps) {
+PairScore ScoreOne(NetworkMatchSource& source, const ImagePair& pair, ConfidenceMapsFile* maps) {
   const CovisibilityResult r = source.Covisibility(pair);
   if (maps) {
-    const ImageFileInfo a = ReadImageFileInfo(image_path, pair.name0);
-    const ImageFileInfo b = ReadImageFileInfo(image_path, pair.name1);
+    const ImageFileInfo a = ReadImageFileInfo(source.image_path(), pair.name0);
+    const ImageFileInfo b = ReadImageFileInfo(source.image_path(), pair.name1);
     maps->Write(pair.name0, pair.name1,
                 {GridOf(r.confidence0, a.width, a.height), GridOf(r.confidence1, b.width, b.height), r.score});
   }
@@ -58,28 +56,18 @@ std::string CovisibilityScorerName(const Matcher& matcher, const MatcherOptions&
 }
 
 void ScorePairsWith(NetworkMatchSource& source, const std::vector<ImagePair>& pairs, size_t batch,
-                    const std::function<void(const std::vector<PairScore>&)>& on_batch,
+                    ConfidenceMapsFile* maps, const std::function<void(const std::vector<PairScore>&)>& on_batch,
                     const std::function<void(size_t done, size_t total)>& progress) {
   if (batch == 0) throw std::invalid_argument("ScorePairsWith: batch must be >= 1");
   std::vector<PairScore> scored;
   for (size_t i = 0; i < pairs.size(); ++i) {
-    scored.push_back(ScoreOne(source, "", pairs[i], nullptr));
+    scored.push_back(ScoreOne(source, pairs[i], maps));
     if (scored.size() == batch || i + 1 == pairs.size()) {
       on_batch(scored);
       scored.clear();
     }
     if (progress) progress(i + 1, pairs.size());
   }
-}
-
-void WriteConfidenceMaps(NetworkMatchSource& source, const std::string& image_path, const std::vector<ImagePair>& pairs,
-                         const std::string& path, const std::function<void(size_t done, size_t total)>& progress) {
-  ConfidenceMapsFile maps(path, ConfidenceMapsFile::Mode::kWrite);
-  for (size_t i = 0; i < pairs.size(); ++i) {
-    ScoreOne(source, image_path, pairs[i], &maps);
-    if (progress) progress(i + 1, pairs.size());
-  }
-  maps.Commit();
 }
 
 ScorePairsResult ScorePairs(const ScorePairsOptions& options, const StepCallbacks& callbacks) {
@@ -92,10 +80,13 @@ ScorePairsResult ScorePairs(const ScorePairsOptions& options, const StepCallback
   if (!options.confidence_output.empty()) {
     maps = std::make_unique<ConfidenceMapsFile>(options.confidence_output, ConfidenceMapsFile::Mode::kWrite);
   }
-  for (size_t i = 0; i < options.pairs.size(); ++i) {
-    result.scores.push_back(ScoreOne(source, options.image_path, options.pairs[i], maps.get()));
-    if (callbacks.progress) callbacks.progress(PipelineStage::kScoringPairs, i + 1, options.pairs.size());
-  }
+  constexpr size_t kBatch = 64;
+  ScorePairsWith(
+      source, options.pairs, kBatch, maps.get(),
+      [&](const std::vector<PairScore>& batch) { result.scores.insert(result.scores.end(), batch.begin(), batch.end()); },
+      [&](size_t done, size_t total) {
+        if (callbacks.progress) callbacks.progress(PipelineStage::kScoringPairs, done, total);
+      });
   if (maps) maps->Commit();
   result.num_backbone_runs = source.num_extracted();
   const auto ms = matcher.StageMilliseconds();

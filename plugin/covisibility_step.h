@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "db_io/hloc_files.h"
 #include "db_io/pairs.h"
 #include "matcher/matcher.h"
 #include "plugin/network_match_source.h"
@@ -45,16 +46,12 @@ ScorePairsResult ScorePairs(const ScorePairsOptions& options, const StepCallback
 // from another scorer are not reused (db_io/covisibility_scores.h).
 std::string CovisibilityScorerName(const Matcher& matcher, const MatcherOptions& options);
 
-// Scores `pairs` through `source`, calling on_batch with every `batch` scored pairs (and the
-// last, shorter batch), in the pairs' order: the match job's pre-pass stores each batch.
+// Scores `pairs` through `source` in their order, writes each pair's maps and score into
+// `maps` when given, and calls on_batch with every `batch` scored pairs (and the last, shorter
+// batch): the match job's pre-pass stores each batch, ScorePairs keeps them all.
 void ScorePairsWith(NetworkMatchSource& source, const std::vector<ImagePair>& pairs, size_t batch,
-                    const std::function<void(const std::vector<PairScore>&)>& on_batch,
+                    ConfidenceMapsFile* maps, const std::function<void(const std::vector<PairScore>&)>& on_batch,
                     const std::function<void(size_t done, size_t total)>& progress);
-
-// Every pair's maps and score into a ConfidenceMapsFile at `path` (renamed into place when
-// complete), through `source` and its cache.
-void WriteConfidenceMaps(NetworkMatchSource& source, const std::string& image_path, const std::vector<ImagePair>& pairs,
-                         const std::string& path, const std::function<void(size_t done, size_t total)>& progress);
 
 // hloc's retrieval step from the scores: for each query, its `num_matched` best-scored
 // database images (ties by name), best first. Every score's pair is (query, database image).

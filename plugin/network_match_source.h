@@ -26,6 +26,7 @@ class NetworkMatchSource : public MatchSource {
   // The pair's co-visibility from the confidence maps alone, with the same cache.
   CovisibilityResult Covisibility(const ImagePair& pair);
   size_t num_extracted() const { return num_extracted_; }
+  const std::string& image_path() const { return image_path_; }
 
  private:
   std::shared_ptr<const ImageFeatures> Features(const std::string& name);

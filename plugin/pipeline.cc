@@ -70,7 +70,7 @@ std::vector<ImagePair> CovisiblePairs(ColmapDatabase* db, const std::vector<Imag
   }
   constexpr size_t kPairsPerTransaction = 32;
   ScorePairsWith(
-      source, unscored, kPairsPerTransaction,
+      source, unscored, kPairsPerTransaction, nullptr,
       [&](const std::vector<PairScore>& batch) {
         std::vector<std::pair<pair_id_t, double>> rows;
         for (const auto& s : batch) rows.push_back({pair_id(s.pair), s.score});
@@ -145,9 +145,13 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
   MatchImportJob network_job(&db, kept, options.job);
   result.stats = network_job.Run(source, progress, callbacks.warn);
   if (!options.confidence_output.empty()) {
-    WriteConfidenceMaps(source, options.image_path, kept, options.confidence_output, [&](size_t done, size_t total) {
-      if (callbacks.progress) callbacks.progress(PipelineStage::kScoringPairs, done, total);
-    });
+    ConfidenceMapsFile maps(options.confidence_output, ConfidenceMapsFile::Mode::kWrite);
+    ScorePairsWith(
+        source, kept, kept.size() + 1, &maps, [](const std::vector<PairScore>&) {},
+        [&](size_t done, size_t total) {
+          if (callbacks.progress) callbacks.progress(PipelineStage::kScoringPairs, done, total);
+        });
+    maps.Commit();
   }
   result.num_backbone_runs = source.num_extracted();
   return result;
