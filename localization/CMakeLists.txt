@@ -15,6 +15,7 @@ target_compile_definitions(cgmatch_colmap INTERFACE OPENMP_ENABLED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
 add_library(cgmatch_localization STATIC
   benchmarks.cc
+  generated_homographies.cc
   colmap_logging.cc
   homography_evaluation.cc
   image_files.cc
@@ -30,11 +31,13 @@ add_library(cgmatch_localization STATIC
   synthetic_job.cc
   synthetic_scene.cc
 )
+# The generated homography benchmark renders with the training's anti-aliased warp.
 # The SIFT baseline reuses the network's patch refinement (torch-free) as a control.
-target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap cgmatch_patch_refinement PRIVATE ${OpenCV_LIBS})
+target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap cgmatch_patch_refinement PRIVATE cgmatch_image_warp ${OpenCV_LIBS})
 
 add_executable(localization_tests
   benchmarks_test.cc
+  generated_homographies_test.cc
   colmap_logging_test.cc
   homography_evaluation_test.cc
   image_files_test.cc

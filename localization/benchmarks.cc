@@ -21,28 +21,57 @@ namespace fs = std::filesystem;
 
 void CheckHomographyDataset(const std::string& dataset) {
   const fs::path root(dataset);
-  if (!fs::exists(root / "img1.png")) throw std::runtime_error(dataset + ": no img1.png (Oxford layout expected)");
+  if (fs::exists(root / kGeneratedHomographiesFile)) {
+    ReadGeneratedHomographies((root / kGeneratedHomographiesFile).string());
+    return;
+  }
+  if (!fs::exists(root / "img1.png")) {
+    throw std::runtime_error(dataset + ": neither img1.png (an Oxford sequence) nor " +
+                             std::string(kGeneratedHomographiesFile) + " (a generated set)");
+  }
   if (!fs::exists(root / "img2.png")) throw std::runtime_error(dataset + ": no img2.png ...");
 }
+
+namespace {
+
+cv::Size ImageSize(const std::string& path) {
+  const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (image.empty()) throw std::runtime_error(path + ": cannot read the image");
+  return image.size();
+}
+
+}  // namespace
 
 HomographyBenchmark EvaluateHomographySequence(const std::string& dataset, const ImagePairMatcher& match,
                                                const HomographyEvalOptions& options) {
   CheckHomographyDataset(dataset);
   const fs::path root(dataset);
-  const std::string reference = (root / "img1.png").string();
-  const cv::Mat reference_image = cv::imread(reference, cv::IMREAD_GRAYSCALE);
-  if (reference_image.empty()) throw std::runtime_error(reference + ": cannot read the image");
   HomographyBenchmark out;
   out.mean_mma.assign(options.mma_thresholds.size(), 0.0);
   std::vector<double> corner_errors;
-  for (int k = 2; fs::exists(root / ("img" + std::to_string(k) + ".png")); ++k) {
-    const std::string other = (root / ("img" + std::to_string(k) + ".png")).string();
-    const Matrix3 H = ReadOxfordHomography((root / ("H1to" + std::to_string(k) + "p")).string());
-    out.pairs.push_back(
-        EvaluateHomographyPair(match(reference, other), H, reference_image.cols, reference_image.rows, options));
-    out.image_indices.push_back(k);
+  auto add = [&](const std::string& label, const std::string& image0, const std::string& image1, const Matrix3& H) {
+    const cv::Size size = ImageSize(image0);
+    out.pairs.push_back(EvaluateHomographyPair(match(image0, image1), H, size.width, size.height, options));
+    out.labels.push_back(label);
     for (size_t t = 0; t < out.mean_mma.size(); ++t) out.mean_mma[t] += out.pairs.back().mma[t];
     corner_errors.push_back(out.pairs.back().corner_error);
+  };
+  if (fs::exists(root / kGeneratedHomographiesFile)) {
+    out.generated = ReadGeneratedHomographies((root / kGeneratedHomographiesFile).string());
+    for (const GeneratedHomographyPair& p : out.generated) {
+      const std::string image0 = (root / p.name0).string(), image1 = (root / p.name1).string();
+      const std::string stem = fs::path(p.name0).stem().string();
+      add(stem.size() > 2 && stem.compare(stem.size() - 2, 2, "_0") == 0 ? stem.substr(0, stem.size() - 2) : stem,
+          image0, image1, p.H);
+    }
+  } else {
+    const std::string reference = (root / "img1.png").string();
+    for (int k = 2; fs::exists(root / ("img" + std::to_string(k) + ".png")); ++k) {
+      const std::string other = (root / ("img" + std::to_string(k) + ".png")).string();
+      add("1-" + std::to_string(k), reference, other,
+          ReadOxfordHomography((root / ("H1to" + std::to_string(k) + "p")).string()));
+      out.image_indices.push_back(k);
+    }
   }
   for (double& m : out.mean_mma) m /= static_cast<double>(out.pairs.size());
   out.corner_auc = ErrorAuc(corner_errors, options.auc_thresholds);

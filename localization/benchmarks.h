@@ -11,6 +11,7 @@
 
 #include "db_io/pairs.h"
 #include "db_io/points.h"
+#include "localization/generated_homographies.h"
 #include "localization/homography_evaluation.h"
 #include "localization/localization_evaluation.h"
 #include "localization/model_alignment.h"
@@ -22,15 +23,19 @@ namespace cgmatch {
 // The matches between two image files, in COLMAP pixels of the files.
 using ImagePairMatcher = std::function<std::vector<PointMatch>(const std::string& image0, const std::string& image1)>;
 
-// Oxford layout (img1.png.., H1to2p..): img1 against every later image.
+// Oxford layout (img1.png.., H1to2p..): img1 against every later image; or a generated
+// dataset (homographies.txt, generated_homographies.h): its pairs in the file's order.
 struct HomographyBenchmark {
-  std::vector<int> image_indices;           // k of each pair 1-k.
+  std::vector<std::string> labels;          // "1-k" (Oxford) or the pair's stem ("pair_007").
+  std::vector<int> image_indices;           // Oxford: k of each pair 1-k; empty for a generated set.
+  std::vector<GeneratedHomographyPair> generated;  // A generated set: each pair's parameters.
   std::vector<HomographyPairResult> pairs;  // Same order.
   std::vector<double> mean_mma;             // Per HomographyEvalOptions::mma_thresholds.
   std::vector<double> corner_auc;           // Per HomographyEvalOptions::auc_thresholds.
 };
 
-// Throws naming the folder when it has no img1.png or no img2.png.
+// Throws naming the folder when it is neither an Oxford sequence (img1.png, img2.png) nor a
+// generated set (homographies.txt, which is then parsed).
 void CheckHomographyDataset(const std::string& dataset);
 HomographyBenchmark EvaluateHomographySequence(const std::string& dataset, const ImagePairMatcher& match,
                                                const HomographyEvalOptions& options = {});

@@ -19,6 +19,13 @@ target_include_directories(cgmatch_patch_refinement PUBLIC $<BUILD_INTERFACE:${P
 add_library(cgmatch_covisibility STATIC covisibility.cc)
 target_include_directories(cgmatch_covisibility PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 
+# The anti-aliased perspective warp of the training pairs and the generated homography
+# benchmark: OpenCV only, covered by the sanitizer job.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+add_library(cgmatch_image_warp STATIC image_warp.cc)
+target_include_directories(cgmatch_image_warp PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(cgmatch_image_warp PUBLIC ${OpenCV_LIBS})
+
 add_library(cgmatch_matcher STATIC
   backbone.cc
   coarse_matching.cc
@@ -38,7 +45,6 @@ target_include_directories(cgmatch_matcher PUBLIC $<BUILD_INTERFACE:${PROJECT_SO
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
 # Training: data generation needs OpenCV, the rest libtorch.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Eigen3 REQUIRED NO_MODULE)
 add_library(cgmatch_training STATIC
   training/homography_pairs.cc
@@ -49,7 +55,7 @@ add_library(cgmatch_training STATIC
   training/supervision.cc
   training/trainer.cc
 )
-target_link_libraries(cgmatch_training PUBLIC cgmatch_matcher ${TORCH_LIBRARIES} ${OpenCV_LIBS} Eigen3::Eigen)
+target_link_libraries(cgmatch_training PUBLIC cgmatch_matcher cgmatch_image_warp ${TORCH_LIBRARIES} ${OpenCV_LIBS} Eigen3::Eigen)
 target_include_directories(cgmatch_training PUBLIC ${PROJECT_SOURCE_DIR})
 target_precompile_headers(cgmatch_training REUSE_FROM cgmatch_matcher)
 

@@ -1,5 +1,6 @@
 // `cgmatch evaluate`: flags into the benchmarks' options (localization/benchmarks.h), the
 // matcher under test (plugin/evaluation.h), and the results printed as tables.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -36,12 +37,32 @@ void EvaluateHomography(const HomographyFlags& flags) {
   const EvaluatedMatcher m = flags.method.Make();
   const HomographyEvalOptions options;
   const HomographyBenchmark b = EvaluateHomographySequence(flags.dataset, m.match, options);
-  std::printf("%s on %s\n%-6s %8s %7s %7s %7s %7s %12s\n", m.description.c_str(), flags.dataset.c_str(), "pair",
-              "matches", "MMA@1", "MMA@3", "MMA@5", "MMA@10", "corner err");
+  const bool generated = !b.generated.empty();
+  std::printf("%s on %s\n%-9s %8s %7s %7s %7s %7s %12s%s\n", m.description.c_str(), flags.dataset.c_str(), "pair",
+              "matches", "MMA@1", "MMA@3", "MMA@5", "MMA@10", "corner err",
+              generated ? "   scale    tilt     rot" : "");
   for (size_t i = 0; i < b.pairs.size(); ++i) {
     const HomographyPairResult& r = b.pairs[i];
-    std::printf("1-%-4d %8zu %7.3f %7.3f %7.3f %7.3f %12.2f\n", b.image_indices[i], r.num_matches, r.mma[0], r.mma[2],
+    std::printf("%-9s %8zu %7.3f %7.3f %7.3f %7.3f %12.2f", b.labels[i].c_str(), r.num_matches, r.mma[0], r.mma[2],
                 r.mma[4], r.mma[9], r.corner_error);
+    if (generated) {
+      const GeneratedHomographyPair& p = b.generated[i];
+      std::printf(" %7.2f %7.2f %7.1f", p.scale, p.tilt, p.rotation_deg);
+    }
+    std::printf("\n");
+  }
+  if (generated) {
+    // Where a matcher wins or loses: the pairs by their scale change.
+    const std::vector<std::pair<const char*, std::pair<double, double>>> bins{
+        {"zoom out (scale < 0.71)", {0, 0.71}}, {"scale 0.71-1.41", {0.71, 1.41}}, {"zoom in (scale > 1.41)", {1.41, 1e9}}};
+    for (const auto& [name, range] : bins) {
+      double sum = 0;
+      int n = 0;
+      for (size_t i = 0; i < b.pairs.size(); ++i) {
+        if (b.generated[i].scale >= range.first && b.generated[i].scale < range.second) sum += b.pairs[i].mma[2], ++n;
+      }
+      if (n > 0) std::printf("%-24s %3d pairs  MMA@3 %.3f\n", name, n, sum / n);
+    }
   }
   const std::vector<double>& mma = b.mean_mma;
   std::printf("mean   MMA@1 %.3f  MMA@3 %.3f  MMA@5 %.3f  MMA@10 %.3f | corner AUC@3 %.3f  @5 %.3f  @10 %.3f\n",
@@ -51,6 +72,37 @@ void EvaluateHomography(const HomographyFlags& flags) {
                    {"MMA on " + std::filesystem::path(flags.dataset).filename().string(), "threshold (px)", "MMA"});
     std::printf("plot: %s\n", flags.plot.c_str());
   }
+}
+
+struct GenerateHomographiesFlags {
+  std::vector<std::string> photos;
+  std::string output, preset = "strong";
+  int num_pairs = 100, width = 640, height = 480;
+  unsigned seed = 0;
+};
+
+void GenerateHomographies(const GenerateHomographiesFlags& flags) {
+  GeneratedHomographyOptions options = GeneratedHomographyPreset(flags.preset);
+  options.num_pairs = flags.num_pairs, options.width = flags.width, options.height = flags.height;
+  options.seed = flags.seed;
+  std::vector<std::string> photos;
+  for (const std::string& p : flags.photos) {
+    if (std::filesystem::is_directory(p)) {
+      for (const auto& e : std::filesystem::directory_iterator(p)) {
+        std::string ext = e.path().extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+        if (e.is_regular_file() && (ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".ppm" || ext == ".bmp")) {
+          photos.push_back(e.path().string());
+        }
+      }
+    } else {
+      photos.push_back(p);
+    }
+  }
+  std::sort(photos.begin(), photos.end());  // The directory order is the file system's.
+  const std::vector<GeneratedHomographyPair> pairs = GenerateHomographyDataset(photos, flags.output, options);
+  std::printf("%zu pairs (%s, seed %u) from %zu photos in %s\n", pairs.size(), flags.preset.c_str(), flags.seed,
+              photos.size(), flags.output.c_str());
 }
 
 struct PairsFlags {
@@ -162,11 +214,29 @@ void RegisterEvaluateCommands(CLI::App& app) {
 
   auto flags = std::make_shared<HomographyFlags>();
   auto* homography = evaluate->add_subcommand(
-      "homography", "MMA and homography corner-error AUC on an Oxford-style sequence (img1 vs imgN, H1toNp)");
-  homography->add_option("--dataset", flags->dataset, "Folder with img1.png.. and H1to2p..")->required();
+      "homography", "MMA and homography corner-error AUC on an Oxford-style sequence (img1 vs imgN, H1toNp) or a "
+      "generated set (evaluate generate-homographies)");
+  homography->add_option("--dataset", flags->dataset,
+                         "Oxford sequence (img1.png.., H1to2p..) or a generated set (homographies.txt)")->required();
   homography->add_option("--plot", flags->plot, "PNG of the MMA curve");
   AddMethodFlags(homography, &flags->method);
   homography->callback([=] { EvaluateHomography(*flags); });
+
+  auto gen = std::make_shared<GenerateHomographiesFlags>();
+  auto* generate = evaluate->add_subcommand(
+      "generate-homographies",
+      "Write a homography benchmark (image pairs, homographies.txt with H and every parameter) from photos, for "
+      "`evaluate homography --dataset`");
+  generate->add_option("--photos", gen->photos, "Photo files or folders (repeatable)")->required();
+  generate->add_option("--output", gen->output, "Dataset folder to write")->required();
+  generate->add_option("--preset", gen->preset, "strong (scale 0.5-2, tilt 2.5, perspective, lighting) or mild")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"strong", "mild"}));
+  generate->add_option("--num_pairs", gen->num_pairs, "Pairs (the photos in turn)")->capture_default_str()->check(CLI::Range(1, 100000));
+  generate->add_option("--width", gen->width, "Image width")->capture_default_str()->check(CLI::Range(64, 8192));
+  generate->add_option("--height", gen->height, "Image height")->capture_default_str()->check(CLI::Range(64, 8192));
+  generate->add_option("--seed", gen->seed, "Seed: the same seed, photos and preset give the same files")->capture_default_str();
+  generate->callback([=] { GenerateHomographies(*gen); });
 
   auto warps_flags = std::make_shared<WarpsFlags>();
   auto* warps = evaluate->add_subcommand(

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "matcher/image_warp.h"
 #include "matcher/training/scene_renderer.h"
 #include "matcher/training/train_config.h"
 
@@ -30,10 +31,6 @@ struct TrainingPair {
 
 // Gamma, contrast, brightness, blur, noise and JPEG, each drawn from `rng`.
 cv::Mat PhotometricAugment(const cv::Mat& image, const HomographyPairOptions& options, std::mt19937_64& rng);
-
-// `source` seen through a map of output pixels to source pixels (0-based centres), rendered
-// at k x k samples per output pixel and area-averaged (k = 1: one bilinear tap, no averaging).
-cv::Mat WarpSupersampled(const cv::Mat& source, const cv::Matx33d& to_source, int width, int height, int k);
 
 class HomographyPairSampler {
  public:
