@@ -48,6 +48,7 @@ target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 find_package(Eigen3 REQUIRED NO_MODULE)
 add_library(cgmatch_training STATIC
   training/homography_pairs.cc
+  training/indoor_scenes.cc
   training/losses.cc
   training/rendered_pairs.cc
   training/scene_renderer.cc

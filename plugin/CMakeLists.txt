@@ -13,8 +13,9 @@ add_library(cgmatch_plugin STATIC
 target_include_directories(cgmatch_plugin PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(cgmatch_plugin PUBLIC cgmatch_localization cgmatch_matcher PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
 
-add_executable(plugin_tests covisibility_step_test.cc evaluation_test.cc network_match_source_test.cc)
-target_link_libraries(plugin_tests PRIVATE cgmatch_plugin ${OpenCV_LIBS} GTest::gtest_main)
+add_executable(plugin_tests covisibility_step_test.cc evaluation_test.cc indoor_benchmark_test.cc
+  network_match_source_test.cc indoor_benchmark.cc)
+target_link_libraries(plugin_tests PRIVATE cgmatch_plugin cgmatch_training ${OpenCV_LIBS} GTest::gtest_main)
 gtest_discover_tests(plugin_tests PROPERTIES LABELS "unit;torch" DISCOVERY_TIMEOUT 60)
 
 # `mpirun -np N cgmatch match` (plugin/mpi_match.h): the ranks' side of the pipeline.
@@ -38,6 +39,7 @@ add_library(cgmatch_cli STATIC
   demo_command.cc
   evaluate_command.cc
   example_command.cc
+  indoor_benchmark.cc
   export_hloc_command.cc
   import_matches_command.cc
   localize_command.cc

@@ -1,6 +1,5 @@
 // `cgmatch evaluate`: flags into the benchmarks' options (localization/benchmarks.h), the
 // matcher under test (plugin/evaluation.h), and the results printed as tables.
-#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -9,6 +8,8 @@
 #include "plugin/commands.h"
 #include "plugin/curve_plot.h"
 #include "plugin/evaluation.h"
+#include "plugin/indoor_benchmark.h"
+#include "matcher/training/homography_pairs.h"
 #include "plugin/matcher_flags.h"
 
 namespace cgmatch {
@@ -74,6 +75,17 @@ void EvaluateHomography(const HomographyFlags& flags) {
   }
 }
 
+// Files as given, folders as their photos (sorted, recursive: ListPhotos).
+std::vector<std::string> PhotoFiles(const std::vector<std::string>& arguments) {
+  std::vector<std::string> photos;
+  for (const std::string& p : arguments) {
+    for (const std::string& path : std::filesystem::is_directory(p) ? ListPhotos(p) : std::vector<std::string>{p}) {
+      photos.push_back(path);
+    }
+  }
+  return photos;
+}
+
 struct GenerateHomographiesFlags {
   std::vector<std::string> photos;
   std::string output, preset = "strong";
@@ -85,24 +97,27 @@ void GenerateHomographies(const GenerateHomographiesFlags& flags) {
   GeneratedHomographyOptions options = GeneratedHomographyPreset(flags.preset);
   options.num_pairs = flags.num_pairs, options.width = flags.width, options.height = flags.height;
   options.seed = flags.seed;
-  std::vector<std::string> photos;
-  for (const std::string& p : flags.photos) {
-    if (std::filesystem::is_directory(p)) {
-      for (const auto& e : std::filesystem::directory_iterator(p)) {
-        std::string ext = e.path().extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-        if (e.is_regular_file() && (ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".ppm" || ext == ".bmp")) {
-          photos.push_back(e.path().string());
-        }
-      }
-    } else {
-      photos.push_back(p);
-    }
-  }
-  std::sort(photos.begin(), photos.end());  // The directory order is the file system's.
+  const std::vector<std::string> photos = PhotoFiles(flags.photos);
   const std::vector<GeneratedHomographyPair> pairs = GenerateHomographyDataset(photos, flags.output, options);
   std::printf("%zu pairs (%s, seed %u) from %zu photos in %s\n", pairs.size(), flags.preset.c_str(), flags.seed,
               photos.size(), flags.output.c_str());
+}
+
+struct GenerateIndoorFlags {
+  std::vector<std::string> photos;
+  std::string output;
+  IndoorBenchmarkOptions options;
+};
+
+void GenerateIndoor(const GenerateIndoorFlags& flags) {
+  const std::vector<std::string> photos = PhotoFiles(flags.photos);
+  const std::vector<IndoorBenchmarkPair> pairs = WriteIndoorBenchmark(photos, flags.output, flags.options);
+  double rotation = 0, covisible = 0;
+  for (const auto& p : pairs) rotation += p.rotation_deg / pairs.size(), covisible += p.covisible / pairs.size();
+  std::printf("%zu pairs (seed %u, mean rotation %.1f deg, mean covisible share %.2f) in %s: evaluate with\n"
+              "  cgmatch evaluate pairs --model_path %s/model --image_path %s/images --pairs %s/pairs.txt\n",
+              pairs.size(), flags.options.seed, rotation, covisible, flags.output.c_str(), flags.output.c_str(),
+              flags.output.c_str(), flags.output.c_str());
 }
 
 struct PairsFlags {
@@ -237,6 +252,17 @@ void RegisterEvaluateCommands(CLI::App& app) {
   generate->add_option("--height", gen->height, "Image height")->capture_default_str()->check(CLI::Range(64, 8192));
   generate->add_option("--seed", gen->seed, "Seed: the same seed, photos and preset give the same files")->capture_default_str();
   generate->callback([=] { GenerateHomographies(*gen); });
+
+  auto indoor = std::make_shared<GenerateIndoorFlags>();
+  auto* generate_indoor = evaluate->add_subcommand(
+      "generate-indoor",
+      "Write a rendered indoor benchmark (rooms of low-texture planes, furniture, posters, moving light; pairs with "
+      "large baselines and roll): images, a ground-truth COLMAP model and pairs.txt, for `evaluate pairs`");
+  generate_indoor->add_option("--photos", indoor->photos, "Photo files or folders for the textures (default: procedural)");
+  generate_indoor->add_option("--output", indoor->output, "Dataset folder to write")->required();
+  generate_indoor->add_option("--num_pairs", indoor->options.num_pairs, "Pairs (one room each)")->capture_default_str()->check(CLI::Range(1, 100000));
+  generate_indoor->add_option("--seed", indoor->options.seed, "Seed: the same seed and photos give the same files")->capture_default_str();
+  generate_indoor->callback([=] { GenerateIndoor(*indoor); });
 
   auto warps_flags = std::make_shared<WarpsFlags>();
   auto* warps = evaluate->add_subcommand(

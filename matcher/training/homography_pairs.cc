@@ -22,6 +22,7 @@ void HomographyPairOptions::Check() const {
   // A tilt of 8 is a view 83 deg off the plane's normal: past it the squeezed image is a smear.
   if (!(max_tilt >= 1 && max_tilt <= 8)) throw std::invalid_argument("max_tilt must be in [1, 8]");
   if (warp_supersampling < 1 || warp_supersampling > 4) throw std::invalid_argument("warp_supersampling must be in [1, 4]");
+  if (!(indoor_fraction >= 0 && indoor_fraction <= 1)) throw std::invalid_argument("indoor_fraction must be in [0, 1]");
 }
 
 std::vector<std::string> ListPhotos(const std::string& folder) {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "matcher/training/indoor_scenes.h"
+
 namespace cgmatch {
 
 RenderedPairSampler::RenderedPairSampler(const std::vector<cv::Mat>& photos, const HomographyPairOptions& options,
@@ -10,9 +12,36 @@ RenderedPairSampler::RenderedPairSampler(const std::vector<cv::Mat>& photos, con
   options_.Check();
 }
 
+TrainingPair RenderedPairSampler::SampleIndoor(std::mt19937_64& rng) const {
+  std::uniform_real_distribution<double> u01(0, 1);
+  IndoorRoom room;
+  const PlanarScene scene = IndoorScene(photos_, rng, &room);
+  PinholeCamera camera;
+  camera.width = options_.width;
+  camera.height = options_.height;
+  camera.fx = camera.fy = options_.width * (0.6 + 0.4 * u01(rng));  // 64-80 deg across: room cameras.
+  camera.cx = (camera.width - 1) / 2.0;
+  camera.cy = (camera.height - 1) / 2.0;
+  const IndoorViews views = IndoorViewPair(room, {}, rng);
+  DepthGeometry geometry;
+  geometry.camera0 = geometry.camera1 = camera;
+  geometry.pose0 = views.pose0;
+  geometry.pose1 = views.pose1;
+  RenderedView view0 = RenderView(scene, camera, views.pose0, views.light0);
+  RenderedView view1 = RenderView(scene, camera, views.pose1, views.light1);
+  geometry.depth0 = view0.depth;
+  geometry.depth1 = view1.depth;
+  TrainingPair pair;
+  pair.image0 = PhotometricAugment(cv::min(view0.image, 1.0), options_, rng);
+  pair.image1 = PhotometricAugment(cv::min(view1.image, 1.0), options_, rng);
+  pair.depth = std::move(geometry);
+  return pair;
+}
+
 TrainingPair RenderedPairSampler::Sample(uint64_t index) const {
   std::mt19937_64 rng((static_cast<uint64_t>(seed_) << 32) ^ (index * 0xD1B54A32D192ED03ull) ^ 0x5bd1e995ull);
   std::uniform_real_distribution<double> u(-1, 1), u01(0, 1);
+  if (options_.indoor_fraction > 0 && u01(rng) < options_.indoor_fraction) return SampleIndoor(rng);
   RandomSceneOptions scene_options;
   scene_options.num_boxes = 3 + static_cast<int>(u01(rng) * 5);
   const PlanarScene scene = RandomScene(photos_, scene_options, rng);

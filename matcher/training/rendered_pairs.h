@@ -1,7 +1,8 @@
 // Training pairs rendered from random piecewise-planar scenes (scene_renderer.h): two
 // views of the same boxes with a real baseline, so the pair has parallax, occlusion and
 // partial overlap that no homography has. Deterministic: sample k of a seed is always the
-// same pair. Ground truth comes from the depth maps (supervision.h, WarpByDepth).
+// same pair. Ground truth comes from the depth maps (supervision.h, WarpByDepth). A share
+// (data.indoor_fraction) are rooms instead (indoor_scenes.h).
 #pragma once
 
 #include <vector>
@@ -18,6 +19,7 @@ class RenderedPairSampler {
   TrainingPair Sample(uint64_t index) const;
 
  private:
+  TrainingPair SampleIndoor(std::mt19937_64& rng) const;  // A room (data.indoor_fraction).
   const std::vector<cv::Mat>& photos_;
   HomographyPairOptions options_;
   unsigned seed_;

@@ -67,6 +67,8 @@ Hit Cast(const PlanarScene& scene, const std::vector<FaceCache>& cache, const Ei
   return hit;
 }
 
+}  // namespace
+
 cv::Mat NoiseTexture(std::mt19937_64& rng, int size) {
   // Sum of blurred noise octaves: blobs at several scales, like natural texture.
   cv::Mat texture = cv::Mat::zeros(size, size, CV_32F);
@@ -93,7 +95,6 @@ cv::Mat PhotoCrop(const cv::Mat& photo, std::mt19937_64& rng, int size) {
   return crop;
 }
 
-}  // namespace
 
 ViewPose LookAt(const Eigen::Vector3d& centre, const Eigen::Vector3d& target, const Eigen::Vector3d& up) {
   const Eigen::Vector3d z = (target - centre).normalized();
@@ -108,7 +109,16 @@ ViewPose LookAt(const Eigen::Vector3d& centre, const Eigen::Vector3d& target, co
   return pose;
 }
 
-RenderedView RenderView(const PlanarScene& scene, const PinholeCamera& camera, const ViewPose& pose) {
+static double Shading(const PointLight& light, const FaceCache& face, const Eigen::Vector3d& point) {
+  if (light.strength == 0) return 1;
+  const Eigen::Vector3d to_light = light.position - point;
+  const double d2 = to_light.squaredNorm();
+  const double cosine = std::abs(face.normal.dot(to_light)) / (face.normal.norm() * std::sqrt(d2) + 1e-12);
+  return light.ambient + light.strength * cosine / (1 + d2 / (light.falloff * light.falloff));
+}
+
+RenderedView RenderView(const PlanarScene& scene, const PinholeCamera& camera, const ViewPose& pose,
+                        const PointLight& light) {
   const auto cache = Precompute(scene);
   const Eigen::Vector3d centre = pose.Centre();
   const Eigen::Matrix3d to_world = pose.R.transpose();
@@ -126,8 +136,10 @@ RenderedView RenderView(const PlanarScene& scene, const PinholeCamera& camera, c
           const Eigen::Vector3d dir = to_world * Eigen::Vector3d((x - camera.cx) / camera.fx, (y - camera.cy) / camera.fy, 1);
           const Hit hit = Cast(scene, cache, centre, dir);
           sum += hit.face < 0 ? kBackground
-                              : SampleTexture(scene.textures[scene.faces[hit.face].texture], hit.a, hit.b,
-                                              scene.faces[hit.face].repeats);
+                              : static_cast<float>(
+                                    SampleTexture(scene.textures[scene.faces[hit.face].texture], hit.a, hit.b,
+                                                  scene.faces[hit.face].repeats) *
+                                    Shading(light, cache[hit.face], centre + hit.s * dir));
         }
       }
       view.image.at<float>(r, c) = 0.25f * sum;

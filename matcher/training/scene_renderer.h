@@ -46,7 +46,16 @@ struct RenderedView {
   cv::Mat depth;  // CV_32F camera z of the surface at each pixel centre; 0 where nothing is hit.
 };
 
-RenderedView RenderView(const PlanarScene& scene, const PinholeCamera& camera, const ViewPose& pose);
+// Diffuse shading by one point light: a surface point X of normal n is scaled by
+// ambient + strength * |n . l| / (1 + |X - light|^2 / falloff^2), l the unit direction to the
+// light. strength 0 (the default): no shading, the texture as it is.
+struct PointLight {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double ambient = 1, strength = 0, falloff = 3;
+};
+
+RenderedView RenderView(const PlanarScene& scene, const PinholeCamera& camera, const ViewPose& pose,
+                        const PointLight& light = {});
 
 // Adds the six faces of a box with the given centre, half sizes and yaw about the z axis (up).
 void AddBox(PlanarScene* scene, const Eigen::Vector3d& centre, const Eigen::Vector3d& half_size, double yaw,
@@ -58,6 +67,11 @@ struct RandomSceneOptions {
   double area = 2.5;                    // Boxes stand in [-area, area]^2 on the ground z = 0.
   void Check() const;
 };
+
+// A square texture of blurred noise octaves (blobs at several scales, like natural texture).
+cv::Mat NoiseTexture(std::mt19937_64& rng, int size);
+// A random square crop of `photo` (CV_32F) of at least half its shorter side, resized to size.
+cv::Mat PhotoCrop(const cv::Mat& photo, std::mt19937_64& rng, int size);
 
 // Ground, wall and random boxes, each face textured by a random crop of `photos` (CV_32F)
 // or, without photos, by procedural noise textures.

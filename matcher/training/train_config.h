@@ -27,6 +27,9 @@ struct HomographyPairOptions {
   // squeezing warp aliases (one bilinear tap per output pixel), which no camera does, while
   // image0, a plain crop, never does. 1: a single bilinear warp (older configs' pairs).
   int warp_supersampling = 1;
+  // Share of the rendered pairs that are rooms (indoor_scenes.h) instead of boxes on a ground
+  // plane. 0: none, and no random draw, so older configs sample the same pairs.
+  double indoor_fraction = 0;
   // Photometric augmentation (both images independently).
   double max_brightness = 0.15, max_contrast = 0.3, max_gamma = 0.3, max_blur_sigma = 1.2;
   double max_noise_std = 0.02, jpeg_probability = 0.3;

@@ -533,6 +533,7 @@ TrainConfig ReadTrainConfig(const std::string& path) {
     Take(d, "max_translation", &c.data.max_translation, path);
     Take(d, "max_tilt", &c.data.max_tilt, path);
     Take(d, "warp_supersampling", &c.data.warp_supersampling, path);
+    Take(d, "indoor_fraction", &c.data.indoor_fraction, path);
     NoUnknownKeys(d, path, " in 'data'");
   }
   NoUnknownKeys(j, path, "");
