@@ -279,12 +279,12 @@ std::vector<GeneratedHomographyPair> ReadGeneratedHomographies(const std::string
   std::vector<GeneratedHomographyPair> pairs;
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
-    const size_t first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
     const std::string where = path + ":" + std::to_string(number);
     std::istringstream fields(line);
     std::vector<std::string> tokens;
-    for (std::string t; fields >> t;) tokens.push_back(t);
+    // A field that begins with '#' starts a comment (the project's text formats, formats.md).
+    for (std::string t; fields >> t && t[0] != '#';) tokens.push_back(t);
+    if (tokens.empty()) continue;
     if (tokens.size() != 21) {
       throw std::runtime_error(where + ": expected 21 fields (name0 name1, 9 values of H, source, 9 parameters), got " +
                                std::to_string(tokens.size()));

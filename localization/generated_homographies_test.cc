@@ -193,6 +193,7 @@ TEST(GeneratedHomographies, MalformedLinesNameTheFileAndLine) {
   };
   const std::string line = kValidLine;
   EXPECT_EQ(message("# header\n" + line + "\n"), "no error");
+  EXPECT_EQ(message(line + " # a trailing comment\n\n"), "no error");
   EXPECT_NE(message("# header\n" + line + "\n" + line.substr(0, 40) + "\n").find("homographies.txt:3: expected 21 fields"),
             std::string::npos);
   std::string bad_number = line;

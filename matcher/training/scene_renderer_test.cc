@@ -76,12 +76,15 @@ TEST(SceneRenderer, OccludedPointsHaveNoCorrespondence) {
   EXPECT_NEAR(q.x(), 79.5, 1.0);  // It does land in view 1, on the box.
 }
 
-TEST(RenderedPairs, GroundTruthIsPhotoConsistentAndCycleConsistent) {
-  std::mt19937_64 rng(0);
+// The depth ground truth of rendered pairs (boxes, or rooms with indoor_fraction 1) goes back
+// and forth within a pixel and links pixels of like intensity: at most `intensity_ratio` of
+// the difference between unrelated pixels (rooms: a light that may move, low-texture walls).
+void ExpectConsistentGroundTruth(double indoor_fraction, double intensity_ratio) {
   std::vector<cv::Mat> photos;  // Procedural textures only (no files in unit tests).
   HomographyPairOptions options;
   options.max_brightness = options.max_contrast = options.max_gamma = options.max_blur_sigma = 0;
   options.max_noise_std = options.jpeg_probability = 0;
+  options.indoor_fraction = indoor_fraction;
   const RenderedPairSampler sampler(photos, options, 3);
   int pairs_with_overlap = 0;
   for (uint64_t k = 0; k < 4; ++k) {
@@ -116,10 +119,14 @@ TEST(RenderedPairs, GroundTruthIsPhotoConsistentAndCycleConsistent) {
       same += std::abs(a - patch.at<float>(0, 0));
       shuffled += std::abs(b - patch.at<float>(0, 0));
     }
-    EXPECT_LT(same / n, 0.5 * shuffled / n) << "pair " << k;
+    EXPECT_LT(same / n, intensity_ratio * shuffled / n) << "pair " << k;
   }
   EXPECT_GE(pairs_with_overlap, 3);
 }
+
+TEST(RenderedPairs, GroundTruthIsPhotoConsistentAndCycleConsistent) { ExpectConsistentGroundTruth(0, 0.5); }
+
+TEST(RenderedPairs, RoomsGroundTruthIsPhotoConsistentAndCycleConsistent) { ExpectConsistentGroundTruth(1, 0.7); }
 
 }  // namespace
 }  // namespace cgmatch

@@ -320,7 +320,7 @@ TEST(Trainer, ReadsEveryGeometricAugmentationKey) {
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "c.json") << "{\"photo_dirs\": [\"p\"], \"data\": {\"max_rotation_deg\": 31, \"min_scale\": 0.55, "
                                 << "\"max_scale\": 1.65, \"max_shear\": 0.27, \"max_perspective\": 0.41, "
-                                << "\"max_translation\": 0.07, \"max_tilt\": 2.6, \"warp_supersampling\": 3}}";
+                                << "\"max_translation\": 0.07, \"max_tilt\": 2.6, \"warp_supersampling\": 3, \"indoor_fraction\": 0.4}}";
   const TrainConfig c = ReadTrainConfig((dir / "c.json").string());
   EXPECT_EQ(c.data.max_rotation_deg, 31);
   EXPECT_EQ(c.data.min_scale, 0.55);
@@ -330,6 +330,7 @@ TEST(Trainer, ReadsEveryGeometricAugmentationKey) {
   EXPECT_EQ(c.data.max_translation, 0.07);
   EXPECT_EQ(c.data.max_tilt, 2.6);
   EXPECT_EQ(c.data.warp_supersampling, 3);
+  EXPECT_EQ(c.data.indoor_fraction, 0.4);
   std::filesystem::remove_all(dir);
 }
 

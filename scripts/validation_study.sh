@@ -1,0 +1,23 @@
+#!/bin/bash
+# The validation signal against the benchmarks it should predict: every checkpoint kept in a
+# run folder (step_N.safetensors) and the initial weights, each on the held-out validation set
+# (strong homographies from photos the run did not train on) and on the benchmarks, all with
+# --refinement none (the checkpoints' own setting). Prints one CSV row per checkpoint.
+#   scripts/validation_study.sh RUN INIT_WEIGHTS VALIDATION_SET [BENCHMARK_SET...]
+set -euo pipefail
+run=$1; init=$2; validation=$3; shift 3
+cgmatch=${CGMATCH:-build/plugin/cgmatch}
+mma3() {  # MMA@3 and corner AUC@3 of `evaluate homography`.
+  "$cgmatch" evaluate homography --dataset "$1" --weights "$2" --refinement none 2>/dev/null |
+    awk '/^mean/ {print $5 "," $13}'
+}
+header="step,weights,validation_mma3,validation_auc3"
+for b in "$@"; do header="$header,$(basename "$b")_mma3,$(basename "$b")_auc3"; done
+echo "$header"
+for w in "$init" $(ls "$run"/step_*.safetensors | sort -t_ -k2 -n); do
+  step=0
+  case "$w" in *step_*) step=$(basename "$w" .safetensors | cut -d_ -f2) ;; esac
+  row="$step,$(basename "$w"),$(mma3 "$validation" "$w")"
+  for b in "$@"; do row="$row,$(mma3 "$b" "$w")"; done
+  echo "$row"
+done
