@@ -5,11 +5,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
 
+#include "matcher/gray_images.h"
 #include "matcher/image_warp.h"
 
 namespace cgmatch {
@@ -131,14 +131,6 @@ cv::Mat Photometry(const cv::Mat& image, const GeneratedHomographyOptions& o, Ge
   return cv::min(cv::max(out, 0.0), 1.0);
 }
 
-void WritePng(const cv::Mat& image, const fs::path& path) {
-  cv::Mat bytes;
-  image.convertTo(bytes, CV_8U, 255);
-  const fs::path tmp = path.parent_path() / (path.stem().string() + ".tmp.png");
-  if (!cv::imwrite(tmp.string(), bytes)) throw std::runtime_error(tmp.string() + ": cannot write");
-  fs::rename(tmp, path);
-}
-
 std::string SourceName(const std::string& path) {
   std::string name = fs::path(path).filename().string();
   for (char& c : name) {
@@ -154,14 +146,7 @@ std::vector<GeneratedHomographyPair> GenerateHomographyDataset(const std::vector
                                                                const GeneratedHomographyOptions& o) {
   o.Check();
   if (photo_paths.empty()) throw std::invalid_argument("generated homographies: no photos");
-  std::vector<cv::Mat> photos;
-  for (const std::string& path : photo_paths) {
-    const cv::Mat gray = cv::imread(path, cv::IMREAD_GRAYSCALE);
-    if (gray.empty()) throw std::runtime_error(path + ": cannot read the photo");
-    cv::Mat f;
-    gray.convertTo(f, CV_32F, 1.0 / 255);
-    photos.push_back(f);
-  }
+  const std::vector<cv::Mat> photos = ReadGrayPhotos(photo_paths);
   std::error_code ec;
   fs::create_directories(output_dir, ec);
   if (!fs::is_directory(output_dir)) throw std::runtime_error(output_dir + ": cannot create the folder");
@@ -218,8 +203,8 @@ std::vector<GeneratedHomographyPair> GenerateHomographyDataset(const std::vector
     }
     const cv::Mat image0 = WarpSupersampled(photo, to_photo, w, h, o.supersampling);
     const cv::Mat image1 = WarpSupersampled(photo, to_photo * g.H.inv(), w, h, o.supersampling);
-    WritePng(image0, fs::path(output_dir) / p.name0);
-    WritePng(Photometry(image1, o, &p, rng), fs::path(output_dir) / p.name1);
+    WriteGrayPng(image0, (fs::path(output_dir) / p.name0).string());
+    WriteGrayPng(Photometry(image1, o, &p, rng), (fs::path(output_dir) / p.name1).string());
     pairs.push_back(p);
   }
   const fs::path list = fs::path(output_dir) / kGeneratedHomographiesFile;

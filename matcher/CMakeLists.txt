@@ -19,10 +19,10 @@ target_include_directories(cgmatch_patch_refinement PUBLIC $<BUILD_INTERFACE:${P
 add_library(cgmatch_covisibility STATIC covisibility.cc)
 target_include_directories(cgmatch_covisibility PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 
-# The anti-aliased perspective warp of the training pairs and the generated homography
-# benchmark: OpenCV only, covered by the sanitizer job.
+# The anti-aliased perspective warp of the training pairs and the generated benchmarks, and
+# their grayscale photo I/O: OpenCV only.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
-add_library(cgmatch_image_warp STATIC image_warp.cc)
+add_library(cgmatch_image_warp STATIC image_warp.cc gray_images.cc)
 target_include_directories(cgmatch_image_warp PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(cgmatch_image_warp PUBLIC ${OpenCV_LIBS})
 

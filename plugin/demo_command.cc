@@ -15,6 +15,7 @@
 #include "localization/reference_model.h"
 #include "localization/sfm.h"
 #include "localization/synthetic_scene.h"
+#include "matcher/gray_images.h"
 #include "matcher/training/homography_pairs.h"
 #include "matcher/training/scene_renderer.h"
 #include "plugin/commands.h"
@@ -22,6 +23,7 @@
 #include "plugin/matcher_flags.h"
 #include "plugin/cli_progress.h"
 #include "plugin/pipeline.h"
+#include "plugin/rendered_poses.h"
 
 namespace cgmatch {
 namespace {
@@ -35,25 +37,10 @@ struct DemoFlags {
   MatcherOptions matcher;
 };
 
-CameraPose ToCameraPose(const ViewPose& pose) {
-  const Eigen::Quaterniond q(pose.R);
-  CameraPose p;
-  p.qvec = {q.w(), q.x(), q.y(), q.z()};
-  p.tvec = {pose.t.x(), pose.t.y(), pose.t.z()};
-  return p;
-}
-
 // Renders the views and writes images/ and gt_model/; returns the image names.
 std::vector<std::string> RenderDemoScene(const DemoFlags& flags) {
-  std::vector<cv::Mat> photos;
-  if (!flags.photo_path.empty()) {
-    for (const auto& path : ListPhotos(flags.photo_path)) {
-      cv::Mat gray = cv::imread(path, cv::IMREAD_GRAYSCALE), f;
-      if (gray.empty()) throw std::runtime_error(path + ": cannot read photo");
-      gray.convertTo(f, CV_32F, 1.0 / 255);
-      photos.push_back(f);
-    }
-  }
+  const std::vector<cv::Mat> photos =
+      flags.photo_path.empty() ? std::vector<cv::Mat>{} : ReadGrayPhotos(ListPhotos(flags.photo_path));
   std::mt19937_64 rng(flags.seed);
   RandomSceneOptions scene_options;
   scene_options.num_boxes = 6;

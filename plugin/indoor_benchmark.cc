@@ -5,13 +5,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <stdexcept>
 
 #include "db_io/points.h"
 #include "localization/synthetic_scene.h"
+#include "matcher/gray_images.h"
 #include "matcher/training/indoor_scenes.h"
+#include "plugin/rendered_poses.h"
 
 namespace cgmatch {
 
@@ -25,14 +26,6 @@ void IndoorBenchmarkOptions::Check() const {
 }
 
 namespace {
-
-CameraPose ToCameraPose(const ViewPose& pose) {
-  const Eigen::Quaterniond q(pose.R);
-  CameraPose p;
-  p.qvec = {q.w(), q.x(), q.y(), q.z()};
-  p.tvec = {pose.t.x(), pose.t.y(), pose.t.z()};
-  return p;
-}
 
 double Covisible(const RenderedView& view0, const RenderedView& view1, const PinholeCamera& camera,
                  const IndoorViews& views) {
@@ -57,11 +50,7 @@ void WriteView(cv::Mat image, std::mt19937_64& rng, const fs::path& path) {
     float* row = image.ptr<float>(y);
     for (int x = 0; x < image.cols; ++x) row[x] += noise(rng);
   }
-  cv::Mat bytes;
-  cv::Mat(cv::min(cv::max(image, 0.0), 1.0)).convertTo(bytes, CV_8U, 255);
-  const fs::path tmp = path.parent_path() / (path.stem().string() + ".tmp.png");
-  if (!cv::imwrite(tmp.string(), bytes)) throw std::runtime_error(tmp.string() + ": cannot write");
-  fs::rename(tmp, path);
+  WriteGrayPng(image, path.string());
 }
 
 }  // namespace
@@ -70,14 +59,7 @@ std::vector<IndoorBenchmarkPair> WriteIndoorBenchmark(const std::vector<std::str
                                                       const std::string& output_dir,
                                                       const IndoorBenchmarkOptions& options) {
   options.Check();
-  std::vector<cv::Mat> photos;
-  for (const std::string& path : photo_paths) {
-    const cv::Mat gray = cv::imread(path, cv::IMREAD_GRAYSCALE);
-    if (gray.empty()) throw std::runtime_error(path + ": cannot read the photo");
-    cv::Mat f;
-    gray.convertTo(f, CV_32F, 1.0 / 255);
-    photos.push_back(f);
-  }
+  const std::vector<cv::Mat> photos = ReadGrayPhotos(photo_paths);
   const fs::path root(output_dir);
   fs::create_directories(root / "images");
   const PinholeCamera camera{options.width, options.height, options.focal, options.focal, (options.width - 1) / 2.0,
