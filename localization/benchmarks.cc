@@ -26,7 +26,7 @@ void CheckHomographyDataset(const std::string& dataset) {
     return;
   }
   if (!fs::exists(root / "img1.png")) {
-    throw std::runtime_error(dataset + ": neither img1.png (an Oxford sequence) nor " +
+    throw std::runtime_error(dataset + ": no img1.png (an Oxford sequence) and no " +
                              std::string(kGeneratedHomographiesFile) + " (a generated set)");
   }
   if (!fs::exists(root / "img2.png")) throw std::runtime_error(dataset + ": no img2.png ...");
