@@ -44,31 +44,33 @@ cv::Size ImageSize(const std::string& path) {
 
 HomographyBenchmark EvaluateHomographySequence(const std::string& dataset, const ImagePairMatcher& match,
                                                const HomographyEvalOptions& options) {
-  CheckHomographyDataset(dataset);
   const fs::path root(dataset);
+  const bool generated = fs::exists(root / kGeneratedHomographiesFile);
+  if (!generated) CheckHomographyDataset(dataset);  // A generated set is checked as it is read.
   HomographyBenchmark out;
   out.mean_mma.assign(options.mma_thresholds.size(), 0.0);
   std::vector<double> corner_errors;
-  auto add = [&](const std::string& label, const std::string& image0, const std::string& image1, const Matrix3& H) {
-    const cv::Size size = ImageSize(image0);
+  auto add = [&](const std::string& label, const std::string& image0, const cv::Size& size, const std::string& image1,
+                 const Matrix3& H) {
     out.pairs.push_back(EvaluateHomographyPair(match(image0, image1), H, size.width, size.height, options));
     out.labels.push_back(label);
     for (size_t t = 0; t < out.mean_mma.size(); ++t) out.mean_mma[t] += out.pairs.back().mma[t];
     corner_errors.push_back(out.pairs.back().corner_error);
   };
-  if (fs::exists(root / kGeneratedHomographiesFile)) {
+  if (generated) {
     out.generated = ReadGeneratedHomographies((root / kGeneratedHomographiesFile).string());
     for (const GeneratedHomographyPair& p : out.generated) {
       const std::string image0 = (root / p.name0).string(), image1 = (root / p.name1).string();
       const std::string stem = fs::path(p.name0).stem().string();
       add(stem.size() > 2 && stem.compare(stem.size() - 2, 2, "_0") == 0 ? stem.substr(0, stem.size() - 2) : stem,
-          image0, image1, p.H);
+          image0, ImageSize(image0), image1, p.H);
     }
   } else {
     const std::string reference = (root / "img1.png").string();
+    const cv::Size reference_size = ImageSize(reference);
     for (int k = 2; fs::exists(root / ("img" + std::to_string(k) + ".png")); ++k) {
       const std::string other = (root / ("img" + std::to_string(k) + ".png")).string();
-      add("1-" + std::to_string(k), reference, other,
+      add("1-" + std::to_string(k), reference, reference_size, other,
           ReadOxfordHomography((root / ("H1to" + std::to_string(k) + "p")).string()));
       out.image_indices.push_back(k);
     }

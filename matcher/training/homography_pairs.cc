@@ -7,6 +7,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "matcher/gray_images.h"
+
 namespace cgmatch {
 
 void HomographyPairOptions::Check() const {
@@ -43,13 +45,7 @@ HomographyPairSampler::HomographyPairSampler(const std::vector<std::string>& pho
                                              const HomographyPairOptions& options, unsigned seed)
     : options_(options), seed_(seed) {
   options.Check();
-  for (const auto& path : photo_paths) {
-    cv::Mat gray = cv::imread(path, cv::IMREAD_GRAYSCALE);
-    if (gray.empty()) throw std::runtime_error(path + ": cannot decode training photo");
-    cv::Mat f;
-    gray.convertTo(f, CV_32F, 1.0 / 255);
-    photos_.push_back(f);
-  }
+  photos_ = ReadGrayPhotos(photo_paths);
   if (photos_.empty()) throw std::invalid_argument("no training photos");
 }
 
