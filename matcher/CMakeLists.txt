@@ -15,6 +15,10 @@ target_include_directories(cgmatch_image_rotation PUBLIC $<BUILD_INTERFACE:${PRO
 add_library(cgmatch_patch_refinement STATIC patch_refinement.cc)
 target_include_directories(cgmatch_patch_refinement PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 
+# Local scale of a pair's matches, which decides the scale search: plain C++, covered by the sanitizer job.
+add_library(cgmatch_local_scale STATIC local_scale.cc)
+target_include_directories(cgmatch_local_scale PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+
 # Co-visibility statistics of confidence maps: plain C++, covered by the sanitizer job.
 add_library(cgmatch_covisibility STATIC covisibility.cc)
 target_include_directories(cgmatch_covisibility PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
@@ -40,7 +44,7 @@ add_library(cgmatch_matcher STATIC
 )
 # PRIVATE: dependents get the torch libraries at link time but never its headers.
 target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement
-  cgmatch_covisibility PRIVATE ${TORCH_LIBRARIES})
+  cgmatch_covisibility cgmatch_local_scale PRIVATE ${TORCH_LIBRARIES})
 target_include_directories(cgmatch_matcher PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
@@ -72,6 +76,10 @@ gtest_discover_tests(image_rotation_tests PROPERTIES LABELS "unit")
 add_executable(patch_refinement_tests patch_refinement_test.cc)
 target_link_libraries(patch_refinement_tests PRIVATE cgmatch_patch_refinement GTest::gtest_main)
 gtest_discover_tests(patch_refinement_tests PROPERTIES LABELS "unit")
+
+add_executable(local_scale_tests local_scale_test.cc)
+target_link_libraries(local_scale_tests PRIVATE cgmatch_local_scale GTest::gtest_main)
+gtest_discover_tests(local_scale_tests PROPERTIES LABELS "unit")
 
 add_executable(covisibility_tests covisibility_test.cc)
 target_link_libraries(covisibility_tests PRIVATE cgmatch_covisibility GTest::gtest_main)

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <mutex>
 #include <optional>
 
 #include "matcher/image_rotation.h"
+#include "matcher/local_scale.h"
 #include "matcher/model.h"
 #include "matcher/patch_refinement.h"
 #include "matcher/process_memory.h"
@@ -16,12 +18,52 @@
 namespace cgmatch {
 namespace F = torch::nn::functional;
 
+namespace {
+
+void CheckScaleSearch(const std::vector<double>& factors) {
+  for (double f : factors) {
+    if (!(f >= 1 && f <= 8)) throw std::invalid_argument("scale_search factors must be in [1, 8], not " + std::to_string(f));
+  }
+}
+
+// "1.4,2" (the metadata's form, as the CLI's flag).
+std::vector<double> ScaleSearchFromString(const std::string& text) {
+  std::vector<double> factors;
+  size_t begin = 0;
+  while (begin <= text.size()) {
+    const size_t comma = std::min(text.find(',', begin), text.size());
+    const std::string item = text.substr(begin, comma - begin);
+    char* end = nullptr;
+    const double f = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end != '\0') throw std::invalid_argument("'" + text + "' is not a list of numbers");
+    factors.push_back(f);
+    begin = comma + 1;
+  }
+  CheckScaleSearch(factors);
+  return factors;
+}
+
+std::string FormatFactors(const std::vector<double>& factors) {
+  std::string out;
+  for (double f : factors) {
+    char text[32];
+    std::snprintf(text, sizeof(text), "%g", f);
+    out += (out.empty() ? "" : ",") + std::string(text);
+  }
+  return out;
+}
+
+int64_t FloorTo32(double v) { return std::max<int64_t>(32, static_cast<int64_t>(std::floor(v / 32.0)) * 32); }
+
+}  // namespace
+
 void MatcherOptions::Check() const {
   if (!config.empty()) MatcherConfigByName(config);
   if (resize_max < 0 || (resize_max > 0 && resize_max < 32)) throw std::invalid_argument("resize_max must be 0 or >= 32");
   if (rotations.empty()) throw std::invalid_argument("rotations must name at least one angle");
   for (int degrees : rotations) QuarterTurnsOf(degrees);
   if (!(min_fine_confidence >= 0 && min_fine_confidence < 1)) throw std::invalid_argument("min_fine_confidence must be in [0, 1)");
+  if (scale_search) CheckScaleSearch(*scale_search);
 }
 
 void SetTorchThreads(int n) {
@@ -37,6 +79,7 @@ namespace {
 struct FeatureView {
   BackboneFeatures features;
   int quarter_turns = 0;                  // Clockwise turns applied before the network.
+  double downscale = 1;                   // Fed at 1 / this of the usual size (MatcherOptions::scale_search).
   int width = 0, height = 0;              // The turned image.
   int64_t net_width = 0, net_height = 0;  // Network input.
   FloatImage input;                       // The network input's pixels, kept for patch refinement only.
@@ -46,11 +89,11 @@ class TorchImageFeatures : public ImageFeatures {
  public:
   int width = 0, height = 0;     // Original image.
   std::vector<FeatureView> views;  // views[0]: the image as given; then the other searched turns.
-  const FeatureView& View(int quarter_turns) const {
+  const FeatureView& View(int quarter_turns, double downscale = 1) const {
     for (const auto& v : views) {
-      if (v.quarter_turns == quarter_turns) return v;
+      if (v.quarter_turns == quarter_turns && v.downscale == downscale) return v;
     }
-    throw std::logic_error("no features for this rotation");
+    throw std::logic_error("no features for this rotation and scale");
   }
   size_t NumBytes() const override {
     size_t n = 0;
@@ -67,8 +110,7 @@ class TorchImageFeatures : public ImageFeatures {
 std::pair<int64_t, int64_t> NetworkInputSize(int width, int height, int resize_max) {
   const double longest = std::max(width, height);
   const double scale = resize_max > 0 && longest > resize_max ? resize_max / longest : 1.0;
-  auto round32 = [](double v) { return std::max<int64_t>(32, static_cast<int64_t>(std::floor(v / 32.0)) * 32); };
-  return {round32(width * scale), round32(height * scale)};
+  return {FloorTo32(width * scale), FloorTo32(height * scale)};
 }
 
 namespace {
@@ -103,6 +145,8 @@ struct Matcher::Impl {
   MatcherConfig config;
   CgMatchModel model{nullptr};
   std::vector<int> quarter_turns;  // options.rotations, deduplicated, in the given order.
+  // options.scale_search, else the weights' metadata, else none; deduplicated, without 1.
+  std::vector<double> downscales;
   bool patch_refinement = false;
   // Match() may run on several threads at once: each call times into its own StageTimes and
   // adds them here under the lock.
@@ -110,7 +154,7 @@ struct Matcher::Impl {
   StageTimes times;
   void AddTimes(const StageTimes& call);
 
-  FeatureView ExtractView(const GrayImage& image);
+  FeatureView ExtractView(const GrayImage& image, double downscale);
   MatchResult MatchViews(const FeatureView& a, const FeatureView& b);
 };
 
@@ -166,6 +210,13 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
   const std::optional<Refinement> refinement =
       options.refinement ? options.refinement : metadata("refinement", RefinementFromString);
   impl_->patch_refinement = refinement == Refinement::kPatch;
+  const std::vector<double> factors = options.scale_search ? *options.scale_search
+                                                           : metadata("scale_search", ScaleSearchFromString).value_or(std::vector<double>{});
+  for (double f : factors) {
+    if (f > 1 && std::find(impl_->downscales.begin(), impl_->downscales.end(), f) == impl_->downscales.end()) {
+      impl_->downscales.push_back(f);
+    }
+  }
   const auto temperature = weights.metadata.find("subpixel_temperature");
   if (temperature != weights.metadata.end()) {
     char* end = nullptr;
@@ -196,11 +247,16 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
 
 Matcher::~Matcher() = default;
 
-FeatureView Matcher::Impl::ExtractView(const GrayImage& image) {
+FeatureView Matcher::Impl::ExtractView(const GrayImage& image, double downscale) {
   FeatureView view;
   view.width = image.width;
   view.height = image.height;
+  view.downscale = downscale;
   std::tie(view.net_width, view.net_height) = NetworkInputSize(image.width, image.height, options.resize_max);
+  if (downscale != 1) {
+    view.net_width = FloorTo32(view.net_width / downscale);
+    view.net_height = FloorTo32(view.net_height / downscale);
+  }
   torch::Tensor t = torch::from_blob(const_cast<uint8_t*>(image.pixels.data()), {1, 1, image.height, image.width},
                                      torch::kUInt8)
                         .to(torch::kFloat32)
@@ -244,12 +300,18 @@ std::shared_ptr<const ImageFeatures> Matcher::Extract(const GrayImage& image) co
   auto out = std::make_shared<TorchImageFeatures>();
   out->width = image.width;
   out->height = image.height;
-  // The image as given (every first image of a pair uses it), then each other searched turn.
-  out->views.push_back(impl_->ExtractView(image));
+  // The image as given (every first image of a pair uses it), then each other searched turn;
+  // with a scale search, each of them also at each searched downscale.
+  std::vector<double> downscales = {1.0};
+  downscales.insert(downscales.end(), impl_->downscales.begin(), impl_->downscales.end());
+  for (double d : downscales) out->views.push_back(impl_->ExtractView(image, d));
   for (int turns : impl_->quarter_turns) {
     if (turns == 0) continue;
-    out->views.push_back(impl_->ExtractView(RotateClockwise(image, turns)));
-    out->views.back().quarter_turns = turns;
+    const GrayImage turned = RotateClockwise(image, turns);
+    for (double d : downscales) {
+      out->views.push_back(impl_->ExtractView(turned, d));
+      out->views.back().quarter_turns = turns;
+    }
   }
   return out;
 }
@@ -310,17 +372,30 @@ MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& ima
   const auto& b = dynamic_cast<const TorchImageFeatures&>(image1);
   // Each searched turn of the second image; the one with the most matches wins (the first
   // listed on a tie), and its keypoints and map are turned back into the original image.
+  // Then, with a scale search, when the winner looks off scale: each turn again with the
+  // first image downscaled, then the second, by each factor; the most matches win again.
+  // Keypoints come back in original pixels whatever the scale.
   MatchResult best;
   bool have = false;
-  for (int turns : impl_->quarter_turns) {
-    MatchResult r = impl_->MatchViews(a.View(0), b.View(turns));
-    if (have && r.scores.size() <= best.scores.size()) continue;
+  auto try_candidate = [&](int turns, double downscale0, double downscale1) {
+    MatchResult r = impl_->MatchViews(a.View(0, downscale0), b.View(turns, downscale1));
+    if (have && r.scores.size() <= best.scores.size()) return;
     for (auto& p : r.keypoints1) p = UnrotatePoint(p, turns, b.width, b.height);
     if (!r.confidence1.values.empty()) r.confidence1 = RotateClockwise(r.confidence1, 4 - turns);
     r.rotation_deg = 90 * turns;
+    r.relative_scale = downscale0 / downscale1;
     best = std::move(r);
     have = true;
+  };
+  for (int turns : impl_->quarter_turns) try_candidate(turns, 1, 1);
+  if (impl_->downscales.empty()) return best;
+  if (!impl_->options.scale_search_every_pair && !LooksOffScale(LocalScalesOf(best.keypoints0, best.keypoints1))) {
+    return best;
   }
+  for (int turns : impl_->quarter_turns) {
+    for (double f : impl_->downscales) try_candidate(turns, f, 1), try_candidate(turns, 1, f);
+  }
+  best.scale_searched = true;
   return best;
 }
 
@@ -378,7 +453,8 @@ std::string Matcher::Describe() const {
          ", " + std::to_string(params) + " parameters in inference form" +
          (impl_->config.fine.centred_subpixel_window ? ", centred sub-pixel window" : "") +
          (impl_->config.fine.quadratic_subpixel ? ", quadratic sub-pixel fit" : "") +
-         (impl_->patch_refinement ? ", patch refinement" : "") + ")";
+         (impl_->patch_refinement ? ", patch refinement" : "") +
+         (impl_->downscales.empty() ? "" : ", scale search " + FormatFactors(impl_->downscales)) + ")";
 }
 
 }  // namespace cgmatch

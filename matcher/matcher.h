@@ -41,6 +41,18 @@ struct MatcherOptions {
   // collections with upside-down or sideways views need {0, 180} or {0, 90, 180, 270}; each
   // extra angle costs one more backbone pass per image and one more match per pair.
   std::vector<int> rotations = {0};
+  // Scale changes searched: for each factor f > 1 the pair is also matched with the first
+  // image, then with the second, fed to the network at 1/f of its size, and the candidate
+  // with the most matches wins (the pair as given on a tie). The coarse grid matches one cell
+  // to one cell, so past a scale change of about 1.5 the network's matches lose precision and
+  // then fall apart; at a downscale of f the change it sees shrinks by f. The search runs only
+  // for pairs whose matches as given look off scale (LooksOffScale, matcher/local_scale.h:
+  // few, disagreeing, or zoomed past 1.25x), unless scale_search_every_pair; for those, each
+  // factor costs two more matches at 1/f^2 of one image's pixels, and every image one more
+  // backbone pass at 1/f^2 of its pixels. Empty (or only 1s): off. Unset: the weights'
+  // metadata "scale_search" ("1.4,2"), else off.
+  std::optional<std::vector<double>> scale_search;
+  bool scale_search_every_pair = false;
   // Sub-pixel offsets: ELoFTR's stage-2 expectation or a parabola through the stage-1
   // similarity (FineConfig::quadratic_subpixel). Unset: the weights' metadata "subpixel", else
   // the expectation.
@@ -60,6 +72,10 @@ struct MatchResult {
   std::vector<Point2f> keypoints0, keypoints1;
   std::vector<float> scores;  // Coarse confidence of each match.
   int rotation_deg = 0;       // The searched rotation of the second image that won.
+  // The searched scale change that won (MatcherOptions::scale_search): 1 for the pair as given,
+  // f when the first image was downscaled by f, 1 / f when the second one was.
+  double relative_scale = 1;
+  bool scale_searched = false;  // Whether the downscaled candidates were tried.
   // The most any coordinate was moved to keep it inside its image (pixels of the original):
   // the outermost window pixels reach half a network pixel outside, nothing should go further.
   float max_clamp_px = 0;

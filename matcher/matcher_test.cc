@@ -6,9 +6,11 @@
 #include "matcher/weights.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <random>
 #include <thread>
@@ -339,6 +341,86 @@ TEST(Matcher, RotationSearchKeepsTheAngleWithMostMatches) {
   EXPECT_LE(r.max_clamp_px, 0.5f + 1e-4f);  // Sizes that are multiples of 32: one original pixel per network pixel.
   EXPECT_THROW(Matcher(RotationOptions({45})), std::invalid_argument);
   EXPECT_THROW(Matcher(RotationOptions({})), std::invalid_argument);
+}
+
+
+// The photo's pixels in [x, x + w) x [y, y + h), each output pixel the mean of a
+// `bin` x `bin` block (bin 2: the region at half size, exactly).
+GrayImage BinnedCrop(const cv::Mat& photo, int x, int y, int w, int h, int bin) {
+  GrayImage image{w, h, std::vector<uint8_t>(static_cast<size_t>(w) * h)};
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      int sum = 0;
+      for (int i = 0; i < bin * bin; ++i) sum += photo.at<uint8_t>(y + r * bin + i / bin, x + c * bin + i % bin);
+      image.pixels[static_cast<size_t>(r) * w + c] = static_cast<uint8_t>((sum + bin * bin / 2) / (bin * bin));
+    }
+  }
+  return image;
+}
+
+// A scale search that finds nothing better returns the pair as given, bit for bit; whatever
+// wins, the keypoints are in the original images' pixels and the count is the largest.
+TEST(Matcher, ScaleSearchKeepsTheCandidateWithMostMatches) {
+  const GrayImage a = RandomImage(256, 192, 9), b = RandomImage(192, 160, 10);
+  MatcherOptions options = RotationOptions({0});
+  const MatchResult plain = Matcher(options).Match(a, b);
+  options.scale_search = std::vector<double>{2, 1, 2};  // 1s and repeats are dropped.
+  options.scale_search_every_pair = true;
+  const Matcher searching(options);
+  EXPECT_NE(searching.Describe().find("scale search 2"), std::string::npos);
+  const MatchResult r = searching.Match(a, b);
+  EXPECT_TRUE(r.scale_searched);
+  EXPECT_GE(r.scores.size(), plain.scores.size());
+  EXPECT_TRUE(r.relative_scale == 1 || r.relative_scale == 2 || r.relative_scale == 0.5);
+  if (r.relative_scale == 1) ExpectSameMatches(r, plain);
+  for (size_t i = 0; i < r.scores.size(); ++i) {
+    EXPECT_TRUE(r.keypoints0[i].x >= 0 && r.keypoints0[i].x <= 256 && r.keypoints0[i].y >= 0 && r.keypoints0[i].y <= 192);
+    EXPECT_TRUE(r.keypoints1[i].x >= 0 && r.keypoints1[i].x <= 192 && r.keypoints1[i].y >= 0 && r.keypoints1[i].y <= 160);
+  }
+  options.scale_search = std::vector<double>{0.5};
+  EXPECT_THROW(Matcher{options}, std::invalid_argument);
+  options.scale_search = std::vector<double>{9};
+  EXPECT_THROW(Matcher{options}, std::invalid_argument);
+}
+
+// A zoom-out of 2 (the second image shows twice the extent at half the size; graf's first
+// photo) is past what the network matches at one scale; the search downscales the first image
+// by 2 and finds the geometry: far more matches within 3 px of the true map.
+TEST(ShippedWeights, ScaleSearchMatchesAZoomOutOfTwo) {
+  const char* env = std::getenv("CGMATCH_SHARED_DATA");
+  const std::string path = std::string(env ? env : CGMATCH_DEFAULT_SHARED_DATA) + "/homography/oxford_graf/img1.png";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data not found: " << path;
+  const cv::Mat photo = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(photo.empty()) << path;
+  // Image 1: the 768 x 576 region at (16, 32) at half size; image 0: its central 384 x 288 at
+  // full size, so image-1 point c (COLMAP pixels) is image-0 point 2 c - (192, 144).
+  const GrayImage a = BinnedCrop(photo, 16 + 192, 32 + 144, 384, 288, 1), b = BinnedCrop(photo, 16, 32, 384, 288, 2);
+  auto correct = [](const MatchResult& r) {
+    int n = 0;
+    for (size_t i = 0; i < r.scores.size(); ++i) {
+      n += std::hypot(r.keypoints0[i].x - (2 * r.keypoints1[i].x - 192), r.keypoints0[i].y - (2 * r.keypoints1[i].y - 144)) < 3;
+    }
+    return n;
+  };
+  MatcherOptions options;
+  options.weights = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
+  options.scale_search = std::vector<double>{};
+  const MatchResult plain = Matcher(options).Match(a, b);
+  options.scale_search = std::vector<double>{2};
+  const MatchResult searched = Matcher(options).Match(a, b);
+  std::printf("correct within 3 px: %d of %zu at one scale, %d of %zu with the search (relative scale %g)\n",
+              correct(plain), plain.scores.size(), correct(searched), searched.scores.size(), searched.relative_scale);
+  EXPECT_TRUE(searched.scale_searched);
+  EXPECT_EQ(searched.relative_scale, 2);
+  EXPECT_GT(correct(searched), 150);
+  EXPECT_GT(correct(searched), 0.9 * searched.scores.size());
+  EXPECT_GT(correct(searched), 2 * correct(plain));
+  // A pair at one scale (two overlapping crops) is not searched: the matches as given.
+  const GrayImage c = BinnedCrop(photo, 16 + 192 + 40, 32 + 144 + 24, 384, 288, 1);
+  const MatchResult same = Matcher(options).Match(a, c);
+  EXPECT_FALSE(same.scale_searched);
+  options.scale_search.reset();
+  ExpectSameMatches(same, Matcher(options).Match(a, c));
 }
 
 }  // namespace

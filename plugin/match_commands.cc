@@ -57,6 +57,7 @@ void RunMatchPair(const MatchPairFlags& flags) {
   }
   std::printf("%s: %zu matches (%s)", flags.output.c_str(), result.scores.size(), matcher.Describe().c_str());
   if (flags.matcher.rotations.size() > 1) std::printf(", second image best at %d degrees", result.rotation_deg);
+  if (result.relative_scale != 1) std::printf(", best with relative scale %g", result.relative_scale);
   std::printf("\n");
 }
 

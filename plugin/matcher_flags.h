@@ -45,7 +45,15 @@ inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
                   "Clockwise rotations of the second image tried per pair (multiples of 90, e.g. 0,180 for "
                   "upside-down views); the one with the most matches wins")
       ->delimiter(',')
-      ->capture_default_str();
+      ->capture_default_str();  cmd->add_option_function<std::vector<double>>(
+         "--scale_search", [options](const std::vector<double>& f) { options->scale_search = f; },
+         "Downscale factors tried per pair (e.g. 1.4,2): each pair is also matched with the first, then the "
+         "second image at 1/F of its size, and the candidate with the most matches wins; for scale changes past "
+         "about 1.5, run only for pairs whose matches look off scale (1: off; default: the weights' metadata, else off)")
+      ->delimiter(',')
+      ->check(CLI::Range(1.0, 8.0));
+  cmd->add_flag("--scale_search_every_pair", options->scale_search_every_pair,
+                "Run the scale search on every pair, not only on pairs whose matches look off scale");
 }
 
 // Fills in the default weights; random weights only for configs without shipped ones.

@@ -54,6 +54,8 @@ if __name__ == _MODULE:
             "refinement": "",
             "rotations": [0],
             "min_fine_confidence": 0.0,
+            "scale_search": [],  # [] : the weights' metadata; [1]: off; e.g. [1.4, 2].
+            "scale_search_every_pair": False,
         }
         required_inputs = ["image0", "image1"]
 

@@ -235,7 +235,8 @@ PYBIND11_MODULE(cgmatch, m) {
   py::class_<PyMatcher>(m, "Matcher")
       .def(py::init([](const std::string& weights, const std::string& config, int resize_max, int num_threads,
                        double match_threshold, int max_num_matches, const std::string& subpixel,
-                       const std::string& refinement, const std::vector<int>& rotations, double min_fine_confidence) {
+                       const std::string& refinement, const std::vector<int>& rotations, double min_fine_confidence,
+                       const std::vector<double>& scale_search, bool scale_search_every_pair) {
              MatcherOptions options;
              // '' means the shipped weights, as the CLI's default; 'random' is explicit.
              options.weights = weights == "random" ? std::string() : weights.empty() ? ShippedWeights() : weights;
@@ -248,13 +249,16 @@ PYBIND11_MODULE(cgmatch, m) {
              if (!refinement.empty()) options.refinement = RefinementFromString(refinement);
              options.rotations = rotations;
              options.min_fine_confidence = min_fine_confidence;
+             if (!scale_search.empty()) options.scale_search = scale_search;  // []: the weights' metadata.
+             options.scale_search_every_pair = scale_search_every_pair;
              options.Check();
              return std::make_unique<PyMatcher>(options);
            }),
            py::arg("weights") = "", py::arg("config") = "", py::arg("resize_max") = 1024, py::arg("num_threads") = 0,
            py::arg("match_threshold") = -1.0, py::arg("max_num_matches") = -1, py::arg("subpixel") = "",
            py::arg("refinement") = "", py::arg("rotations") = std::vector<int>{0},
-           py::arg("min_fine_confidence") = 0.0,
+           py::arg("min_fine_confidence") = 0.0, py::arg("scale_search") = std::vector<double>{},
+           py::arg("scale_search_every_pair") = false,
            "The network with the CLI's matcher flags. weights='' takes the shipped weights; weights='random' runs "
            "random ones (meaningless matches, for tests).")
       .def("match", &PyMatcher::Match, py::arg("image0"), py::arg("image1"),

@@ -67,6 +67,21 @@ def test_match_equals_match_pair(example, tmp_path):
     np.testing.assert_array_equal(again["keypoints1"], pred["keypoints1"])
 
 
+def test_scale_search_equals_the_cli(example, tmp_path):
+    images = example / "images"
+    a = cv2.imread(str(images / "view_00.png"), cv2.IMREAD_GRAYSCALE)
+    b = cv2.imread(str(images / "view_01.png"), cv2.IMREAD_GRAYSCALE)
+    pred = cgmatch.Matcher(match_threshold=0, scale_search=[2]).match(a, b)
+    run("match-pair", str(images / "view_00.png"), str(images / "view_01.png"), "--match_threshold", "0",
+        "--scale_search", "2", "--output", str(tmp_path / "m.txt"))
+    cli = read_raw_matches(tmp_path / "m.txt")[(str(images / "view_00.png"), str(images / "view_01.png"))]
+    np.testing.assert_array_equal(pred["keypoints1"] + np.float32(0.5), cli[:, 2:4])
+    np.testing.assert_array_equal(pred["scores"], cli[:, 4])
+    assert "scale search 2" in cgmatch.Matcher(scale_search=[2]).describe()
+    with pytest.raises(ValueError, match="scale_search factors must be in"):
+        cgmatch.Matcher(scale_search=[0.5])
+
+
 def test_bad_arguments_raise_with_one_line_messages(tmp_path):
     matcher = cgmatch.Matcher(weights="random", config="cgmatch_tiny")
     with pytest.raises(ValueError, match="image0: expected a 2-D grayscale array, got 3 dimensions"):
