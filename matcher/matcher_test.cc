@@ -140,19 +140,21 @@ GrayImage Texture(int w, int h, double dx, double dy) {
   return image;
 }
 
-// The shipped file's metadata selects the quadratic sub-pixel fit and the patch refinement
-// (its bytes are pinned by weights/SHA256SUMS, ctest WeightsMatchTheirChecksums).
+// The shipped file's metadata selects the quadratic sub-pixel fit and the patch refinement,
+// not the scale search (its bytes are pinned by weights/SHA256SUMS, ctest WeightsMatchTheirChecksums).
 TEST(ShippedWeights, SelectTheQuadraticFitAndPatchRefinement) {
   const SafetensorsFile shipped = ReadSafetensors(std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors");
   EXPECT_EQ(shipped.metadata.at("subpixel"), "quadratic");
   EXPECT_EQ(shipped.metadata.at("refinement"), "patch");
   EXPECT_EQ(shipped.metadata.at("config"), "cgmatch_tiny");
+  EXPECT_EQ(shipped.metadata.count("scale_search"), 0u);  // An option: it costs the temple SfM (model card).
   MatcherOptions options;
   options.weights = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
   const Matcher matcher(options);
   EXPECT_TRUE(matcher.config().fine.quadratic_subpixel);
   EXPECT_EQ(matcher.refinement(), Refinement::kPatch);
   EXPECT_EQ(matcher.config().name, "cgmatch_tiny");
+  EXPECT_EQ(matcher.Describe().find("scale search"), std::string::npos);
 }
 
 // Patch refinement is the weights' (metadata "refinement") unless the options name it; on a
@@ -419,7 +421,7 @@ TEST(ShippedWeights, ScaleSearchMatchesAZoomOutOfTwo) {
   const GrayImage c = BinnedCrop(photo, 16 + 192 + 40, 32 + 144 + 24, 384, 288, 1);
   const MatchResult same = Matcher(options).Match(a, c);
   EXPECT_FALSE(same.scale_searched);
-  options.scale_search.reset();
+  options.scale_search = std::vector<double>{};
   ExpectSameMatches(same, Matcher(options).Match(a, c));
 }
 

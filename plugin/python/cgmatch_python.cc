@@ -94,6 +94,9 @@ class PyMatcher {
     FloatArray scores(static_cast<py::ssize_t>(result.scores.size()));
     std::copy(result.scores.begin(), result.scores.end(), scores.mutable_data());
     out["scores"] = scores;
+    out["rotation_deg"] = result.rotation_deg;
+    out["relative_scale"] = result.relative_scale;
+    out["scale_searched"] = result.scale_searched;
     return out;
   }
   std::string Describe() const { return matcher_.Describe(); }
@@ -263,7 +266,8 @@ PYBIND11_MODULE(cgmatch, m) {
            "random ones (meaningless matches, for tests).")
       .def("match", &PyMatcher::Match, py::arg("image0"), py::arg("image1"),
            "Match two grayscale images (uint8, or float in [0, 1]); returns keypoints0, keypoints1 ((N, 2) float32, "
-           "hloc's pixel convention) and scores ((N,) float32).")
+           "hloc's pixel convention), scores ((N,) float32), and the searched rotation_deg, relative_scale and "
+           "scale_searched that won.")
       .def("describe", &PyMatcher::Describe);
   m.def("import_matches", &ImportMatches, py::arg("database_path"), py::arg("matches"), py::arg("image_path") = "",
         py::arg("cell_size") = 8.0, py::arg("max_error") = 4.0, py::arg("max_keypoints") = 8192,

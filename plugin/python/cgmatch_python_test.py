@@ -77,6 +77,7 @@ def test_scale_search_equals_the_cli(example, tmp_path):
     cli = read_raw_matches(tmp_path / "m.txt")[(str(images / "view_00.png"), str(images / "view_01.png"))]
     np.testing.assert_array_equal(pred["keypoints1"] + np.float32(0.5), cli[:, 2:4])
     np.testing.assert_array_equal(pred["scores"], cli[:, 4])
+    assert pred["relative_scale"] in (1.0, 2.0, 0.5) and isinstance(pred["scale_searched"], bool)
     assert "scale search 2" in cgmatch.Matcher(scale_search=[2]).describe()
     with pytest.raises(ValueError, match="scale_search factors must be in"):
         cgmatch.Matcher(scale_search=[0.5])
