@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <list>
 #include <mutex>
 #include <optional>
 
@@ -87,20 +88,32 @@ struct FeatureView {
 
 class TorchImageFeatures : public ImageFeatures {
  public:
-  int width = 0, height = 0;     // Original image.
+  int width = 0, height = 0;       // Original image.
   std::vector<FeatureView> views;  // views[0]: the image as given; then the other searched turns.
-  const FeatureView& View(int quarter_turns, double downscale = 1) const {
+  // With a scale search only: the image, and the downscaled views computed from it the first
+  // time a pair of this image is searched (most pairs never are). A list, so that a view
+  // handed out stays where it is while another is added; the mutex, because Match may run on
+  // several threads at once.
+  GrayImage image;
+  mutable std::mutex downscaled_mutex;
+  mutable std::list<FeatureView> downscaled;
+
+  const FeatureView& View(int quarter_turns) const {
     for (const auto& v : views) {
-      if (v.quarter_turns == quarter_turns && v.downscale == downscale) return v;
+      if (v.quarter_turns == quarter_turns) return v;
     }
-    throw std::logic_error("no features for this rotation and scale");
+    throw std::logic_error("no features for this rotation");
   }
   size_t NumBytes() const override {
-    size_t n = 0;
-    for (const auto& v : views) {
+    const auto bytes = [](const FeatureView& v) {
+      size_t n = v.input.pixels.size() * sizeof(float);
       for (const auto* t : {&v.features.x1, &v.features.x2, &v.features.coarse}) n += t->numel() * t->element_size();
-      n += v.input.pixels.size() * sizeof(float);
-    }
+      return n;
+    };
+    size_t n = image.pixels.size();
+    for (const auto& v : views) n += bytes(v);
+    const std::lock_guard<std::mutex> lock(downscaled_mutex);
+    for (const auto& v : downscaled) n += bytes(v);
     return n;
   }
 };
@@ -155,6 +168,8 @@ struct Matcher::Impl {
   void AddTimes(const StageTimes& call);
 
   FeatureView ExtractView(const GrayImage& image, double downscale);
+  // The view of one turn at one downscale, computed (and kept in the features) on first use.
+  const FeatureView& ViewOf(const TorchImageFeatures& features, int quarter_turns, double downscale);
   MatchResult MatchViews(const FeatureView& a, const FeatureView& b);
 };
 
@@ -300,20 +315,31 @@ std::shared_ptr<const ImageFeatures> Matcher::Extract(const GrayImage& image) co
   auto out = std::make_shared<TorchImageFeatures>();
   out->width = image.width;
   out->height = image.height;
-  // The image as given (every first image of a pair uses it), then each other searched turn;
-  // with a scale search, each of them also at each searched downscale.
-  std::vector<double> downscales = {1.0};
-  downscales.insert(downscales.end(), impl_->downscales.begin(), impl_->downscales.end());
-  for (double d : downscales) out->views.push_back(impl_->ExtractView(image, d));
+  // The image as given (every first image of a pair uses it), then each other searched turn.
+  // The downscaled views of a scale search wait until a pair of the image is searched.
+  out->views.push_back(impl_->ExtractView(image, 1));
   for (int turns : impl_->quarter_turns) {
     if (turns == 0) continue;
-    const GrayImage turned = RotateClockwise(image, turns);
-    for (double d : downscales) {
-      out->views.push_back(impl_->ExtractView(turned, d));
-      out->views.back().quarter_turns = turns;
-    }
+    out->views.push_back(impl_->ExtractView(RotateClockwise(image, turns), 1));
+    out->views.back().quarter_turns = turns;
   }
+  if (!impl_->downscales.empty()) out->image = image;
   return out;
+}
+
+const FeatureView& Matcher::Impl::ViewOf(const TorchImageFeatures& features, int quarter_turns, double downscale) {
+  if (downscale == 1) return features.View(quarter_turns);
+  // One lock per image: a second thread wanting this image's views waits rather than
+  // computing the same view again.
+  const std::lock_guard<std::mutex> lock(features.downscaled_mutex);
+  for (const auto& v : features.downscaled) {
+    if (v.quarter_turns == quarter_turns && v.downscale == downscale) return v;
+  }
+  torch::InferenceMode guard;
+  features.downscaled.push_back(
+      ExtractView(quarter_turns == 0 ? features.image : RotateClockwise(features.image, quarter_turns), downscale));
+  features.downscaled.back().quarter_turns = quarter_turns;
+  return features.downscaled.back();
 }
 
 MatchResult Matcher::Impl::MatchViews(const FeatureView& a, const FeatureView& b) {
@@ -378,7 +404,7 @@ MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& ima
   MatchResult best;
   bool have = false;
   auto try_candidate = [&](int turns, double downscale0, double downscale1) {
-    MatchResult r = impl_->MatchViews(a.View(0, downscale0), b.View(turns, downscale1));
+    MatchResult r = impl_->MatchViews(impl_->ViewOf(a, 0, downscale0), impl_->ViewOf(b, turns, downscale1));
     if (have && r.scores.size() <= best.scores.size()) return;
     for (auto& p : r.keypoints1) p = UnrotatePoint(p, turns, b.width, b.height);
     if (!r.confidence1.values.empty()) r.confidence1 = RotateClockwise(r.confidence1, 4 - turns);

@@ -48,8 +48,8 @@ struct MatcherOptions {
   // then fall apart; at a downscale of f the change it sees shrinks by f. The search runs only
   // for pairs whose matches as given look off scale (LooksOffScale, matcher/local_scale.h:
   // few, disagreeing, or zoomed past 1.25x), unless scale_search_every_pair; for those, each
-  // factor costs two more matches at 1/f^2 of one image's pixels, and every image one more
-  // backbone pass at 1/f^2 of its pixels. Empty (or only 1s): off. Unset: the weights'
+  // factor costs two more matches at 1/f^2 of one image's pixels, and an image in its first
+  // searched pair one more backbone pass at 1/f^2 of its pixels (its ImageFeatures keep it). Empty (or only 1s): off. Unset: the weights'
   // metadata "scale_search" ("1.4,2"), else off.
   std::optional<std::vector<double>> scale_search;
   bool scale_search_every_pair = false;
@@ -93,7 +93,9 @@ struct CovisibilityResult {
 };
 
 // Per-image network work (backbone features), computed once per image and reused across
-// pairs; opaque so that callers need no torch headers.
+// pairs; opaque so that callers need no torch headers. With a scale search, Match adds the
+// downscaled views of an image the first time one of its pairs is searched, so NumBytes can
+// grow after Extract.
 class ImageFeatures {
  public:
   virtual ~ImageFeatures() = default;

@@ -409,7 +409,12 @@ TEST(ShippedWeights, ScaleSearchMatchesAZoomOutOfTwo) {
   options.scale_search = std::vector<double>{};
   const MatchResult plain = Matcher(options).Match(a, b);
   options.scale_search = std::vector<double>{2};
-  const MatchResult searched = Matcher(options).Match(a, b);
+  const Matcher searching(options);
+  const auto fa = searching.Extract(a), fb = searching.Extract(b);
+  const size_t extracted_bytes = fa->NumBytes();
+  const MatchResult searched = searching.Match(*fa, *fb);
+  // The downscaled views are computed for the searched pair, not before.
+  EXPECT_GT(fa->NumBytes(), extracted_bytes);
   std::printf("correct within 3 px: %d of %zu at one scale, %d of %zu with the search (relative scale %g)\n",
               correct(plain), plain.scores.size(), correct(searched), searched.scores.size(), searched.relative_scale);
   EXPECT_TRUE(searched.scale_searched);
@@ -419,8 +424,11 @@ TEST(ShippedWeights, ScaleSearchMatchesAZoomOutOfTwo) {
   EXPECT_GT(correct(searched), 2 * correct(plain));
   // A pair at one scale (two overlapping crops) is not searched: the matches as given.
   const GrayImage c = BinnedCrop(photo, 16 + 192 + 40, 32 + 144 + 24, 384, 288, 1);
-  const MatchResult same = Matcher(options).Match(a, c);
+  const auto fc = searching.Extract(c);
+  const size_t c_bytes = fc->NumBytes();
+  const MatchResult same = searching.Match(*fa, *fc);
   EXPECT_FALSE(same.scale_searched);
+  EXPECT_EQ(fc->NumBytes(), c_bytes);  // Nor are c's downscaled views computed.
   options.scale_search = std::vector<double>{};
   ExpectSameMatches(same, Matcher(options).Match(a, c));
 }

@@ -12,8 +12,8 @@ NetworkMatchSource::NetworkMatchSource(const Matcher& matcher, std::string image
 std::shared_ptr<const ImageFeatures> NetworkMatchSource::Features(const std::string& name) {
   const auto it = cache_.find(name);
   if (it != cache_.end()) {
-    lru_.splice(lru_.begin(), lru_, it->second.second);
-    return it->second.first;
+    lru_.splice(lru_.begin(), lru_, it->second.lru);
+    return it->second.features;
   }
   GrayImage image;
   try {
@@ -25,21 +25,37 @@ std::shared_ptr<const ImageFeatures> NetworkMatchSource::Features(const std::str
   ++num_extracted_;
   if (cache_bytes_ == 0) return features;  // No cache: every pair runs both backbones, as pair by pair.
   lru_.push_front(name);
-  cache_[name] = {features, lru_.begin()};
-  cached_bytes_ += features->NumBytes();
+  cache_[name] = {features, lru_.begin(), 0};
+  Recount(name);
+  EvictOverCap();
+  return features;
+}
+
+void NetworkMatchSource::Recount(const std::string& name) {
+  const auto it = cache_.find(name);
+  if (it == cache_.end()) return;
+  const size_t bytes = it->second.features->NumBytes();
+  cached_bytes_ = cached_bytes_ - it->second.counted_bytes + bytes;
+  it->second.counted_bytes = bytes;
+}
+
+void NetworkMatchSource::EvictOverCap() {
   while (cached_bytes_ > cache_bytes_ && lru_.size() > 2) {
     const auto victim = cache_.find(lru_.back());
-    cached_bytes_ -= victim->second.first->NumBytes();
+    cached_bytes_ -= victim->second.counted_bytes;
     cache_.erase(victim);
     lru_.pop_back();
   }
-  return features;
 }
 
 MatchResult NetworkMatchSource::Match(const ImagePair& pair) {
   const auto f0 = Features(pair.name0);
   const auto f1 = Features(pair.name1);
-  return matcher_.Match(*f0, *f1);
+  MatchResult result = matcher_.Match(*f0, *f1);
+  Recount(pair.name0);
+  Recount(pair.name1);
+  EvictOverCap();
+  return result;
 }
 
 CovisibilityResult NetworkMatchSource::Covisibility(const ImagePair& pair) {

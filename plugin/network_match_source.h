@@ -26,17 +26,27 @@ class NetworkMatchSource : public MatchSource {
   // The pair's co-visibility from the confidence maps alone, with the same cache.
   CovisibilityResult Covisibility(const ImagePair& pair);
   size_t num_extracted() const { return num_extracted_; }
+  size_t cached_bytes() const { return cached_bytes_; }  // What the cap is held against.
   const std::string& image_path() const { return image_path_; }
 
  private:
   std::shared_ptr<const ImageFeatures> Features(const std::string& name);
+  // Counts a cached image's bytes again (a scale search adds views after Extract), then
+  // evicts down to the cap.
+  void Recount(const std::string& name);
+  void EvictOverCap();
+  struct Entry {
+    std::shared_ptr<const ImageFeatures> features;
+    std::list<std::string>::iterator lru;
+    size_t counted_bytes = 0;  // Its share of cached_bytes_.
+  };
   const Matcher& matcher_;
   std::string image_path_;
   size_t cache_bytes_;
   size_t cached_bytes_ = 0;
   size_t num_extracted_ = 0;
   std::list<std::string> lru_;  // Most recent first.
-  std::map<std::string, std::pair<std::shared_ptr<const ImageFeatures>, std::list<std::string>::iterator>> cache_;
+  std::map<std::string, Entry> cache_;
 };
 
 }  // namespace cgmatch

@@ -54,6 +54,31 @@ TEST(NetworkMatchSource, CacheRunsEachBackboneOnceAndZeroCachesNothing) {
   EXPECT_THROW(cached.Load({"i0.png", "missing.png"}), PairSourceError);
 }
 
+// A scale search adds an image's downscaled views when one of its pairs is searched: the cache
+// counts them then, and a cap that held the plain features evicts down to the last two images.
+TEST(NetworkMatchSource, CountsTheViewsAScaleSearchAdds) {
+  const Images images;
+  const Matcher plain_matcher(RandomWeights());
+  MatcherOptions options = RandomWeights();
+  options.scale_search = std::vector<double>{2};
+  options.scale_search_every_pair = true;
+  const Matcher searching_matcher(options);
+  NetworkMatchSource plain(plain_matcher, images.dir.path().string(), kDefaultFeatureCacheBytes);
+  NetworkMatchSource searching(searching_matcher, images.dir.path().string(), kDefaultFeatureCacheBytes);
+  const ImagePair pair{"i0.png", "i1.png"};
+  ASSERT_FALSE(plain.Match(pair).scale_searched);
+  ASSERT_TRUE(searching.Match(pair).scale_searched);
+  const size_t two_plain = plain.cached_bytes();
+  // The images themselves (128 x 96 bytes each) and the views at half size.
+  EXPECT_GT(searching.cached_bytes(), two_plain + 2 * 128 * 96);
+  NetworkMatchSource capped(searching_matcher, images.dir.path().string(), two_plain);
+  for (const ImagePair& p : std::vector<ImagePair>{{"i0.png", "i1.png"}, {"i2.png", "i3.png"}, {"i2.png", "i0.png"}}) {
+    capped.Match(p);
+    EXPECT_LE(capped.cached_bytes(), searching.cached_bytes() * 1.01) << p.name0 << " " << p.name1;
+  }
+  EXPECT_EQ(capped.num_extracted(), 5u);  // The second pair evicted i0 and i1; i2 stayed.
+}
+
 // Match() is the network's own output (COLMAP convention); Load() the same points in hloc's.
 TEST(NetworkMatchSource, LoadIsMatchInHlocsConvention) {
   const Images images;
