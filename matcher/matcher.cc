@@ -170,7 +170,11 @@ struct Matcher::Impl {
   FeatureView ExtractView(const GrayImage& image, double downscale);
   // The view of one turn at one downscale, computed (and kept in the features) on first use.
   const FeatureView& ViewOf(const TorchImageFeatures& features, int quarter_turns, double downscale);
-  MatchResult MatchViews(const FeatureView& a, const FeatureView& b);
+  // The network on two views: the coarse matches, then the fine stage and what follows it
+  // (refinement, min_fine_confidence, original pixels). MatchViews is both.
+  ModelOutput CoarseOf(const FeatureView& a, const FeatureView& b);
+  MatchResult Finish(const FeatureView& a, const FeatureView& b, ModelOutput out);
+  MatchResult MatchViews(const FeatureView& a, const FeatureView& b) { return Finish(a, b, CoarseOf(a, b)); }
 };
 
 Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()) {
@@ -342,13 +346,23 @@ const FeatureView& Matcher::Impl::ViewOf(const TorchImageFeatures& features, int
   return features.downscaled.back();
 }
 
-MatchResult Matcher::Impl::MatchViews(const FeatureView& a, const FeatureView& b) {
+ModelOutput Matcher::Impl::CoarseOf(const FeatureView& a, const FeatureView& b) {
   torch::InferenceMode guard;
   ForwardOptions forward;
   forward.confidence_maps = options.confidence_maps;
   StageTimes call;
   forward.times = &call;
-  const ModelOutput out = model->MatchFeatures(a.features, b.features, a.net_height, forward);
+  ModelOutput out = model->CoarseStage(a.features, b.features, a.net_height, forward);
+  AddTimes(call);
+  return out;
+}
+
+MatchResult Matcher::Impl::Finish(const FeatureView& a, const FeatureView& b, ModelOutput out) {
+  torch::InferenceMode guard;
+  ForwardOptions forward;
+  StageTimes call;
+  forward.times = &call;
+  model->FineStage(&out, forward);
   MatchResult result;
   const int64_t m = out.fine.mkpts0_f.size(0);
   // Reference coordinates are 0-based pixel centres of the network input: +0.5 gives
@@ -399,27 +413,53 @@ MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& ima
   // Each searched turn of the second image; the one with the most matches wins (the first
   // listed on a tie), and its keypoints and map are turned back into the original image.
   // Then, with a scale search, when the winner looks off scale: each turn again with the
-  // first image downscaled, then the second, by each factor; the most matches win again.
+  // first image downscaled, then the second, by each factor. These candidates are ranked by
+  // their coarse matches against the winner's (the same counts unless min_fine_confidence
+  // drops some), and only the one that beats it runs the fine stage: most of the search's
+  // candidates lose, and the fine stage is about a third of a match.
   // Keypoints come back in original pixels whatever the scale.
   MatchResult best;
-  bool have = false;
-  auto try_candidate = [&](int turns, double downscale0, double downscale1) {
-    MatchResult r = impl_->MatchViews(impl_->ViewOf(a, 0, downscale0), impl_->ViewOf(b, turns, downscale1));
-    if (have && r.scores.size() <= best.scores.size()) return;
+  int64_t best_coarse = -1;  // The winner's coarse matches.
+  auto keep = [&](MatchResult r, int turns, double downscale0, double downscale1) {
     for (auto& p : r.keypoints1) p = UnrotatePoint(p, turns, b.width, b.height);
     if (!r.confidence1.values.empty()) r.confidence1 = RotateClockwise(r.confidence1, 4 - turns);
     r.rotation_deg = 90 * turns;
     r.relative_scale = downscale0 / downscale1;
     best = std::move(r);
-    have = true;
   };
-  for (int turns : impl_->quarter_turns) try_candidate(turns, 1, 1);
+  for (int turns : impl_->quarter_turns) {
+    const FeatureView &v0 = a.View(0), &v1 = b.View(turns);
+    ModelOutput coarse = impl_->CoarseOf(v0, v1);
+    const int64_t num_coarse = coarse.coarse.i_ids.size(0);
+    MatchResult r = impl_->Finish(v0, v1, std::move(coarse));
+    if (best_coarse >= 0 && r.scores.size() <= best.scores.size()) continue;
+    best_coarse = num_coarse;
+    keep(std::move(r), turns, 1, 1);
+  }
   if (impl_->downscales.empty()) return best;
   if (!impl_->options.scale_search_every_pair && !LooksOffScale(LocalScalesOf(best.keypoints0, best.keypoints1))) {
     return best;
   }
+  struct Candidate {
+    int turns;
+    double downscale0, downscale1;
+    ModelOutput coarse;
+  };
+  std::optional<Candidate> winner;
   for (int turns : impl_->quarter_turns) {
-    for (double f : impl_->downscales) try_candidate(turns, f, 1), try_candidate(turns, 1, f);
+    for (double f : impl_->downscales) {
+      for (const auto& [downscale0, downscale1] : {std::pair<double, double>{f, 1}, {1, f}}) {
+        ModelOutput coarse = impl_->CoarseOf(impl_->ViewOf(a, 0, downscale0), impl_->ViewOf(b, turns, downscale1));
+        if (coarse.coarse.i_ids.size(0) <= best_coarse) continue;
+        best_coarse = coarse.coarse.i_ids.size(0);
+        winner = Candidate{turns, downscale0, downscale1, std::move(coarse)};
+      }
+    }
+  }
+  if (winner) {
+    keep(impl_->Finish(impl_->ViewOf(a, 0, winner->downscale0), impl_->ViewOf(b, winner->turns, winner->downscale1),
+                       std::move(winner->coarse)),
+         winner->turns, winner->downscale0, winner->downscale1);
   }
   best.scale_searched = true;
   return best;

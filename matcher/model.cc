@@ -86,6 +86,13 @@ ConfidenceEstimatorImpl::MapsAndMutual CgMatchModelImpl::CovisibilityMaps(const 
 
 ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const BackboneFeatures& f1,
                                             int64_t image0_height, const ForwardOptions& options) {
+  ModelOutput out = CoarseStage(f0, f1, image0_height, options);
+  FineStage(&out, options);
+  return out;
+}
+
+ModelOutput CgMatchModelImpl::CoarseStage(const BackboneFeatures& f0, const BackboneFeatures& f1,
+                                          int64_t image0_height, const ForwardOptions& options) {
   StageTimer timer(options.times);
   ModelOutput out;
   out.features0 = f0;
@@ -98,7 +105,7 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
   timer.Lap("confidence");
   const bool guided = config_.confidence.mode != AttentionMode::kEloftr;
   auto [t0, t1] = loftr_coarse->forward(c0, c1, guided ? out.w0 : torch::Tensor(), guided ? out.w1 : torch::Tensor());
-  const int64_t C = c0.size(1), h0 = c0.size(2), w0 = c0.size(3), h1 = c1.size(2), w1 = c1.size(3);
+  const int64_t h0 = c0.size(2), w0 = c0.size(3), h1 = c1.size(2), w1 = c1.size(3);
   out.feat_c0 = t0.flatten(2).transpose(1, 2);
   out.feat_c1 = t1.flatten(2).transpose(1, 2);
   timer.Lap("transformer");
@@ -118,7 +125,16 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
   out.mkpts0_c = CellCoordinates(out.coarse.i_ids, w0, scale);
   out.mkpts1_c = CellCoordinates(out.coarse.j_ids, w1, scale);
   timer.Lap("coarse_matching");
+  return out;
+}
 
+void CgMatchModelImpl::FineStage(ModelOutput* result, const ForwardOptions& options) {
+  StageTimer timer(options.times);
+  ModelOutput& out = *result;
+  // The transformer outputs as [N, C, h, w] again: feat_c is their flattened, transposed view.
+  const int64_t C = out.features0.coarse.size(1), w0 = out.features0.coarse.size(3), w1 = out.features1.coarse.size(3);
+  const torch::Tensor t0 = out.feat_c0.transpose(1, 2).reshape(out.features0.coarse.sizes());
+  const torch::Tensor t1 = out.feat_c1.transpose(1, 2).reshape(out.features1.coarse.sizes());
   const int64_t m = out.coarse.i_ids.size(0);
   torch::Tensor feat_f0, feat_f1;
   if (m > 0) {
@@ -139,7 +155,6 @@ ModelOutput CgMatchModelImpl::MatchFeatures(const BackboneFeatures& f0, const Ba
   out.fine = supervised ? MatchFine(feat_f0, feat_f1, out.mkpts0_c, out.mkpts1_c, config_.fine)
                         : MatchFineInChunks(feat_f0, feat_f1, out.mkpts0_c, out.mkpts1_c, config_.fine);
   timer.Lap("fine");
-  return out;
 }
 
 }  // namespace cgmatch

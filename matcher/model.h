@@ -53,6 +53,12 @@ class CgMatchModelImpl : public torch::nn::Module {
   BackboneFeatures ExtractFeatures(const torch::Tensor& image);
   ModelOutput MatchFeatures(const BackboneFeatures& f0, const BackboneFeatures& f1, int64_t image0_height,
                             const ForwardOptions& options = {});
+  // MatchFeatures in its two steps, FineStage(CoarseStage(...)): the coarse matches
+  // (confidence, transformer, mutual nearest cells), then the fine stage on them, so that
+  // candidates can be ranked by their coarse matches and only the winner refined.
+  ModelOutput CoarseStage(const BackboneFeatures& f0, const BackboneFeatures& f1, int64_t image0_height,
+                          const ForwardOptions& options = {});
+  void FineStage(ModelOutput* out, const ForwardOptions& options = {});
   // W1, W2 of the pair ([N, 1, H/8, W/8] each, the maps MatchFeatures' attention uses) and
   // their correlation's mutual nearest neighbours: a co-visibility score's inputs.
   ConfidenceEstimatorImpl::MapsAndMutual CovisibilityMaps(const BackboneFeatures& f0, const BackboneFeatures& f1);

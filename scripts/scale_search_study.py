@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """How often the scale search runs and what it costs: every pair of a set matched with the
 search off and on (same process, which runs first alternating per pair), counting the pairs searched and the pairs a
-downscaled candidate won, and the median on/off time ratio.
+downscaled candidate won (also of those whose matches as given number fewer than 16, the
+pairs the gate calls off scale for their count alone), and the median on/off time ratio.
 
 usage: scale_search_study.py WEIGHTS SET [SET ...]
   SET: a generated homography set (homographies.txt) or a folder of images (consecutive pairs,
@@ -34,9 +35,10 @@ def main():
     off = cgmatch.Matcher(weights=weights, scale_search=[1])
     on = cgmatch.Matcher(weights=weights)
     print(on.describe())
-    print(f"{'set':40s} {'pairs':>5s} {'searched':>8s} {'won':>4s} {'time on/off (median)':>21s}")
+    print(f"{'set':40s} {'pairs':>5s} {'searched':>8s} {'won':>4s} {'few searched':>12s} {'few won':>7s} "
+          f"{'time on/off (median)':>21s}")
     for folder in sys.argv[2:]:
-        searched = won = 0
+        searched = won = few_searched = few_won = 0
         ratios = []
         pairs = pairs_of(folder)
         for i, (a_path, b_path) in enumerate(pairs):
@@ -50,11 +52,17 @@ def main():
                 seconds[name] = time.perf_counter() - start
                 if name == "on":
                     r = result
+                else:
+                    as_given = len(result["scores"])
             t_on, t_off = seconds["on"], seconds["off"]
             searched += r["scale_searched"]
             won += r["relative_scale"] != 1
+            if as_given < 16:
+                few_searched += r["scale_searched"]
+                few_won += r["relative_scale"] != 1
             ratios.append(t_on / t_off)
-        print(f"{str(folder)[-40:]:40s} {len(pairs):5d} {searched:8d} {won:4d} {np.median(ratios):21.2f}")
+        print(f"{str(folder)[-40:]:40s} {len(pairs):5d} {searched:8d} {won:4d} {few_searched:12d} {few_won:7d} "
+              f"{np.median(ratios):21.2f}")
 
 
 if __name__ == "__main__":
