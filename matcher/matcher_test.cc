@@ -140,21 +140,23 @@ GrayImage Texture(int w, int h, double dx, double dy) {
   return image;
 }
 
-// The shipped file's metadata selects the quadratic sub-pixel fit and the patch refinement,
-// not the scale search (its bytes are pinned by weights/SHA256SUMS, ctest WeightsMatchTheirChecksums).
-TEST(ShippedWeights, SelectTheQuadraticFitAndPatchRefinement) {
+// The shipped file's metadata selects the quadratic sub-pixel fit, the patch refinement and the
+// scale search 1.4,2 (its bytes are pinned by weights/SHA256SUMS, ctest WeightsMatchTheirChecksums).
+TEST(ShippedWeights, SelectTheQuadraticFitPatchRefinementAndScaleSearch) {
   const SafetensorsFile shipped = ReadSafetensors(std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors");
   EXPECT_EQ(shipped.metadata.at("subpixel"), "quadratic");
   EXPECT_EQ(shipped.metadata.at("refinement"), "patch");
   EXPECT_EQ(shipped.metadata.at("config"), "cgmatch_tiny");
-  EXPECT_EQ(shipped.metadata.count("scale_search"), 0u);  // An option: it costs the temple SfM (model card).
+  EXPECT_EQ(shipped.metadata.at("scale_search"), "1.4,2");
   MatcherOptions options;
   options.weights = std::string(CGMATCH_WEIGHTS_DIR) + "/cgmatch_tiny.safetensors";
   const Matcher matcher(options);
   EXPECT_TRUE(matcher.config().fine.quadratic_subpixel);
   EXPECT_EQ(matcher.refinement(), Refinement::kPatch);
   EXPECT_EQ(matcher.config().name, "cgmatch_tiny");
-  EXPECT_EQ(matcher.Describe().find("scale search"), std::string::npos);
+  EXPECT_NE(matcher.Describe().find("scale search 1.4,2"), std::string::npos);
+  options.scale_search = std::vector<double>{1};  // `--scale_search 1`: off.
+  EXPECT_EQ(Matcher(options).Describe().find("scale search"), std::string::npos);
 }
 
 // Patch refinement is the weights' (metadata "refinement") unless the options name it; on a
