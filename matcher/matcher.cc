@@ -443,23 +443,24 @@ MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& ima
   struct Candidate {
     int turns;
     double downscale0, downscale1;
+    const FeatureView *view0, *view1;  // Kept in a and b, which outlive this call.
     ModelOutput coarse;
   };
   std::optional<Candidate> winner;
   for (int turns : impl_->quarter_turns) {
     for (double f : impl_->downscales) {
       for (const auto& [downscale0, downscale1] : {std::pair<double, double>{f, 1}, {1, f}}) {
-        ModelOutput coarse = impl_->CoarseOf(impl_->ViewOf(a, 0, downscale0), impl_->ViewOf(b, turns, downscale1));
+        const FeatureView &v0 = impl_->ViewOf(a, 0, downscale0), &v1 = impl_->ViewOf(b, turns, downscale1);
+        ModelOutput coarse = impl_->CoarseOf(v0, v1);
         if (coarse.coarse.i_ids.size(0) <= best_coarse) continue;
         best_coarse = coarse.coarse.i_ids.size(0);
-        winner = Candidate{turns, downscale0, downscale1, std::move(coarse)};
+        winner = Candidate{turns, downscale0, downscale1, &v0, &v1, std::move(coarse)};
       }
     }
   }
   if (winner) {
-    keep(impl_->Finish(impl_->ViewOf(a, 0, winner->downscale0), impl_->ViewOf(b, winner->turns, winner->downscale1),
-                       std::move(winner->coarse)),
-         winner->turns, winner->downscale0, winner->downscale1);
+    keep(impl_->Finish(*winner->view0, *winner->view1, std::move(winner->coarse)), winner->turns, winner->downscale0,
+         winner->downscale1);
   }
   best.scale_searched = true;
   return best;

@@ -48,9 +48,9 @@ struct MatcherOptions {
   // then fall apart; at a downscale of f the change it sees shrinks by f. The search runs only
   // for pairs whose matches as given look off scale (LooksOffScale, matcher/local_scale.h:
   // few, disagreeing, or zoomed past 1.25x), unless scale_search_every_pair; for those, each
-  // factor costs two more matches at 1/f^2 of one image's pixels, and an image in its first
-  // searched pair one more backbone pass at 1/f^2 of its pixels (its ImageFeatures keep it). Empty (or only 1s): off. Unset: the weights'
-  // metadata "scale_search" ("1.4,2"), else off.
+  // factor costs two more coarse matches at 1/f^2 of one image's pixels, and an image in its
+  // first searched pair one more backbone pass at 1/f^2 of its pixels (its ImageFeatures keep
+  // it). Empty (or only 1s): off. Unset: the weights' metadata "scale_search" ("1.4,2"), else off.
   std::optional<std::vector<double>> scale_search;
   bool scale_search_every_pair = false;
   // Sub-pixel offsets: ELoFTR's stage-2 expectation or a parabola through the stage-1

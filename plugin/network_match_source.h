@@ -31,9 +31,9 @@ class NetworkMatchSource : public MatchSource {
 
  private:
   std::shared_ptr<const ImageFeatures> Features(const std::string& name);
-  // Counts a cached image's bytes again (a scale search adds views after Extract), then
-  // evicts down to the cap.
+  // Counts a cached image's bytes again (a scale search adds views after Extract).
   void Recount(const std::string& name);
+  // Drops the least recently used images until the cap holds (always keeping the last two).
   void EvictOverCap();
   struct Entry {
     std::shared_ptr<const ImageFeatures> features;
