@@ -36,7 +36,12 @@ void RemoveStaleTemporaries(const std::string& path) {
   for (const auto& entry : std::filesystem::directory_iterator(folder, error)) {
     const std::string name = entry.path().filename().string();
     if (name.rfind(prefix, 0) != 0) continue;
-    const std::string digits = name.substr(prefix.size());
+    std::string digits = name.substr(prefix.size());
+    // A temporary SQLite database leaves its rollback journal beside it when killed.
+    const std::string journal = "-journal";
+    if (digits.size() > journal.size() && digits.compare(digits.size() - journal.size(), journal.size(), journal) == 0) {
+      digits.resize(digits.size() - journal.size());
+    }
     if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) continue;
     const long pid = std::strtol(digits.c_str(), nullptr, 10);
     if (pid != getpid() && ProcessIsGone(pid)) {

@@ -1,7 +1,14 @@
 #include "db_io/colmap_database.h"
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <stdexcept>
+
+#include "db_io/atomic_file.h"
 
 namespace cgmatch {
 namespace {
@@ -118,8 +125,57 @@ TwoViewGeometry TwoViewGeometry::Inverted() const {
   return inv;
 }
 
+namespace {
+
+void WriteSchema(SqliteConnection& db) {
+  SqliteTransaction txn(db);
+  db.Execute(kColmap38Schema);
+  txn.Commit();
+}
+
+// A new database appears under its name only with its whole schema: it is written under a
+// temporary name and linked into place. A kill while a database is being created (the
+// first moments of every import or match job) would otherwise leave a file without tables
+// that COLMAP and a resumed run's checks call "not a COLMAP database". link() does not
+// replace a database that another process created meanwhile; rename() stands in where the
+// file system has no hard links.
+const std::string& CreateWithSchemaIfMissing(const std::string& path, ColmapDatabase::Mode mode) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  if (mode != ColmapDatabase::Mode::kCreateIfMissing || fs::exists(path, error)) return path;
+  RemoveStaleTemporaries(path);
+  const std::string temporary = TemporaryPathFor(path);
+  fs::remove(temporary, error);
+  try {
+    SqliteConnection db(temporary, true);
+    WriteSchema(db);
+  } catch (const DatabaseError& e) {
+    // The user named `path`: the message does too (an unwritable folder, a full disk).
+    fs::remove(temporary, error);
+    fs::remove(temporary + "-journal", error);
+    std::string message = e.what();
+    for (size_t at = message.find(temporary); at != std::string::npos; at = message.find(temporary, at + path.size())) {
+      message.replace(at, temporary.size(), path);
+    }
+    throw DatabaseError(message);
+  }
+  int link_error = link(temporary.c_str(), path.c_str()) == 0 ? 0 : errno;
+  if (link_error == EPERM || link_error == ENOTSUP || link_error == EOPNOTSUPP || link_error == EMLINK) {
+    link_error = fs::exists(path, error) || rename(temporary.c_str(), path.c_str()) == 0 ? 0 : errno;
+  }
+  fs::remove(temporary, error);
+  if (link_error != 0 && link_error != EEXIST) {
+    throw DatabaseError("cannot create database " + path + ": " + std::strerror(link_error));
+  }
+  return path;
+}
+
+}  // namespace
+
 ColmapDatabase::ColmapDatabase(const std::string& path, Mode mode)
-    : db_(path, mode == Mode::kCreateIfMissing) {
+    : db_(CreateWithSchemaIfMissing(path, mode), mode == Mode::kCreateIfMissing) {
+  // An existing empty file (a user's `touch`, an older version's interrupted start) gets
+  // the schema in place.
   if (mode == Mode::kCreateIfMissing && !db_.TableExists("images")) {
     CreateSchema();
   }
@@ -135,11 +191,7 @@ ColmapDatabase::ColmapDatabase(const std::string& path, Mode mode)
   DetectFlavour();
 }
 
-void ColmapDatabase::CreateSchema() {
-  SqliteTransaction txn(db_);
-  db_.Execute(kColmap38Schema);
-  txn.Commit();
-}
+void ColmapDatabase::CreateSchema() { WriteSchema(db_); }
 
 void ColmapDatabase::DetectFlavour() {
   if (db_.TableExists("frames") && db_.TableExists("frame_data")) {

@@ -1,9 +1,16 @@
 #include "db_io/colmap_database.h"
 
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <random>
+#include <thread>
 
 #include "db_io/testing.h"
 
@@ -187,6 +194,54 @@ TEST(ColmapDatabase, RejectsFilesThatAreNotColmapDatabases) {
   EXPECT_THROW(ColmapDatabase(dir.File("garbage.db"), ColmapDatabase::Mode::kCreateIfMissing), DatabaseError);
 }
 
+// Every import or match job creates its database in its first moments: a kill there must
+// leave no file or a whole schema, never a file that a resumed run or COLMAP would call
+// "not a COLMAP database".
+TEST(ColmapDatabase, AKilledCreationLeavesNoDatabaseOrAWholeOne) {
+  namespace fs = std::filesystem;
+  TempDir dir;
+  const std::string path = dir.File("created.db");
+  auto start_creating = [&] {
+    const pid_t child = fork();
+    if (child == 0) {
+      { ColmapDatabase db(path, ColmapDatabase::Mode::kCreateIfMissing); }
+      _exit(0);
+    }
+    return child;
+  };
+  auto remove_all = [&] {
+    for (const auto& entry : fs::directory_iterator(dir.path())) fs::remove(entry.path());
+  };
+  // The kill moments cover a whole creation, fork included, as this machine times it.
+  const auto begin = std::chrono::steady_clock::now();
+  const pid_t timed = start_creating();
+  ASSERT_GT(timed, 0);
+  waitpid(timed, nullptr, 0);
+  const double full_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - begin).count();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> moment_us(0.0, 1.2 * full_us);
+  // 60 kills, more if a loaded machine's timing put too few on either side of the creation.
+  int none = 0, whole = 0;
+  for (int k = 0; k < 60 || (k < 400 && std::min(none, whole) < 3); ++k) {
+    remove_all();
+    const double delay_us = moment_us(rng);
+    const pid_t child = start_creating();
+    ASSERT_GT(child, 0);
+    std::this_thread::sleep_for(std::chrono::duration<double, std::micro>(delay_us));
+    kill(child, SIGKILL);
+    waitpid(child, nullptr, 0);
+    if (!fs::exists(path)) {
+      ++none;
+      continue;
+    }
+    ++whole;
+    EXPECT_NO_THROW(ColmapDatabase(path, ColmapDatabase::Mode::kOpenExisting))
+        << "killed " << delay_us << " us into a creation of " << full_us << " us";
+  }
+  EXPECT_GE(none, 3);
+  EXPECT_GE(whole, 3);
+}
+
 TEST(ColmapDatabase, ReportsALockHeldByAnotherConnection) {
   Fixture f;
   SqliteConnection other(f.dir.File("db.db"), false, 0);
@@ -216,6 +271,31 @@ TEST(ColmapDatabase, ErrorsAreOneLineAndSayWhatIsWrong) {
               std::string::npos)
         << message;
   }
+}
+
+TEST(ColmapDatabase, ACreationThatFailsNamesTheDatabaseAndLeavesNoTemporary) {
+  TempDir dir;
+  const std::string path = dir.File("missing_folder/new.db");
+  try {
+    ColmapDatabase db(path, ColmapDatabase::Mode::kCreateIfMissing);
+    FAIL() << "expected an error";
+  } catch (const DatabaseError& e) {
+    const std::string message = e.what();
+    EXPECT_EQ(message.rfind("cannot open database " + path + ": ", 0), 0u) << message;
+    EXPECT_EQ(message.find(".tmp-"), std::string::npos) << message;
+  }
+  // A stale temporary of a killed creation and its journal are removed by the next one.
+  const std::string made = dir.File("made.db");
+  const pid_t gone = fork();
+  if (gone == 0) _exit(0);
+  waitpid(gone, nullptr, 0);
+  const std::string stale = made + ".tmp-" + std::to_string(gone);
+  std::ofstream(stale) << "half";
+  std::ofstream(stale + "-journal") << "half";
+  { ColmapDatabase db(made, ColmapDatabase::Mode::kCreateIfMissing); }
+  EXPECT_FALSE(std::filesystem::exists(stale));
+  EXPECT_FALSE(std::filesystem::exists(stale + "-journal"));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
 }
 
 TEST(ColmapDatabase, TransactionRollsBackWhenNotCommitted) {
