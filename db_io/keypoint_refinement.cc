@@ -181,6 +181,31 @@ void KeypointRefinementOptions::Check() const {
   if (!(prior_weight > 0)) throw std::invalid_argument("refinement prior weight must be > 0");
   if (local_neighbours < 3) throw std::invalid_argument("refinement local neighbours must be >= 3");
   if (!(robust_scale > 0)) throw std::invalid_argument("refinement robust scale must be > 0");
+  if (evidence.inliers && evidence.description.empty()) {
+    throw std::invalid_argument("refinement evidence filter needs a description (it is part of the job's fingerprint)");
+  }
+}
+
+size_t KeepEvidence(const EvidenceFilter& filter, std::vector<RawMatch>* raw, std::vector<int64_t>* ids0,
+                    std::vector<int64_t>* ids1) {
+  if (!filter.inliers) return raw->size();
+  const std::vector<uint8_t> keep = filter.inliers(*raw);
+  if (keep.size() != raw->size()) {
+    throw std::logic_error("evidence filter '" + filter.description + "' gave " + std::to_string(keep.size()) +
+                           " flags for " + std::to_string(raw->size()) + " raw matches");
+  }
+  size_t kept = 0;
+  for (size_t i = 0; i < keep.size(); ++i) {
+    if (!keep[i]) continue;
+    (*raw)[kept] = (*raw)[i];
+    (*ids0)[kept] = (*ids0)[i];
+    (*ids1)[kept] = (*ids1)[i];
+    ++kept;
+  }
+  raw->resize(kept);
+  ids0->resize(kept);
+  ids1->resize(kept);
+  return kept;
 }
 
 std::vector<TrackObservation> TrackObservationsOf(const std::vector<RawMatch>& raw, const std::vector<int64_t>& ids0,

@@ -20,11 +20,18 @@
 // robust_scale) by its distance from the keypoint's current estimate, so that a wrong match
 // that survived quantization does not drag its keypoints. With 0 iterations every keypoint is c.
 // The defaults were chosen on the temple's triangulation with known poses (docs/quantization.md).
+//
+// Evidence: wrong or imprecise raw matches that the quantization kept make a keypoint a
+// compromise between points. With an EvidenceFilter only the raw matches that agree with
+// their pair's two-view geometry build the observations (the matches written stay those of
+// every raw match); the plugin supplies COLMAP's fundamental-matrix LO-RANSAC
+// (localization/epipolar_evidence.h), db_io estimates no geometry itself.
 #pragma once
 
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <string>
 #include <vector>
 
 #include "db_io/points.h"
@@ -40,11 +47,24 @@ struct TrackObservation {
 };
 static_assert(sizeof(TrackObservation) == 11 * 4, "stored as raw bytes in the database");
 
+// Which raw matches of one pair (in the orientation its observations are made from) are
+// evidence: 1 for those, 0 for the rest; the same input must give the same mask.
+struct EvidenceFilter {
+  std::string description;  // In the job's fingerprint: another filter makes another job.
+  std::function<std::vector<uint8_t>(const std::vector<RawMatch>&)> inliers;  // Unset: all.
+};
+
+// The raw matches that `filter` keeps, with their assigned ends; all of them when it is unset.
+// Returns how many were kept.
+size_t KeepEvidence(const EvidenceFilter& filter, std::vector<RawMatch>* raw, std::vector<int64_t>* ids0,
+                    std::vector<int64_t>* ids1);
+
 struct KeypointRefinementOptions {
   int iterations = 20;         // Jacobi iterations; 0: each keypoint at its observations' mean.
   double prior_weight = 0.03;  // Weight of the pull to the observations' mean, relative to theirs.
   int local_neighbours = 16;   // The raw matches nearest in image 0 that give the local map J.
   double robust_scale = 2.0;   // Predictions this far (px) from a keypoint count half (Cauchy).
+  EvidenceFilter evidence;     // Which raw matches give observations (unset: all).
   void Check() const;
 };
 

@@ -155,6 +155,7 @@ std::string MatchImportJob::Fingerprint() const {
   if (options_.refine_keypoints) {
     const KeypointRefinementOptions& r = options_.refinement;
     s << " refine=" << r.iterations << "," << r.prior_weight << "," << r.local_neighbours << "," << r.robust_scale;
+    if (!r.evidence.description.empty()) s << " evidence=" << r.evidence.description;
   }
   uint64_t hash = Fnv1a("pairs");
   for (const auto& p : pairs_) hash = Fnv1a(p.name0 + '\n' + p.name1 + '\n', hash);
@@ -388,16 +389,18 @@ void MatchImportJob::FinalizePair(size_t index, image_t shared_id, const HlocKey
     // Observed from the image with the smaller id, whatever the pair list's orientation: the
     // local maps are fitted in image 0's neighbourhoods, and a pair must give the same evidence
     // both ways round.
-    std::vector<TrackObservation> observations;
-    if (id0 < id1) {
-      observations = TrackObservationsOf(raw, ends.ids0, ends.ids1, assigned.matches, options_.refinement);
-    } else {
-      std::vector<RawMatch> flipped = raw;
-      for (auto& m : flipped) m = {m.x1, m.y1, m.x0, m.y0, m.score};
-      std::vector<FeatureMatch> matches = assigned.matches;
+    std::vector<RawMatch> oriented = raw;
+    std::vector<int64_t> ids0 = ends.ids0, ids1 = ends.ids1;
+    std::vector<FeatureMatch> matches = assigned.matches;
+    if (id0 > id1) {
+      for (auto& m : oriented) m = {m.x1, m.y1, m.x0, m.y0, m.score};
+      std::swap(ids0, ids1);
       for (auto& m : matches) std::swap(m.idx1, m.idx2);
-      observations = TrackObservationsOf(flipped, ends.ids1, ends.ids0, matches, options_.refinement);
     }
+    stats_.num_raw_matches_seen_as_evidence += oriented.size();
+    stats_.num_raw_matches_kept_as_evidence += KeepEvidence(options_.refinement.evidence, &oriented, &ids0, &ids1);
+    const std::vector<TrackObservation> observations =
+        TrackObservationsOf(oriented, ids0, ids1, matches, options_.refinement);
     SqliteStatement keep(conn,
                          "INSERT OR REPLACE INTO cgmatch_track_observations(pair_index, image_id0, image_id1, data) "
                          "VALUES(?, ?, ?, ?);");

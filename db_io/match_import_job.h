@@ -55,6 +55,10 @@ struct MatchImportStats {
   // images whose pairs had not all arrived.
   size_t most_staged_pairs = 0;
   size_t most_staged_bytes = 0;
+  // --refine_keypoints: the raw matches of this call's written pairs, and those of them that
+  // the evidence filter kept (KeypointRefinementOptions::evidence).
+  size_t num_raw_matches_seen_as_evidence = 0;
+  size_t num_raw_matches_kept_as_evidence = 0;
   bool refined = false;  // The keypoint refinement ran in this call (it runs once per job).
   KeypointRefinementStats refinement;
 };

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <map>
+#include <memory>
 #include <random>
 
 #include "db_io/testing.h"
@@ -271,6 +272,96 @@ TEST(MatchImportJob, RefinedKeypointsKeepTheMatchesAndMoveToTheirTracks) {
       EXPECT_NEAR(k[i].y, r[i].y, 1e-3);
     }
   }
+}
+
+// Every track's raw match comes with a decoy (score 0.25) whose image-1 end is 1.5 px off:
+// a wrong or imprecise match that the quantization keeps.
+class DecoySource : public TrackSource {
+ public:
+  using TrackSource::TrackSource;
+  std::vector<RawMatch> Load(const ImagePair& pair) override {
+    std::vector<RawMatch> m = TrackSource::Load(pair);
+    const size_t n = m.size();
+    for (size_t k = 0; k < n; ++k) m.push_back({m[k].x0, m[k].y0, m[k].x1 + 1.5f, m[k].y1, 0.25f});
+    return m;
+  }
+};
+
+double MedianDistanceToTracks(const ColmapDatabase& db, const TrackSource& source) {
+  std::vector<double> d;
+  for (const auto& image : db.ReadImages()) {
+    for (const auto& k : db.ReadKeypoints(image.image_id)) {
+      double best = 1e9;
+      for (const auto& p : source.positions_.at(image.name)) {
+        best = std::min<double>(best, std::hypot(HlocToColmap(p.x) - k.x, HlocToColmap(p.y) - k.y));
+      }
+      d.push_back(best);
+    }
+  }
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+TEST(MatchImportJob, RefinementTakesEvidenceOnlyFromTheRawMatchesTheFilterKeeps) {
+  TempDir dir;
+  const auto pairs = ExhaustivePairs(kNames);
+  auto run = [&](const std::string& name, const MatchImportOptions& options) {
+    auto db = std::make_unique<ColmapDatabase>(dir.File(name), ColmapDatabase::Mode::kCreateIfMissing);
+    AddImages(*db);
+    DecoySource source(kNames, 40, 7);
+    const MatchImportStats stats = MatchImportJob(db.get(), pairs, options).Run(source);
+    return std::make_pair(std::move(db), stats);
+  };
+  MatchImportOptions all;
+  all.refine_keypoints = true;
+  MatchImportOptions filtered = all;
+  size_t calls = 0;
+  filtered.refinement.evidence = {"score>0.4", [&](const std::vector<RawMatch>& raw) {
+                                    ++calls;
+                                    std::vector<uint8_t> keep(raw.size());
+                                    for (size_t i = 0; i < raw.size(); ++i) keep[i] = raw[i].score > 0.4f;
+                                    return keep;
+                                  }};
+  const auto [plain_db, plain] = run("plain.db", {});
+  const auto [all_db, with_all] = run("all.db", all);
+  const auto [kept_db, with_kept] = run("kept.db", filtered);
+  EXPECT_EQ(calls, pairs.size());
+  EXPECT_EQ(with_all.num_raw_matches_kept_as_evidence, with_all.num_raw_matches_seen_as_evidence);
+  EXPECT_EQ(with_kept.num_raw_matches_seen_as_evidence, with_all.num_raw_matches_seen_as_evidence);
+  EXPECT_EQ(with_kept.num_raw_matches_kept_as_evidence * 2, with_kept.num_raw_matches_seen_as_evidence);
+  // The decoys still count as matches: only where the keypoints lie changes.
+  for (const auto& [a, b] : plain_db->ReadMatchedPairs()) {
+    EXPECT_EQ(kept_db->ReadMatches(a, b), plain_db->ReadMatches(a, b));
+    EXPECT_EQ(ReadMatchScores(*kept_db, a, b), ReadMatchScores(*plain_db, a, b));
+  }
+  // Every raw match as evidence puts the keypoints between the tracks and the decoys; the kept
+  // ones put them on the tracks.
+  EXPECT_GT(MedianDistanceToTracks(*all_db, DecoySource(kNames, 40, 7)), 0.2);
+  EXPECT_LT(MedianDistanceToTracks(*kept_db, DecoySource(kNames, 40, 7)), 0.01);
+  // Another filter is another job: resuming an interrupted one with it is refused.
+  {
+    ColmapDatabase db(dir.File("interrupted.db"), ColmapDatabase::Mode::kCreateIfMissing);
+    AddImages(db);
+    DecoySource crashing(kNames, 40, 7);
+    crashing.fail_on = 3;
+    EXPECT_THROW(MatchImportJob(&db, pairs, filtered).Run(crashing), std::runtime_error);
+    MatchImportOptions resume = all;
+    resume.resume = true;
+    DecoySource source(kNames, 40, 7);
+    try {
+      MatchImportJob(&db, pairs, resume).Run(source);
+      ADD_FAILURE() << "resumed with another evidence filter";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("other pairs or options"), std::string::npos) << e.what();
+    }
+  }
+  // A filter must be described (it is part of the fingerprint) and flag every raw match.
+  MatchImportOptions nameless = all;
+  nameless.refinement.evidence.inliers = filtered.refinement.evidence.inliers;
+  EXPECT_THROW(nameless.Check(), std::invalid_argument);
+  MatchImportOptions short_mask = all;
+  short_mask.refinement.evidence = {"short", [](const std::vector<RawMatch>&) { return std::vector<uint8_t>(1, 1); }};
+  EXPECT_THROW(run("short.db", short_mask), std::logic_error);
 }
 
 TEST(MatchImportJob, RefinedJobResumesToTheUninterruptedResultAndRefinesOnce) {

@@ -17,6 +17,7 @@ add_library(cgmatch_localization STATIC
   benchmarks.cc
   generated_homographies.cc
   colmap_logging.cc
+  epipolar_evidence.cc
   homography_evaluation.cc
   image_files.cc
   keypoint_index.cc
@@ -39,6 +40,7 @@ add_executable(localization_tests
   benchmarks_test.cc
   generated_homographies_test.cc
   colmap_logging_test.cc
+  epipolar_evidence_test.cc
   homography_evaluation_test.cc
   image_files_test.cc
   keypoint_index_test.cc

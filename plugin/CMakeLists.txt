@@ -8,6 +8,7 @@ add_library(cgmatch_plugin STATIC
   covisibility_step.cc
   network_match_source.cc
   pipeline.cc
+  refinement_evidence.cc
   weights_search.cc
 )
 target_include_directories(cgmatch_plugin PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

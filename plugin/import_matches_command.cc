@@ -85,7 +85,7 @@ void RunImport(const ImportFlags& flags) {
     }));
     return;
   }
-  MatchImportJob job(&db, pairs, flags.job);
+  MatchImportJob job(&db, pairs, WithRefinementEvidence(flags.job));
   PrintStats(RunMatchJob(job, *source));
 }
 

@@ -12,6 +12,7 @@
 
 #include "db_io/match_import_job.h"
 #include "plugin/new_database_guard.h"
+#include "plugin/refinement_evidence.h"
 #include "plugin/cli_progress.h"
 
 namespace cgmatch {
@@ -58,6 +59,12 @@ inline void AddMatchJobFlags(CLI::App* cmd, MatchImportOptions* options) {
                   "Track-consistency iterations of --refine_keypoints (0: each keypoint at its matches' weighted mean)")
       ->capture_default_str()
       ->needs(refine);
+  cmd->add_option_function<double>(
+         "--refine_epipolar_px",
+         [options](double px) { options->refinement.evidence = RefinementEvidence(px); },
+         "Raw matches farther (px) from their pair's epipolar geometry (COLMAP's LO-RANSAC) give --refine_keypoints "
+         "no evidence; 0: every raw match [1]")
+      ->needs(refine);
 }
 
 // Runs `run(progress, warn)` — MatchImportJob::Run or ImportHlocFiles — with the command
@@ -81,6 +88,11 @@ inline MatchImportStats RunMatchJob(MatchImportJob& job, MatchSource& source) {
 inline void PrintStats(const MatchImportStats& stats) {
   std::printf("pairs: %zu (%zu resumed, %zu failed), images written: %zu, matches written: %zu\n", stats.num_pairs,
               stats.num_pairs_resumed, stats.num_pairs_failed, stats.num_images_written, stats.num_matches_written);
+  if (stats.num_raw_matches_seen_as_evidence > 0) {
+    std::printf("refinement evidence: %zu of %zu raw matches of this run's pairs (the rest disagree with their "
+                "pair's epipolar geometry)\n",
+                stats.num_raw_matches_kept_as_evidence, stats.num_raw_matches_seen_as_evidence);
+  }
   if (stats.refined) {
     const KeypointRefinementStats& r = stats.refinement;
     std::printf("keypoints refined: %zu of %zu (those with observations), mean shift %.3f px, "

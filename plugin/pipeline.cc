@@ -10,6 +10,7 @@
 #include "db_io/covisibility_scores.h"
 #include "db_io/query_list.h"
 #include "db_io/raw_matches_text.h"
+#include "plugin/refinement_evidence.h"
 #include "localization/localization_log.h"
 #include "matcher/enum_names.h"
 #include "plugin/covisibility_step.h"
@@ -103,6 +104,7 @@ MatcherOptions WithShippedWeights(MatcherOptions options, const StepCallbacks& c
 
 MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, const StepCallbacks& callbacks) {
   options.job.Check();
+  const MatchImportOptions job_options = WithRefinementEvidence(options.job);
   const NewDatabaseGuard guard(options.database_path);
   ColmapDatabase db(options.database_path, ColmapDatabase::Mode::kCreateIfMissing);
   std::set<std::string> needed;
@@ -129,7 +131,7 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
                                 "(shards, MPI ranks) prune or export from the pairs file: `cgmatch pairs prune`");
   }
   if (options.matches || options.stream) {
-    MatchImportJob job(&db, kept, options.job);
+    MatchImportJob job(&db, kept, job_options);
     result.stats = options.matches ? job.Run(*options.matches, progress, callbacks.warn)
                                    : job.Run(*options.stream, progress, callbacks.warn);
     return result;
@@ -142,7 +144,7 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
     kept = CovisiblePairs(&db, kept, *options.covisibility, CovisibilityScorerName(matcher, matcher_options),
                           options.job.overwrite, source, callbacks, &result);
   }
-  MatchImportJob network_job(&db, kept, options.job);
+  MatchImportJob network_job(&db, kept, job_options);
   result.stats = network_job.Run(source, progress, callbacks.warn);
   if (!options.confidence_output.empty()) {
     ConfidenceMapsFile maps(options.confidence_output, ConfidenceMapsFile::Mode::kWrite);

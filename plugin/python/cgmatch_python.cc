@@ -22,6 +22,7 @@
 #include "db_io/points.h"
 #include "localization/image_files.h"
 #include "matcher/matcher.h"
+#include "plugin/refinement_evidence.h"
 #include "plugin/weights_search.h"
 
 namespace py = pybind11;
@@ -135,7 +136,8 @@ class ArrayMatchSource : public MatchSource {
 py::dict ImportMatches(const std::string& database_path, const py::dict& matches, const std::string& image_path,
                        double cell_size, double max_error, int max_keypoints, bool resume, bool overwrite,
                        bool skip_failed_pairs, const std::string& camera_model, bool skip_bad_images,
-                       const std::string& preset, const std::string& quantization, bool refine_keypoints) {
+                       const std::string& preset, const std::string& quantization, bool refine_keypoints,
+                       double refine_epipolar_px) {
   ArrayMatchSource source;
   for (const auto& item : matches) {
     const auto key = item.first.cast<std::pair<std::string, std::string>>();
@@ -165,6 +167,7 @@ py::dict ImportMatches(const std::string& database_path, const py::dict& matches
   job.overwrite = overwrite;
   job.skip_failed_pairs = skip_failed_pairs;
   job.refine_keypoints = refine_keypoints;
+  job.refinement.evidence = RefinementEvidence(refine_epipolar_px);
   job.Check();
   ImageImportOptions images;
   images.camera_model = camera_model;
@@ -273,13 +276,14 @@ PYBIND11_MODULE(cgmatch, m) {
         py::arg("cell_size") = 8.0, py::arg("max_error") = 4.0, py::arg("max_keypoints") = 8192,
         py::arg("resume") = false, py::arg("overwrite") = false, py::arg("skip_failed_pairs") = false,
         py::arg("camera_model") = "SIMPLE_RADIAL", py::arg("skip_bad_images") = false, py::arg("preset") = "", py::arg("quantization") = "hloc",
-        py::arg("refine_keypoints") = false,
+        py::arg("refine_keypoints") = false, py::arg("refine_epipolar_px") = kDefaultRefineEpipolarPx,
         "Quantize raw matches {(name0, name1): (keypoints0, keypoints1, scores)} (hloc's pixel convention) into "
         "keypoints and matches of a COLMAP database exactly as hloc's match_dense does, as `cgmatch import-matches` "
         "does; preset (hloc's conf name: loftr, loftr_aachen, loftr_superpoint, or cgmatch) overrides cell_size and "
         "max_error; quantization 'centroid' selects cgmatch's centroid rule instead; refine_keypoints moves the keypoints "
-        "to sub-pixel positions that agree with their tracks' raw matches (as --refine_keypoints); returns the job's "
-        "counts.");
+        "to sub-pixel positions that agree with their tracks' raw matches (as --refine_keypoints), taking as evidence "
+        "the raw matches within refine_epipolar_px of their pair's epipolar geometry (0: all, as "
+        "--refine_epipolar_px); returns the job's counts.");
   m.def("export_hloc", &ExportHlocFiles, py::arg("database_path"), py::arg("output_path"),
         "Write output_path/features.h5 and matches.h5 from a database, as `cgmatch export-hloc` does.");
 }
