@@ -20,7 +20,10 @@ namespace cgmatch {
 struct EpipolarEvidenceOptions {
   double max_error_px = 1.0;    // Sampson distance of an inlier.
   double confidence = 0.9999;   // RANSAC's stopping confidence.
-  int max_num_trials = 10000;
+  // At half inliers, 500 samples include an all-inlier one with 98 % probability; on the
+  // temple 500 and 10,000 gave the same reprojection error (0.587 and 0.588 px), and the
+  // import took 1.7 s against 6.1 s (docs/quantization.md).
+  int max_num_trials = 500;
   int min_num_inliers = 15;     // A pair with fewer gives no evidence (its geometry is a guess).
   void Check() const;           // Throws std::invalid_argument naming the option.
 };

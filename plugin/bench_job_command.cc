@@ -12,6 +12,7 @@
 #include "plugin/match_job_flags.h"  // PrintStats
 #include "plugin/mpi_match.h"
 #include "plugin/pipeline.h"
+#include "plugin/refinement_evidence.h"
 
 namespace cgmatch {
 namespace {
@@ -21,6 +22,7 @@ struct BenchJobFlags {
   SyntheticJobOptions job;
   bool ordered = false;
   bool refine_keypoints = false;
+  double refine_epipolar_px = kDefaultRefineEpipolarPx;
 };
 
 void PrintFigures(const BenchJobFlags& flags, const SyntheticJob& job, const MatchImagesResult& result, double seconds,
@@ -58,6 +60,7 @@ void RunBenchJob(BenchJobFlags flags) {
     options.pairs = job.pairs;
     options.matches = &source;
     options.job.refine_keypoints = flags.refine_keypoints;
+    options.job.refinement.evidence = RefinementEvidence(flags.refine_epipolar_px);
     return options;
   };
   if (LaunchedByMpiLauncher()) {
@@ -89,7 +92,11 @@ void RegisterBenchJobCommand(CLI::App& app) {
   cmd->add_option("--noise_px", flags->job.noise_px, "Inliers' pixel noise (std)")->capture_default_str();
   cmd->add_option("--seed", flags->job.seed, "Random seed")->capture_default_str();
   cmd->add_flag("--ordered", flags->ordered, "Pairs in line order instead of shuffled");
-  cmd->add_flag("--refine_keypoints", flags->refine_keypoints, "The job with --refine_keypoints (its cost)");
+  auto* refine = cmd->add_flag("--refine_keypoints", flags->refine_keypoints, "The job with --refine_keypoints (its cost)");
+  cmd->add_option("--refine_epipolar_px", flags->refine_epipolar_px,
+                  "As match's (0: every raw match is evidence, without the epipolar filter's cost)")
+      ->capture_default_str()
+      ->needs(refine);
   cmd->callback([=] { RunBenchJob(*flags); });
 }
 

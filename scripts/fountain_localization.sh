@@ -7,7 +7,8 @@
 # FOUNTAIN_QUICK=1 (the test suite's setting) matches each map image with its next two
 # only and each query with its three nearest map images: 22 pairs instead of 52.
 # QUANTIZATION=centroid quantizes with cgmatch's centroid rule instead of hloc's; REFINE=1 adds
-# --refine_keypoints (sub-pixel keypoints for the map's tracks).
+# --refine_keypoints (sub-pixel keypoints for the map's tracks), REFINE_EPIPOLAR_PX=X its
+# --refine_epipolar_px X.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/fountain}
@@ -27,7 +28,8 @@ else
   $CGMATCH pairs exhaustive --database_path "$OUT/database.db" --output_path "$OUT/pairs.txt"
 fi
 $CGMATCH match --image_path "$DATA/images" --pairs "$OUT/pairs.txt" --database_path "$OUT/database.db" \
-  --quantization "${QUANTIZATION:-hloc}" $([ "${REFINE:-0}" = 1 ] && echo --refine_keypoints) "$@"
+  --quantization "${QUANTIZATION:-hloc}" $([ "${REFINE:-0}" = 1 ] && echo --refine_keypoints) \
+  $([ -n "${REFINE_EPIPOLAR_PX:-}" ] && echo --refine_epipolar_px "$REFINE_EPIPOLAR_PX") "$@"
 $CGMATCH verify --database_path "$OUT/database.db" --reference_path "$OUT/reference"
 $CGMATCH triangulate --database_path "$OUT/database.db" --reference_path "$OUT/reference" \
   --image_path "$DATA/images" --output_path "$OUT/map"

@@ -14,12 +14,13 @@
 # Every database starts from `database create --reference_path GT`, so ids and intrinsics are
 # the GT's (only the intrinsics are used by the mapper; no pose is).
 # Usage: scripts/refine_keypoints_study.sh [OUT] [variant ...]; variants: hloc, hloc_refined,
-# hloc_mean (refinement with 0 iterations), centroid, centroid_refined, sift (default: all).
+# hloc_mean (refinement with 0 iterations), hloc_refined_all (every raw match as evidence,
+# --refine_epipolar_px 0), centroid, centroid_refined, sift (default: all).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/refine_study}
 shift || true
-VARIANTS=${*:-hloc hloc_mean hloc_refined centroid centroid_refined sift}
+VARIANTS=${*:-hloc hloc_mean hloc_refined hloc_refined_all centroid centroid_refined sift}
 SCENES=${SCENES:-temple fountain}
 DATA=${CGMATCH_SHARED_DATA:-../shared/data}/multiview/middlebury_templeSparseRing
 GT=$DATA/colmap_gt_model
@@ -75,6 +76,7 @@ for variant in $VARIANTS; do
       extra=()
       case $variant in
         *_refined) extra=(--refine_keypoints) ;;
+        *_refined_all) extra=(--refine_keypoints --refine_epipolar_px 0) ;;
         *_mean) extra=(--refine_keypoints --refine_iterations 0) ;;
       esac
       /usr/bin/time -v $CGMATCH database merge-shards --database_path "$dir/database.db" --image_path "$DATA" \
@@ -89,6 +91,8 @@ if [[ " $SCENES " == *" fountain "* ]]; then
   FOUNTAIN=${CGMATCH_SHARED_DATA:-../shared/data}/multiview/strecha_fountain-P11
   REFINE=0 bash scripts/fountain_localization.sh "$OUT/fountain_hloc" > "$OUT/fountain_hloc.log" 2>&1
   REFINE=1 bash scripts/fountain_localization.sh "$OUT/fountain_hloc_refined" > "$OUT/fountain_hloc_refined.log" 2>&1
+  REFINE=1 REFINE_EPIPOLAR_PX=0 bash scripts/fountain_localization.sh "$OUT/fountain_hloc_refined_all" \
+    > "$OUT/fountain_hloc_refined_all.log" 2>&1
   dir=$OUT/fountain_sift
   rm -rf "$dir" && mkdir -p "$dir"
   $CGMATCH database create --database_path "$dir/database.db" --reference_path "$OUT/fountain_hloc/reference"

@@ -159,6 +159,17 @@ def test_refine_keypoints_equals_the_cli_and_keeps_the_matches(example, tmp_path
         moved = np.frombuffer(data, np.float32).reshape(rows, cols)[:, :2]
         quantized = np.frombuffer(plain_data, np.float32).reshape(rows, cols)[:, :2]
         assert np.all(np.linalg.norm(moved - quantized, axis=1) <= 4.0 + 1e-4)
+    # Every raw match as evidence (refine_epipolar_px=0) is the CLI's --refine_epipolar_px 0, and
+    # another result: the example's outliers then count.
+    cgmatch.import_matches(str(tmp_path / "py_all.db"), arrays, image_path=images, refine_keypoints=True,
+                           refine_epipolar_px=0)
+    run("import-matches", "--database_path", str(tmp_path / "cli_all.db"), "--image_path", images,
+        "--matches_path", str(example / "matches.txt"), "--refine_keypoints", "--refine_epipolar_px", "0")
+    assert table(tmp_path / "py_all.db", "keypoints") == table(tmp_path / "cli_all.db", "keypoints")
+    assert table(tmp_path / "py_all.db", "keypoints") != table(tmp_path / "py.db", "keypoints")
+    with pytest.raises(ValueError, match="refine_epipolar_px must be >= 0"):
+        cgmatch.import_matches(str(tmp_path / "bad.db"), arrays, image_path=images, refine_keypoints=True,
+                               refine_epipolar_px=-1)
 
 
 def test_import_errors_are_exceptions_not_crashes(example, tmp_path):
