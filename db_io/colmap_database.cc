@@ -1,5 +1,7 @@
 #include "db_io/colmap_database.h"
 
+#include <fcntl.h>  // AT_FDCWD
+#include <stdio.h>  // renameat2, RENAME_NOREPLACE
 #include <unistd.h>
 
 #include <cerrno>
@@ -136,14 +138,17 @@ void WriteSchema(SqliteConnection& db) {
 // A new database appears under its name only with its whole schema: it is written under a
 // temporary name and linked into place. A kill while a database is being created (the
 // first moments of every import or match job) would otherwise leave a file without tables
-// that COLMAP and a resumed run's checks call "not a COLMAP database". link() does not
-// replace a database that another process created meanwhile; rename() stands in where the
-// file system has no hard links.
-const std::string& CreateWithSchemaIfMissing(const std::string& path, ColmapDatabase::Mode mode) {
+// that COLMAP and a resumed run's checks call "not a COLMAP database". Neither link() nor
+// the no-replace rename that stands in where the file system has no hard links replaces a
+// database that another process created meanwhile. Returns whether this call put it there.
+bool CreateWithSchemaIfMissing(const std::string& path, ColmapDatabase::Mode mode) {
   namespace fs = std::filesystem;
-  std::error_code error;
-  if (mode != ColmapDatabase::Mode::kCreateIfMissing || fs::exists(path, error)) return path;
+  if (mode != ColmapDatabase::Mode::kCreateIfMissing) return false;
+  // Also when the database exists: a creator killed between its link and its clean-up left
+  // its temporary behind as a second name of the database.
   RemoveStaleTemporaries(path);
+  std::error_code error;
+  if (fs::exists(path, error)) return false;
   const std::string temporary = TemporaryPathFor(path);
   fs::remove(temporary, error);
   try {
@@ -161,19 +166,20 @@ const std::string& CreateWithSchemaIfMissing(const std::string& path, ColmapData
   }
   int link_error = link(temporary.c_str(), path.c_str()) == 0 ? 0 : errno;
   if (link_error == EPERM || link_error == ENOTSUP || link_error == EOPNOTSUPP || link_error == EMLINK) {
-    link_error = fs::exists(path, error) || rename(temporary.c_str(), path.c_str()) == 0 ? 0 : errno;
+    link_error = renameat2(AT_FDCWD, temporary.c_str(), AT_FDCWD, path.c_str(), RENAME_NOREPLACE) == 0 ? 0 : errno;
   }
   fs::remove(temporary, error);
-  if (link_error != 0 && link_error != EEXIST) {
-    throw DatabaseError("cannot create database " + path + ": " + std::strerror(link_error));
-  }
-  return path;
+  if (link_error == 0) return true;
+  // Another process's database is in place (EEXIST), or another creator sharing this
+  // process's temporary name (a thread) linked it first: either way there is one to open.
+  if (fs::exists(path, error)) return false;
+  throw DatabaseError("cannot create database " + path + ": " + std::strerror(link_error));
 }
 
 }  // namespace
 
 ColmapDatabase::ColmapDatabase(const std::string& path, Mode mode)
-    : db_(CreateWithSchemaIfMissing(path, mode), mode == Mode::kCreateIfMissing) {
+    : created_(CreateWithSchemaIfMissing(path, mode)), db_(path, mode == Mode::kCreateIfMissing) {
   // An existing empty file (a user's `touch`, an older version's interrupted start) gets
   // the schema in place.
   if (mode == Mode::kCreateIfMissing && !db_.TableExists("images")) {

@@ -64,6 +64,9 @@ class ColmapDatabase {
   ColmapDatabase(const std::string& path, Mode mode);
 
   SchemaFlavour Flavour() const { return flavour_; }
+  // Whether this object created the file (rather than opening one that was there, or that
+  // another process created at the same moment).
+  bool created() const { return created_; }
   const std::string& path() const { return db_.path(); }
   SqliteConnection& connection() { return db_; }
   const SqliteConnection& connection() const { return db_; }
@@ -105,6 +108,7 @@ class ColmapDatabase {
   void DetectFlavour();
   void AddFrameForImage(image_t image_id, camera_t camera_id);
 
+  bool created_;  // Declared before db_: the creation comes first.
   SqliteConnection db_;
   SchemaFlavour flavour_ = SchemaFlavour::kColmap38;
 };

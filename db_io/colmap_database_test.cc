@@ -204,7 +204,11 @@ TEST(ColmapDatabase, AKilledCreationLeavesNoDatabaseOrAWholeOne) {
   auto start_creating = [&] {
     const pid_t child = fork();
     if (child == 0) {
-      { ColmapDatabase db(path, ColmapDatabase::Mode::kCreateIfMissing); }
+      try {
+        ColmapDatabase db(path, ColmapDatabase::Mode::kCreateIfMissing);
+      } catch (...) {
+        _exit(1);  // Never back into the test runner from the child.
+      }
       _exit(0);
     }
     return child;
@@ -219,12 +223,15 @@ TEST(ColmapDatabase, AKilledCreationLeavesNoDatabaseOrAWholeOne) {
   waitpid(timed, nullptr, 0);
   const double full_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - begin).count();
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> moment_us(0.0, 1.2 * full_us);
-  // 60 kills, more if a loaded machine's timing put too few on either side of the creation.
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  // 60 kills, more if a loaded machine's timing put too few on either side of the creation:
+  // then the window of kill moments widens (creations got slower) or narrows (faster).
+  double window_us = 1.2 * full_us;
   int none = 0, whole = 0;
   for (int k = 0; k < 60 || (k < 400 && std::min(none, whole) < 3); ++k) {
+    if (k >= 60 && k % 20 == 0) window_us *= whole < 3 ? 1.5 : none < 3 ? 0.67 : 1.0;
     remove_all();
-    const double delay_us = moment_us(rng);
+    const double delay_us = window_us * unit(rng);
     const pid_t child = start_creating();
     ASSERT_GT(child, 0);
     std::this_thread::sleep_for(std::chrono::duration<double, std::micro>(delay_us));
@@ -284,18 +291,23 @@ TEST(ColmapDatabase, ACreationThatFailsNamesTheDatabaseAndLeavesNoTemporary) {
     EXPECT_EQ(message.rfind("cannot open database " + path + ": ", 0), 0u) << message;
     EXPECT_EQ(message.find(".tmp-"), std::string::npos) << message;
   }
-  // A stale temporary of a killed creation and its journal are removed by the next one.
+  // A stale temporary of a killed creation and its journal are removed by the next one, also
+  // when the database exists (a creator killed after its link leaves a second name behind).
   const std::string made = dir.File("made.db");
   const pid_t gone = fork();
   if (gone == 0) _exit(0);
   waitpid(gone, nullptr, 0);
   const std::string stale = made + ".tmp-" + std::to_string(gone);
-  std::ofstream(stale) << "half";
-  std::ofstream(stale + "-journal") << "half";
-  { ColmapDatabase db(made, ColmapDatabase::Mode::kCreateIfMissing); }
-  EXPECT_FALSE(std::filesystem::exists(stale));
-  EXPECT_FALSE(std::filesystem::exists(stale + "-journal"));
-  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
+  for (int round = 0; round < 2; ++round) {
+    std::ofstream(stale) << "half";
+    std::ofstream(stale + "-journal") << "half";
+    ColmapDatabase db(made, ColmapDatabase::Mode::kCreateIfMissing);
+    EXPECT_EQ(db.created(), round == 0);  // Created once, then opened.
+    EXPECT_FALSE(std::filesystem::exists(stale)) << round;
+    EXPECT_FALSE(std::filesystem::exists(stale + "-journal")) << round;
+    EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
+  }
+  EXPECT_FALSE(ColmapDatabase(made, ColmapDatabase::Mode::kOpenExisting).created());
 }
 
 TEST(ColmapDatabase, TransactionRollsBackWhenNotCommitted) {

@@ -5,6 +5,7 @@
 #include <util/random.h>
 
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 
@@ -54,7 +55,8 @@ std::vector<uint8_t> EpipolarInliers(const std::vector<RawMatch>& raw, const Epi
 EvidenceFilter EpipolarEvidence(const EpipolarEvidenceOptions& options) {
   options.Check();
   std::ostringstream description;
-  description << "epipolar" << options.max_error_px << "px";
+  // Every digit: two thresholds that print alike must be the same job's.
+  description << std::setprecision(17) << "epipolar" << options.max_error_px << "px";
   if (options.confidence != EpipolarEvidenceOptions{}.confidence || options.max_num_trials != EpipolarEvidenceOptions{}.max_num_trials ||
       options.min_num_inliers != EpipolarEvidenceOptions{}.min_num_inliers) {
     description << "," << options.confidence << "," << options.max_num_trials << "," << options.min_num_inliers;

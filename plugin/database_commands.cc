@@ -72,8 +72,9 @@ void RegisterDatabaseCommands(CLI::App& app) {
                      "COLMAP model whose camera and image ids the database takes (hloc's create_db_from_model)");
   AddImageOptionFlags(create, image_options.get());
   create->callback([=] {
-    const NewDatabaseGuard guard(*database_path);
+    NewDatabaseGuard guard(*database_path);
     ColmapDatabase db(*database_path, ColmapDatabase::Mode::kCreateIfMissing);
+    guard.Watch(db);
     if (!reference_path->empty()) {
       AddModelToDatabase(&db, ReadReferenceModel(*reference_path));
     } else if (!image_path->empty()) {

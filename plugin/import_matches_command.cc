@@ -33,8 +33,9 @@ void RunImport(const ImportFlags& flags) {
   } else if (flags.pairs_path.empty()) {
     throw std::invalid_argument("--hloc_matches needs --pairs");
   }
-  const NewDatabaseGuard guard(flags.database_path);
+  NewDatabaseGuard guard(flags.database_path);
   ColmapDatabase db(flags.database_path, ColmapDatabase::Mode::kCreateIfMissing);
+  guard.Watch(db);
 
   std::set<std::string> known;
   for (const auto& image : db.ReadImages()) known.insert(image.name);

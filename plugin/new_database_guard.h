@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 
+#include "db_io/colmap_database.h"
 #include "db_io/sqlite_handle.h"
 
 namespace cgmatch {
@@ -13,10 +14,12 @@ namespace cgmatch {
 // committed any pair: a failed first run (a bad pairs file or model, unreadable images, a
 // wrong flag found late) leaves no empty database behind, while a run that committed pairs
 // keeps them for --resume. Declare it before the ColmapDatabase, so that it runs after the
-// database is closed.
+// database is closed, and hand it the database once opened: only a database that this
+// command created is removed, never one that another process created at the same moment.
 class NewDatabaseGuard {
  public:
-  explicit NewDatabaseGuard(std::string path) : path_(std::move(path)), created_(!std::filesystem::exists(path_)) {}
+  explicit NewDatabaseGuard(std::string path) : path_(std::move(path)) {}
+  void Watch(const ColmapDatabase& db) { created_ = db.created(); }
   ~NewDatabaseGuard() {
     if (!created_ || std::uncaught_exceptions() == 0) return;
     bool has_progress = false;
@@ -39,7 +42,7 @@ class NewDatabaseGuard {
 
  private:
   std::string path_;
-  bool created_;
+  bool created_ = false;
 };
 
 }  // namespace cgmatch

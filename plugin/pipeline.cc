@@ -105,8 +105,9 @@ MatcherOptions WithShippedWeights(MatcherOptions options, const StepCallbacks& c
 MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, const StepCallbacks& callbacks) {
   options.job.Check();
   const MatchImportOptions job_options = WithRefinementEvidence(options.job);
-  const NewDatabaseGuard guard(options.database_path);
+  NewDatabaseGuard guard(options.database_path);
   ColmapDatabase db(options.database_path, ColmapDatabase::Mode::kCreateIfMissing);
+  guard.Watch(db);
   std::set<std::string> needed;
   for (const auto& p : options.pairs) needed.insert({p.name0, p.name1});
   std::vector<std::string> missing;

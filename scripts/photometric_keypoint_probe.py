@@ -56,11 +56,11 @@ def main():
     parser.add_argument("--sigma", type=float, default=0.7)
     parser.add_argument("--prior", type=float, default=0.02)
     args = parser.parse_args()
-    shutil.copy(args.refined_db, args.output_db)
+    shutil.copy(args.refined_db, args.output_db)  # Fails loudly on a mistyped path.
     db = sqlite3.connect(args.output_db)
     names = dict(db.execute("SELECT image_id, name FROM images"))
     refined = read_keypoints(db)
-    quantized = read_keypoints(sqlite3.connect(args.quantized_db))
+    quantized = read_keypoints(sqlite3.connect(f"file:{args.quantized_db}?mode=ro", uri=True))
     images = {}
     for image_id, name in names.items():
         image = cv2.imread(f"{args.image_dir}/{name}", cv2.IMREAD_GRAYSCALE).astype(np.float32) / 255
