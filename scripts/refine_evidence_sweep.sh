@@ -4,8 +4,8 @@
 # scripts/refine_keypoints_study.sh), then for every threshold the database from those raw
 # matches (`database merge-shards --refine_keypoints --refine_epipolar_px X`; `none`: no
 # refinement), the known-pose check and COLMAP's point triangulator with the GT poses.
-#  - templeSparseRing, all 120 pairs, `--rotations 0,180 --match_threshold 0.5`: OUT may be the
-#    refine_keypoints_study.sh folder, whose raw matches are then reused;
+#  - templeSparseRing: the raw matches of scripts/refine_keypoints_study.sh in OUT (all 120
+#    pairs, `--rotations 0,180 --match_threshold 0.5`), made by it when missing;
 #  - fountain-P11, the 8 map views of scripts/fountain_localization.sh, all 28 pairs.
 # Usage: scripts/refine_evidence_sweep.sh [OUT] [X ...]   (default: none 0 0.5 1 2 4)
 set -euo pipefail
@@ -37,12 +37,8 @@ sweep() {
 }
 
 TEMPLE=$SHARED/multiview/middlebury_templeSparseRing
-if [ ! -f "$OUT/raw_matches.txt" ]; then
-  [ -f "$OUT/base.db" ] || $CGMATCH database create --database_path "$OUT/base.db" --reference_path "$TEMPLE/colmap_gt_model"
-  $CGMATCH pairs exhaustive --database_path "$OUT/base.db" --output_path "$OUT/pairs.txt"
-  $CGMATCH match --image_path "$TEMPLE" --pairs "$OUT/pairs.txt" --shard 1/1 --output "$OUT/raw_matches.txt" \
-    --num_threads "$THREADS" --rotations 0,180 --match_threshold 0.5 2> "$OUT/match_time.txt"
-fi
+# The study's network run (and its unrefined variant) when OUT does not hold it yet.
+[ -f "$OUT/raw_matches.txt" ] || CGMATCH=$CGMATCH THREADS=$THREADS SCENES=temple bash scripts/refine_keypoints_study.sh "$OUT" hloc
 sweep "$OUT" "$TEMPLE" "$TEMPLE/colmap_gt_model"
 
 FOUNTAIN=$SHARED/multiview/strecha_fountain-P11
