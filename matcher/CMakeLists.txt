@@ -2,6 +2,9 @@
 # another libtorch, e.g. a CUDA one). Torch headers stay inside this folder.
 # GLOBAL: the static library's link-only dependency on torch is resolved in plugin/.
 find_package(Torch REQUIRED GLOBAL)
+# oneDNN itself (the library libtorch's CPU convolutions already run on, Debian's libdnnl-dev):
+# the inference path calls it directly for its Winograd kernels (onednn_conv.h).
+find_package(dnnl CONFIG REQUIRED)
 
 # The safetensors format itself needs no torch: a small library the sanitizer job covers.
 add_library(cgmatch_safetensors STATIC safetensors.cc)
@@ -32,6 +35,7 @@ target_link_libraries(cgmatch_image_warp PUBLIC ${OpenCV_LIBS})
 
 add_library(cgmatch_matcher STATIC
   backbone.cc
+  onednn_conv.cc
   coarse_matching.cc
   coarse_transformer.cc
   confidence.cc
@@ -44,7 +48,7 @@ add_library(cgmatch_matcher STATIC
 )
 # PRIVATE: dependents get the torch libraries at link time but never its headers.
 target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement
-  cgmatch_covisibility cgmatch_local_scale PRIVATE ${TORCH_LIBRARIES})
+  cgmatch_covisibility cgmatch_local_scale PRIVATE ${TORCH_LIBRARIES} DNNL::dnnl)
 target_include_directories(cgmatch_matcher PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
@@ -88,11 +92,12 @@ gtest_discover_tests(covisibility_tests PROPERTIES LABELS "unit")
 add_executable(matcher_tests
   matcher_test.cc
   model_test.cc
+  onednn_conv_test.cc
   parity_test.cc
   training/scene_renderer_test.cc
   training/training_test.cc
 )
-target_link_libraries(matcher_tests PRIVATE cgmatch_training GTest::gtest_main)
+target_link_libraries(matcher_tests PRIVATE cgmatch_training GTest::gtest_main DNNL::dnnl)
 target_compile_definitions(matcher_tests PRIVATE CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}")
 # Its own header: an executable compiles as PIE, the library (and so its header) as PIC.
 target_precompile_headers(matcher_tests PRIVATE <torch/torch.h>)
@@ -102,8 +107,9 @@ target_compile_definitions(matcher_tests PRIVATE
 gtest_discover_tests(matcher_tests PROPERTIES LABELS "unit;torch" DISCOVERY_TIMEOUT 120)
 
 # The network's unit tests again with oneDNN limited to AVX2 kernels, as on an x86-64 CPU
-# without AVX-512 (its convolutions then sum in another order): CI checks both on one machine.
-add_test(NAME MatcherTestsWithAvx2Kernels COMMAND matcher_tests --gtest_filter=EloftrParity.*:Model.*:Backbone.*:CoarseMatching.*:FineMatching.*:Matcher*)
+# without AVX-512 (its convolutions then sum in another order, and without Winograd): CI checks
+# both on one machine.
+add_test(NAME MatcherTestsWithAvx2Kernels COMMAND matcher_tests --gtest_filter=EloftrParity.*:Model.*:Backbone.*:CoarseMatching.*:FineMatching.*:FinePreprocess.*:OnednnConv.*:Matcher*)
 set_tests_properties(MatcherTestsWithAvx2Kernels PROPERTIES LABELS "unit;torch"
   ENVIRONMENT "ONEDNN_MAX_CPU_ISA=AVX2;DNNL_MAX_CPU_ISA=AVX2")
 

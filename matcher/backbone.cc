@@ -70,7 +70,9 @@ void RepVGGBlockImpl::Fuse() {
       "rbr_reparam", torch::nn::Conv2d(torch::nn::Conv2dOptions(in_, out_, 3).stride(stride_).padding(1).bias(true)));
   rbr_reparam->weight.copy_(kernel);
   rbr_reparam->bias.copy_(bias);
-  if (at::hasMKLDNN() && kernel.is_cpu()) {
+  if (kernel.is_cpu() && OnednnWinogradAvailable()) {
+    onednn_ = std::make_shared<OnednnConv3x3>(rbr_reparam->weight, rbr_reparam->bias, stride_, 0.f);
+  } else if (at::hasMKLDNN() && kernel.is_cpu()) {
     onednn_weight_ = at::mkldnn_reorder_conv2d_weight(kernel.to_mkldnn(), {1, 1}, {stride_, stride_}, {1, 1}, 1);
   }
 }
@@ -90,6 +92,18 @@ RepVGGBackboneImpl::RepVGGBackboneImpl(const BackboneConfig& config) {
 
 BackboneFeatures RepVGGBackboneImpl::forward(const torch::Tensor& image) {
   BackboneFeatures f;
+  if (image.is_cpu() && layer0->has_onednn() && !is_training()) {
+    auto run = [](const torch::nn::Sequential& layer, OnednnMap x) {
+      for (const auto& child : layer->children()) x = child->as<RepVGGBlockImpl>()->ForwardOnednn(x);
+      return x;
+    };
+    const OnednnMap x1 = run(layer1, layer0->ForwardOnednn(WrapDense(image.to(torch::kFloat32))));
+    const OnednnMap x2 = run(layer2, x1);
+    f.coarse = ToDense(run(layer3, x2));
+    f.x1 = ToDense(x1);
+    f.x2 = ToDense(x2);
+    return f;
+  }
   if (image.is_cpu() && layer0->has_onednn_weight() && !is_training()) {
     const torch::Tensor x1 = layer1->forward(layer0->forward(image.contiguous().to_mkldnn()));
     const torch::Tensor x2 = layer2->forward(x1);

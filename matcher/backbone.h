@@ -5,7 +5,10 @@
 
 #include <torch/torch.h>
 
+#include <memory>
+
 #include "matcher/config.h"
+#include "matcher/onednn_conv.h"
 
 namespace cgmatch {
 
@@ -22,20 +25,26 @@ class RepVGGBlockImpl : public torch::nn::Module {
  public:
   RepVGGBlockImpl(int in, int out, int stride);
   torch::Tensor forward(const torch::Tensor& x);
-  // Replaces the branches by `rbr_reparam` (a 3x3 conv with bias); idempotent. With oneDNN
-  // (libtorch's CPU convolutions) the fused weight is also kept in oneDNN's blocked layout, and
-  // an input in that layout (Tensor::to_mkldnn) is convolved without the reorders of the weight
-  // and of the activations that every dense call makes; the output is the same, bit for bit.
+  // Replaces the branches by `rbr_reparam` (a 3x3 conv with bias); idempotent. On the CPU the
+  // fused conv is also prepared for oneDNN, and the backbone's inference path keeps its
+  // activations in oneDNN's layouts from block to block:
+  // - where oneDNN has Winograd kernels (OnednnWinogradAvailable: AVX-512), the block runs
+  //   through OnednnConv3x3, stride-1 blocks on Winograd (the same output up to float rounding);
+  // - otherwise through libtorch (Tensor::to_mkldnn inputs, the fused weight kept in oneDNN's
+  //   blocked layout, so that no call reorders it; the output is the dense one, bit for bit).
   void Fuse();
   bool fused() const { return !rbr_reparam.is_empty(); }
+  bool has_onednn() const { return onednn_ != nullptr; }
   bool has_onednn_weight() const { return onednn_weight_.defined(); }
+  OnednnMap ForwardOnednn(const OnednnMap& x) const { return onednn_->Forward(x); }
 
  private:
   int in_, out_, stride_;
   ConvBN rbr_dense{nullptr}, rbr_1x1{nullptr};
   torch::nn::BatchNorm2d rbr_identity{nullptr};
   torch::nn::Conv2d rbr_reparam{nullptr};
-  torch::Tensor onednn_weight_;  // rbr_reparam's weight in oneDNN's layout (after Fuse, on the CPU).
+  std::shared_ptr<const OnednnConv3x3> onednn_;  // rbr_reparam + ReLU (after Fuse, with Winograd).
+  torch::Tensor onednn_weight_;  // rbr_reparam's weight in oneDNN's layout (after Fuse, without).
 };
 TORCH_MODULE(RepVGGBlock);
 
@@ -48,8 +57,8 @@ struct BackboneFeatures {
 class RepVGGBackboneImpl : public torch::nn::Module {
  public:
   explicit RepVGGBackboneImpl(const BackboneConfig& config);
-  // After Fuse(), a CPU image runs through every block in oneDNN's layout and only the three
-  // outputs come back to dense tensors (the same values).
+  // After Fuse(), a CPU image runs through every block in oneDNN's layouts and only the three
+  // outputs come back to dense tensors (the same values up to float rounding).
   BackboneFeatures forward(const torch::Tensor& image);
   void Fuse();
 

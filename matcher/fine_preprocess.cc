@@ -65,14 +65,14 @@ torch::Tensor Up2Rows(const torch::Tensor& src, int64_t a, int64_t b) {
 // stack(input) for an h-row map, in strips of `strip_rows` output rows; input_rows(a, b) gives
 // rows [a, b) of the stack's input. The stack is two 3x3 convs, so a strip reads two halo rows
 // on each side; at the image border the convs' own zero padding is the dense one.
-torch::Tensor StackInStrips(torch::nn::Sequential& stack, int64_t h, int64_t strip_rows,
-                            const std::function<torch::Tensor(int64_t, int64_t)>& input_rows) {
+torch::Tensor StackInStrips(const std::function<torch::Tensor(const torch::Tensor&)>& stack, int64_t h,
+                            int64_t strip_rows, const std::function<torch::Tensor(int64_t, int64_t)>& input_rows) {
   constexpr int64_t kHalo = 2;
   std::vector<torch::Tensor> strips;
   for (int64_t r0 = 0; r0 < h; r0 += strip_rows) {
     const int64_t r1 = std::min(r0 + strip_rows, h);
     const int64_t a = std::max<int64_t>(0, r0 - kHalo), b = std::min(h, r1 + kHalo);
-    strips.push_back(stack->forward(input_rows(a, b)).slice(2, r0 - a, r1 - a));
+    strips.push_back(stack(input_rows(a, b)).slice(2, r0 - a, r1 - a));
   }
   return torch::cat(strips, 2);
 }
@@ -87,10 +87,16 @@ torch::Tensor FinePreprocessImpl::forward(const torch::Tensor& feat_c, const tor
     return layer1_outconv2->forward(layer1_outconv->forward(x1) + Up2(quarter));
   }
   // Inference: both levels in strips, so that their convolution buffers are a strip's.
-  const torch::Tensor quarter = StackInStrips(layer2_outconv2, x2.size(2), strip_rows, [&](int64_t a, int64_t b) {
+  auto stack = [](torch::nn::Sequential& seq, const std::array<std::shared_ptr<const OnednnConv3x3>, 2>& onednn) {
+    return [&seq, &onednn](const torch::Tensor& x) {
+      if (onednn[0] && x.is_cpu()) return ToDense(onednn[1]->Forward(onednn[0]->Forward(WrapDense(x))));
+      return seq->forward(x);
+    };
+  };
+  const torch::Tensor quarter = StackInStrips(stack(layer2_outconv2, onednn2_), x2.size(2), strip_rows, [&](int64_t a, int64_t b) {
     return layer2_outconv->forward(x2.slice(2, a, b)) + Up2Rows(c, a, b);
   });
-  return StackInStrips(layer1_outconv2, x1.size(2), strip_rows, [&](int64_t a, int64_t b) {
+  return StackInStrips(stack(layer1_outconv2, onednn1_), x1.size(2), strip_rows, [&](int64_t a, int64_t b) {
     return layer1_outconv->forward(x1.slice(2, a, b)) + Up2Rows(quarter, a, b);
   });
 }
@@ -101,6 +107,13 @@ void FinePreprocessImpl::Fuse() {
   FoldIntoConv(layer1_outconv2);
   replace_module("layer2_outconv2", layer2_outconv2);
   replace_module("layer1_outconv2", layer1_outconv2);
+  for (const auto& [seq, onednn] : {std::pair{&layer2_outconv2, &onednn2_}, std::pair{&layer1_outconv2, &onednn1_}}) {
+    auto first = (*seq)[0]->as<torch::nn::Conv2dImpl>(), second = (*seq)[2]->as<torch::nn::Conv2dImpl>();
+    if (!first->weight.is_cpu() || !OnednnWinogradAvailable()) continue;
+    const float slope = static_cast<float>((*seq)[1]->as<torch::nn::LeakyReLUImpl>()->options.negative_slope());
+    (*onednn)[0] = std::make_shared<OnednnConv3x3>(first->weight, first->bias, 1, slope);
+    (*onednn)[1] = std::make_shared<OnednnConv3x3>(second->weight, torch::zeros({second->weight.size(0)}), 1, std::nullopt);
+  }
 }
 
 namespace {

@@ -5,7 +5,11 @@
 
 #include <torch/torch.h>
 
+#include <array>
+#include <memory>
+
 #include "matcher/config.h"
+#include "matcher/onednn_conv.h"
 
 namespace cgmatch {
 
@@ -18,16 +22,21 @@ class FinePreprocessImpl : public torch::nn::Module {
   // windows (CropUpsampledWindows), which saves the two largest tensors of the pipeline.
   // In eval mode the 1/4 and 1/2 levels run in horizontal strips of `strip_rows` output rows
   // (each with the halo its two 3x3 convs and the x2 upsampling need), so that their
-  // convolution buffers are a strip's, not the image's; the result is the dense one. 0: dense.
+  // convolution buffers are a strip's, not the image's; the result is the dense one (after
+  // Fuse(), on the CPU, the strips' convs are oneDNN's, onednn_conv.h: the same up to float
+  // rounding). 0: dense.
   torch::Tensor forward(const torch::Tensor& feat_c, const torch::Tensor& x2, const torch::Tensor& x1,
                         int64_t strip_rows = kStripRows);
   static constexpr int64_t kStripRows = 32;
-  // Folds the two BatchNorms into the preceding bias-free convs (inference only).
+  // Folds the two BatchNorms into the preceding bias-free convs and prepares the 3x3 convs for
+  // oneDNN (inference only).
   void Fuse();
 
  private:
   torch::nn::Conv2d layer3_outconv{nullptr}, layer2_outconv{nullptr}, layer1_outconv{nullptr};
   torch::nn::Sequential layer2_outconv2{nullptr}, layer1_outconv2{nullptr};
+  // The two 3x3 convs of layer2_outconv2 and layer1_outconv2 (after Fuse, on the CPU).
+  std::array<std::shared_ptr<const OnednnConv3x3>, 2> onednn2_, onednn1_;
 };
 TORCH_MODULE(FinePreprocess);
 

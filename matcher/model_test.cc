@@ -71,9 +71,10 @@ TEST(Backbone, FuseGivesTheSameOutput) {
   }
 }
 
-// The fused block in oneDNN's layout (what the backbone runs on the CPU) is the dense fused
-// block, bit for bit, for both strides.
-TEST(Backbone, OnednnLayoutEqualsTheDenseFusedBlock) {
+// The fused block on the CPU's oneDNN path is the dense fused block, for both strides: through
+// OnednnConv3x3 (where oneDNN has Winograd kernels) up to float rounding, through libtorch's
+// oneDNN layout (otherwise, e.g. with AVX2 kernels) bit for bit.
+TEST(Backbone, OnednnPathEqualsTheDenseFusedBlock) {
   if (!at::hasMKLDNN()) GTEST_SKIP() << "this libtorch has no oneDNN";
   torch::manual_seed(2);
   torch::NoGradGuard no_grad;
@@ -82,12 +83,19 @@ TEST(Backbone, OnednnLayoutEqualsTheDenseFusedBlock) {
     RandomizeBatchNorms(*block);
     block->eval();
     block->Fuse();
-    ASSERT_TRUE(block->has_onednn_weight());
     const torch::Tensor x = torch::rand({2, 8, 24, 40});
     const torch::Tensor dense = block->forward(x);
-    const torch::Tensor onednn = block->forward(x.to_mkldnn());
-    ASSERT_TRUE(onednn.is_mkldnn());
-    EXPECT_TRUE(torch::equal(dense, onednn.to_dense())) << "stride " << stride;
+    ASSERT_EQ(block->has_onednn(), OnednnWinogradAvailable());
+    if (block->has_onednn()) {
+      const torch::Tensor onednn = ToDense(block->ForwardOnednn(WrapDense(x)));
+      EXPECT_LE((dense - onednn).abs().max().item<double>(), 1e-5 * dense.abs().max().item<double>())
+          << "stride " << stride;
+    } else {
+      ASSERT_TRUE(block->has_onednn_weight());
+      const torch::Tensor onednn = block->forward(x.to_mkldnn());
+      ASSERT_TRUE(onednn.is_mkldnn());
+      EXPECT_TRUE(torch::equal(dense, onednn.to_dense())) << "stride " << stride;
+    }
   }
 }
 

@@ -14,7 +14,7 @@ phase() { echo "[install_deps $(date +%T)] $*"; }
 
 APT_PACKAGES=(
   build-essential cmake pkg-config ccache git python3 python3-numpy python3-torch
-  libopencv-dev libtorch-dev libceres-dev libeigen3-dev libsqlite3-dev sqlite3
+  libopencv-dev libtorch-dev libdnnl-dev libceres-dev libeigen3-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libhdf5-dev
   # The Python module and its tests (pybind11; Debian's NumPy, h5py, OpenCV and pytest)
   pybind11-dev python3-dev python3-pytest python3-h5py python3-opencv
