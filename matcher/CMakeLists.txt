@@ -4,7 +4,6 @@
 find_package(Torch REQUIRED GLOBAL)
 # oneDNN itself (the library libtorch's CPU convolutions already run on, Debian's libdnnl-dev):
 # the inference path calls it directly for its Winograd kernels (onednn_conv.h).
-find_package(dnnl CONFIG REQUIRED)
 
 # The safetensors format itself needs no torch: a small library the sanitizer job covers.
 add_library(cgmatch_safetensors STATIC safetensors.cc)
@@ -21,6 +20,14 @@ target_include_directories(cgmatch_patch_refinement PUBLIC $<BUILD_INTERFACE:${P
 # Local scale of a pair's matches, which decides the scale search: plain C++, covered by the sanitizer job.
 add_library(cgmatch_local_scale STATIC local_scale.cc)
 target_include_directories(cgmatch_local_scale PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+
+# Winograd F(2x2, 3x3) convolutions for CPUs where oneDNN has no Winograd kernels (AVX2):
+# plain C++ around oneDNN's sgemm, covered by the sanitizer job.
+find_package(dnnl CONFIG REQUIRED)
+find_package(OpenMP REQUIRED)
+add_library(cgmatch_winograd STATIC winograd_f2x3.cc)
+target_include_directories(cgmatch_winograd PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(cgmatch_winograd PRIVATE DNNL::dnnl OpenMP::OpenMP_CXX)
 
 # Co-visibility statistics of confidence maps: plain C++, covered by the sanitizer job.
 add_library(cgmatch_covisibility STATIC covisibility.cc)
@@ -48,7 +55,7 @@ add_library(cgmatch_matcher STATIC
 )
 # PRIVATE: dependents get the torch libraries at link time but never its headers.
 target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement
-  cgmatch_covisibility cgmatch_local_scale PRIVATE ${TORCH_LIBRARIES} DNNL::dnnl)
+  cgmatch_covisibility cgmatch_local_scale cgmatch_winograd PRIVATE ${TORCH_LIBRARIES} DNNL::dnnl)
 target_include_directories(cgmatch_matcher PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
@@ -85,6 +92,10 @@ add_executable(local_scale_tests local_scale_test.cc)
 target_link_libraries(local_scale_tests PRIVATE cgmatch_local_scale GTest::gtest_main)
 gtest_discover_tests(local_scale_tests PROPERTIES LABELS "unit")
 
+add_executable(winograd_tests winograd_f2x3_test.cc)
+target_link_libraries(winograd_tests PRIVATE cgmatch_winograd GTest::gtest_main)
+gtest_discover_tests(winograd_tests PROPERTIES LABELS "unit")
+
 add_executable(covisibility_tests covisibility_test.cc)
 target_link_libraries(covisibility_tests PRIVATE cgmatch_covisibility GTest::gtest_main)
 gtest_discover_tests(covisibility_tests PROPERTIES LABELS "unit")
@@ -112,6 +123,12 @@ gtest_discover_tests(matcher_tests PROPERTIES LABELS "unit;torch" DISCOVERY_TIME
 add_test(NAME MatcherTestsWithAvx2Kernels COMMAND matcher_tests --gtest_filter=EloftrParity.*:Model.*:Backbone.*:CoarseMatching.*:FineMatching.*:FinePreprocess.*:OnednnConv.*:Matcher*)
 set_tests_properties(MatcherTestsWithAvx2Kernels PROPERTIES LABELS "unit;torch"
   ENVIRONMENT "ONEDNN_MAX_CPU_ISA=AVX2;DNNL_MAX_CPU_ISA=AVX2")
+# Parity and the conv paths again on the two other Winograd choices (onednn_conv.h): oneDNN's
+# F(4x4, 3x3) (where the CPU has it) and none (libtorch's direct convolutions).
+add_test(NAME MatcherTestsWithOnednnWinograd COMMAND matcher_tests --gtest_filter=EloftrParity.*:Backbone.*:FinePreprocess.*:Matcher.CachedFeaturesGiveTheSameMatches)
+set_tests_properties(MatcherTestsWithOnednnWinograd PROPERTIES LABELS "unit;torch" ENVIRONMENT "CGMATCH_WINOGRAD=onednn")
+add_test(NAME MatcherTestsWithoutWinograd COMMAND matcher_tests --gtest_filter=EloftrParity.*:Backbone.*:FinePreprocess.*:Matcher.CachedFeaturesGiveTheSameMatches)
+set_tests_properties(MatcherTestsWithoutWinograd PROPERTIES LABELS "unit;torch" ENVIRONMENT "CGMATCH_WINOGRAD=0")
 
 # weights/ holds only the shipped files; SHA256SUMS pins their bytes.
 add_test(NAME WeightsMatchTheirChecksums COMMAND sha256sum --check --strict SHA256SUMS

@@ -19,6 +19,8 @@ RepVGGBlockImpl::RepVGGBlockImpl(int in, int out, int stride) : in_(in), out_(ou
   rbr_1x1 = register_module("rbr_1x1", ConvBN(in, out, 1, stride, 0));
 }
 
+torch::Tensor RepVGGBlockImpl::ForwardWinograd(const torch::Tensor& x) const { return RunWinograd(*winograd_, x); }
+
 torch::Tensor RepVGGBlockImpl::forward(const torch::Tensor& x) {
   if (x.is_mkldnn()) {
     if (!onednn_weight_.defined()) throw std::logic_error("RepVGG block: oneDNN input before Fuse()");
@@ -72,6 +74,8 @@ void RepVGGBlockImpl::Fuse() {
   rbr_reparam->bias.copy_(bias);
   if (kernel.is_cpu() && OnednnWinogradAvailable()) {
     onednn_ = std::make_shared<OnednnConv3x3>(rbr_reparam->weight, rbr_reparam->bias, stride_, 0.f);
+  } else if (kernel.is_cpu() && ChosenWinograd() != WinogradChoice::kNone) {
+    if (stride_ == 1) winograd_ = MakeWinograd(rbr_reparam->weight, rbr_reparam->bias, 0.f);
   } else if (at::hasMKLDNN() && kernel.is_cpu()) {
     onednn_weight_ = at::mkldnn_reorder_conv2d_weight(kernel.to_mkldnn(), {1, 1}, {stride_, stride_}, {1, 1}, 1);
   }
@@ -102,6 +106,21 @@ BackboneFeatures RepVGGBackboneImpl::forward(const torch::Tensor& image) {
     f.coarse = ToDense(run(layer3, x2));
     f.x1 = ToDense(x1);
     f.x2 = ToDense(x2);
+    return f;
+  }
+  if (image.is_cpu() && layer1[0]->as<RepVGGBlockImpl>()->has_winograd() && !is_training()) {
+    auto run = [](const torch::nn::Sequential& layer, torch::Tensor x) {
+      for (const auto& child : layer->children()) {
+        const auto* block = child->as<RepVGGBlockImpl>();
+        x = block->has_winograd() ? block->ForwardWinograd(x) : child->as<RepVGGBlockImpl>()->forward(x);
+      }
+      return x;
+    };
+    const torch::Tensor x1 = run(layer1, layer0->forward(image.contiguous(torch::MemoryFormat::ChannelsLast)));
+    const torch::Tensor x2 = run(layer2, x1);
+    f.coarse = run(layer3, x2).contiguous();
+    f.x1 = x1.contiguous();
+    f.x2 = x2.contiguous();
     return f;
   }
   if (image.is_cpu() && layer0->has_onednn_weight() && !is_training()) {

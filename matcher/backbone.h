@@ -9,6 +9,7 @@
 
 #include "matcher/config.h"
 #include "matcher/onednn_conv.h"
+#include "matcher/winograd_f2x3.h"
 
 namespace cgmatch {
 
@@ -28,14 +29,21 @@ class RepVGGBlockImpl : public torch::nn::Module {
   // Replaces the branches by `rbr_reparam` (a 3x3 conv with bias); idempotent. On the CPU the
   // fused conv is also prepared for oneDNN, and the backbone's inference path keeps its
   // activations in oneDNN's layouts from block to block:
-  // - where oneDNN has Winograd kernels (OnednnWinogradAvailable: AVX-512), the block runs
-  //   through OnednnConv3x3, stride-1 blocks on Winograd (the same output up to float rounding);
-  // - otherwise through libtorch (Tensor::to_mkldnn inputs, the fused weight kept in oneDNN's
-  //   blocked layout, so that no call reorders it; the output is the dense one, bit for bit).
+  // - by default (ChosenWinograd, onednn_conv.h), stride-1 blocks run our Winograd F(2x2, 3x3)
+  //   on NHWC maps (WinogradF2x3, the same output up to float rounding) and stride-2 blocks
+  //   libtorch's conv on channels-last maps;
+  // - with CGMATCH_WINOGRAD=onednn, where oneDNN has Winograd kernels (AVX-512), every block
+  //   runs through OnednnConv3x3, stride-1 blocks on oneDNN's Winograd;
+  // - with CGMATCH_WINOGRAD=0, through libtorch (Tensor::to_mkldnn inputs, the fused
+  //   weight kept in oneDNN's blocked layout, so that no call reorders it; the output is the
+  //   dense one, bit for bit).
   void Fuse();
   bool fused() const { return !rbr_reparam.is_empty(); }
   bool has_onednn() const { return onednn_ != nullptr; }
   bool has_onednn_weight() const { return onednn_weight_.defined(); }
+  bool has_winograd() const { return winograd_ != nullptr; }
+  // x: [N, C, H, W] in channels-last memory; returns the same kind of map.
+  torch::Tensor ForwardWinograd(const torch::Tensor& x) const;
   OnednnMap ForwardOnednn(const OnednnMap& x) const { return onednn_->Forward(x); }
 
  private:
@@ -45,6 +53,7 @@ class RepVGGBlockImpl : public torch::nn::Module {
   torch::nn::Conv2d rbr_reparam{nullptr};
   std::shared_ptr<const OnednnConv3x3> onednn_;  // rbr_reparam + ReLU (after Fuse, with Winograd).
   torch::Tensor onednn_weight_;  // rbr_reparam's weight in oneDNN's layout (after Fuse, without).
+  std::shared_ptr<const WinogradF2x3> winograd_;  // Stride 1, after Fuse, without oneDNN's Winograd.
 };
 TORCH_MODULE(RepVGGBlock);
 

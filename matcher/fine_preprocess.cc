@@ -1,6 +1,7 @@
 #include "matcher/fine_preprocess.h"
 
 #include <functional>
+#include <tuple>
 
 namespace cgmatch {
 namespace F = torch::nn::functional;
@@ -87,16 +88,18 @@ torch::Tensor FinePreprocessImpl::forward(const torch::Tensor& feat_c, const tor
     return layer1_outconv2->forward(layer1_outconv->forward(x1) + Up2(quarter));
   }
   // Inference: both levels in strips, so that their convolution buffers are a strip's.
-  auto stack = [](torch::nn::Sequential& seq, const std::array<std::shared_ptr<const OnednnConv3x3>, 2>& onednn) {
-    return [&seq, &onednn](const torch::Tensor& x) {
+  auto stack = [](torch::nn::Sequential& seq, const std::array<std::shared_ptr<const OnednnConv3x3>, 2>& onednn,
+                  const std::array<std::shared_ptr<const WinogradF2x3>, 2>& winograd) {
+    return [&seq, &onednn, &winograd](const torch::Tensor& x) {
       if (onednn[0] && x.is_cpu()) return ToDense(onednn[1]->Forward(onednn[0]->Forward(WrapDense(x))));
+      if (winograd[0] && x.is_cpu()) return RunWinograd(*winograd[1], RunWinograd(*winograd[0], x)).contiguous();
       return seq->forward(x);
     };
   };
-  const torch::Tensor quarter = StackInStrips(stack(layer2_outconv2, onednn2_), x2.size(2), strip_rows, [&](int64_t a, int64_t b) {
+  const torch::Tensor quarter = StackInStrips(stack(layer2_outconv2, onednn2_, winograd2_), x2.size(2), strip_rows, [&](int64_t a, int64_t b) {
     return layer2_outconv->forward(x2.slice(2, a, b)) + Up2Rows(c, a, b);
   });
-  return StackInStrips(stack(layer1_outconv2, onednn1_), x1.size(2), strip_rows, [&](int64_t a, int64_t b) {
+  return StackInStrips(stack(layer1_outconv2, onednn1_, winograd1_), x1.size(2), strip_rows, [&](int64_t a, int64_t b) {
     return layer1_outconv->forward(x1.slice(2, a, b)) + Up2Rows(quarter, a, b);
   });
 }
@@ -107,12 +110,19 @@ void FinePreprocessImpl::Fuse() {
   FoldIntoConv(layer1_outconv2);
   replace_module("layer2_outconv2", layer2_outconv2);
   replace_module("layer1_outconv2", layer1_outconv2);
-  for (const auto& [seq, onednn] : {std::pair{&layer2_outconv2, &onednn2_}, std::pair{&layer1_outconv2, &onednn1_}}) {
+  for (const auto& [seq, onednn, winograd] : {std::tuple{&layer2_outconv2, &onednn2_, &winograd2_},
+                                               std::tuple{&layer1_outconv2, &onednn1_, &winograd1_}}) {
     auto first = (*seq)[0]->as<torch::nn::Conv2dImpl>(), second = (*seq)[2]->as<torch::nn::Conv2dImpl>();
-    if (!first->weight.is_cpu() || !OnednnWinogradAvailable()) continue;
+    if (!first->weight.is_cpu() || ChosenWinograd() == WinogradChoice::kNone) continue;
     const float slope = static_cast<float>((*seq)[1]->as<torch::nn::LeakyReLUImpl>()->options.negative_slope());
-    (*onednn)[0] = std::make_shared<OnednnConv3x3>(first->weight, first->bias, 1, slope);
-    (*onednn)[1] = std::make_shared<OnednnConv3x3>(second->weight, torch::zeros({second->weight.size(0)}), 1, std::nullopt);
+    const torch::Tensor zero_bias = torch::zeros({second->weight.size(0)});
+    if (OnednnWinogradAvailable()) {
+      (*onednn)[0] = std::make_shared<OnednnConv3x3>(first->weight, first->bias, 1, slope);
+      (*onednn)[1] = std::make_shared<OnednnConv3x3>(second->weight, zero_bias, 1, std::nullopt);
+    } else {
+      (*winograd)[0] = MakeWinograd(first->weight, first->bias, slope);
+      (*winograd)[1] = MakeWinograd(second->weight, zero_bias, std::nullopt);
+    }
   }
 }
 

@@ -37,6 +37,8 @@ class FinePreprocessImpl : public torch::nn::Module {
   torch::nn::Sequential layer2_outconv2{nullptr}, layer1_outconv2{nullptr};
   // The two 3x3 convs of layer2_outconv2 and layer1_outconv2 (after Fuse, on the CPU).
   std::array<std::shared_ptr<const OnednnConv3x3>, 2> onednn2_, onednn1_;
+  // The same convs as WinogradF2x3, where oneDNN has no Winograd kernels (AVX2).
+  std::array<std::shared_ptr<const WinogradF2x3>, 2> winograd2_, winograd1_;
 };
 TORCH_MODULE(FinePreprocess);
 

@@ -71,32 +71,44 @@ TEST(Backbone, FuseGivesTheSameOutput) {
   }
 }
 
-// The fused block on the CPU's oneDNN path is the dense fused block, for both strides: through
-// OnednnConv3x3 (where oneDNN has Winograd kernels) up to float rounding, through libtorch's
-// oneDNN layout (otherwise, e.g. with AVX2 kernels) bit for bit.
-TEST(Backbone, OnednnPathEqualsTheDenseFusedBlock) {
+// The fused block on each of the CPU's inference paths is the dense fused block, for both
+// strides: through WinogradF2x3 (the default, stride 1) and OnednnConv3x3 (CGMATCH_WINOGRAD=onednn
+// where oneDNN has Winograd kernels) up to float rounding, through libtorch's oneDNN layout
+// (CGMATCH_WINOGRAD=0) bit for bit.
+TEST(Backbone, InferencePathsEqualTheDenseFusedBlock) {
   if (!at::hasMKLDNN()) GTEST_SKIP() << "this libtorch has no oneDNN";
   torch::manual_seed(2);
   torch::NoGradGuard no_grad;
-  for (const int stride : {1, 2}) {
-    RepVGGBlock block(8, 16, stride);
-    RandomizeBatchNorms(*block);
-    block->eval();
-    block->Fuse();
-    const torch::Tensor x = torch::rand({2, 8, 24, 40});
-    const torch::Tensor dense = block->forward(x);
-    ASSERT_EQ(block->has_onednn(), OnednnWinogradAvailable());
-    if (block->has_onednn()) {
-      const torch::Tensor onednn = ToDense(block->ForwardOnednn(WrapDense(x)));
-      EXPECT_LE((dense - onednn).abs().max().item<double>(), 1e-5 * dense.abs().max().item<double>())
-          << "stride " << stride;
-    } else {
-      ASSERT_TRUE(block->has_onednn_weight());
-      const torch::Tensor onednn = block->forward(x.to_mkldnn());
-      ASSERT_TRUE(onednn.is_mkldnn());
-      EXPECT_TRUE(torch::equal(dense, onednn.to_dense())) << "stride " << stride;
+  for (const char* choice : {"f2x3", "onednn", "0"}) {
+    setenv("CGMATCH_WINOGRAD", choice, 1);
+    for (const int stride : {1, 2}) {
+      RepVGGBlock block(8, 16, stride);
+      RandomizeBatchNorms(*block);
+      block->eval();
+      block->Fuse();
+      const torch::Tensor x = torch::rand({2, 8, 24, 40});
+      const torch::Tensor dense = block->forward(x);
+      const double tolerance = 1e-5 * dense.abs().max().item<double>();
+      const bool none = std::string(choice) == "0";
+      ASSERT_EQ(block->has_onednn(), OnednnWinogradAvailable()) << choice;
+      ASSERT_EQ(block->has_winograd(), !OnednnWinogradAvailable() && !none && stride == 1) << choice;
+      ASSERT_EQ(block->has_onednn_weight(), none) << choice;
+      if (block->has_onednn()) {
+        const torch::Tensor onednn = ToDense(block->ForwardOnednn(WrapDense(x)));
+        EXPECT_LE((dense - onednn).abs().max().item<double>(), tolerance) << choice << " stride " << stride;
+      }
+      if (block->has_winograd()) {
+        const torch::Tensor ours = block->ForwardWinograd(x.contiguous(torch::MemoryFormat::ChannelsLast));
+        EXPECT_LE((dense - ours).abs().max().item<double>(), tolerance) << choice << " stride " << stride;
+      }
+      if (block->has_onednn_weight()) {
+        const torch::Tensor onednn = block->forward(x.to_mkldnn());
+        ASSERT_TRUE(onednn.is_mkldnn());
+        EXPECT_TRUE(torch::equal(dense, onednn.to_dense())) << "stride " << stride;
+      }
     }
   }
+  unsetenv("CGMATCH_WINOGRAD");
 }
 
 TEST(CoarseMatching, DualSoftmaxMutualNearestOnAHandCase) {

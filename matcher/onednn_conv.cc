@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <tuple>
 #include <cstring>
+#include <stdexcept>
 
 namespace cgmatch {
 namespace {
@@ -30,13 +31,16 @@ std::pair<memory, torch::Tensor> Allocate(const memory::desc& desc) {
 
 }  // namespace
 
-bool OnednnWinogradAllowed() {
-  const char* v = std::getenv("CGMATCH_ONEDNN_WINOGRAD");
-  return v == nullptr || std::strcmp(v, "0") != 0;
+WinogradChoice ChosenWinograd() {
+  const char* v = std::getenv("CGMATCH_WINOGRAD");
+  if (v == nullptr || std::strcmp(v, "f2x3") == 0 || *v == '\0') return WinogradChoice::kF2x3;
+  if (std::strcmp(v, "onednn") == 0) return WinogradChoice::kOnednn;
+  if (std::strcmp(v, "0") == 0) return WinogradChoice::kNone;
+  throw std::invalid_argument(std::string("CGMATCH_WINOGRAD: expected f2x3, onednn or 0, not '") + v + "'");
 }
 
 bool OnednnWinogradAvailable() {
-  return OnednnWinogradAllowed() && dnnl::get_effective_cpu_isa() >= dnnl::cpu_isa::avx512_core;
+  return ChosenWinograd() == WinogradChoice::kOnednn && dnnl::get_effective_cpu_isa() >= dnnl::cpu_isa::avx512_core;
 }
 
 OnednnMap WrapDense(const torch::Tensor& dense) {
@@ -111,7 +115,7 @@ const OnednnConv3x3::Plan& OnednnConv3x3::PlanFor(const memory::dims& src_dims) 
   };
   std::optional<dnnl::convolution_forward::primitive_desc> pd;
   bool separate_activation = false;
-  if (stride_ == 1 && OnednnWinogradAllowed()) {
+  if (stride_ == 1 && ChosenWinograd() != WinogradChoice::kNone) {
     // oneDNN's Winograd fuses ReLU but not a leaky one: that then runs after it, in place.
     for (const bool fused : {true, false}) {
       if (pd || (!fused && (!negative_slope_ || *negative_slope_ == 0.f))) continue;
@@ -170,6 +174,26 @@ OnednnMap OnednnConv3x3::Forward(const OnednnMap& x) const {
   if (plan.activation) plan.activation->execute(stream, {{DNNL_ARG_SRC, dst}, {DNNL_ARG_DST, dst}});
   stream.wait();
   return {dst, dst_owner};
+}
+
+std::shared_ptr<const WinogradF2x3> MakeWinograd(const torch::Tensor& weight, const torch::Tensor& bias,
+                                                 std::optional<float> negative_slope) {
+  const torch::Tensor w = weight.detach().to(torch::kFloat32).contiguous();
+  const torch::Tensor b = bias.detach().to(torch::kFloat32).contiguous();
+  TORCH_CHECK(w.dim() == 4 && w.size(2) == 3 && w.size(3) == 3 && b.numel() == w.size(0),
+              "Winograd convolution: a [K, C, 3, 3] weight and a [K] bias are needed");
+  return std::make_shared<const WinogradF2x3>(w.data_ptr<float>(), b.data_ptr<float>(), static_cast<int>(w.size(1)),
+                                              static_cast<int>(w.size(0)), negative_slope);
+}
+
+torch::Tensor RunWinograd(const WinogradF2x3& conv, const torch::Tensor& x) {
+  TORCH_CHECK(x.dim() == 4 && x.is_cpu() && x.scalar_type() == torch::kFloat32 && x.size(1) == conv.in(),
+              "Winograd convolution: a float [N, ", conv.in(), ", H, W] CPU tensor is needed");
+  const torch::Tensor nhwc = x.permute({0, 2, 3, 1}).contiguous();
+  const int64_t n = x.size(0), h = x.size(2), w = x.size(3);
+  torch::Tensor y = torch::empty({n, h, w, conv.out()}, torch::kFloat32);
+  conv.Forward(nhwc.data_ptr<float>(), n, h, w, y.data_ptr<float>());
+  return y.permute({0, 3, 1, 2});
 }
 
 std::string OnednnConv3x3::Implementation(const memory::dims& src_dims) const {

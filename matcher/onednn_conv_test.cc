@@ -59,7 +59,7 @@ TEST(OnednnConv, ChainsInItsLayoutsAndKeepsAPlanPerInputSize) {
 }
 
 // Stride-1 convs run Winograd where the CPU has oneDNN's kernels for it, and the direct kernels
-// when it is switched off (CGMATCH_ONEDNN_WINOGRAD=0) or for stride 2.
+// when it is switched off (CGMATCH_WINOGRAD=0) or for stride 2.
 TEST(OnednnConv, RunsWinogradWhereOnednnOffersIt) {
   const torch::Tensor w = torch::randn({64, 64, 3, 3}), b = torch::zeros({64});
   const OnednnConv3x3 stride1(w, b, 1, 0.f), stride2(w, b, 2, 0.f);
@@ -70,11 +70,25 @@ TEST(OnednnConv, RunsWinogradWhereOnednnOffersIt) {
   } else {
     EXPECT_EQ(stride1.Implementation({1, 64, 48, 64}).find("wino"), std::string::npos);
   }
-  setenv("CGMATCH_ONEDNN_WINOGRAD", "0", 1);
+  setenv("CGMATCH_WINOGRAD", "0", 1);
   const OnednnConv3x3 direct(w, b, 1, 0.f);
   const std::string implementation = direct.Implementation({1, 64, 48, 64});
-  unsetenv("CGMATCH_ONEDNN_WINOGRAD");
+  unsetenv("CGMATCH_WINOGRAD");
   EXPECT_EQ(implementation.find("wino"), std::string::npos) << implementation;
+}
+
+TEST(OnednnConv, TheWinogradChoiceComesFromTheEnvironment) {
+  const std::pair<const char*, WinogradChoice> cases[] = {
+      {"f2x3", WinogradChoice::kF2x3}, {"onednn", WinogradChoice::kOnednn}, {"0", WinogradChoice::kNone}};
+  for (const auto& [value, choice] : cases) {
+    setenv("CGMATCH_WINOGRAD", value, 1);
+    EXPECT_EQ(ChosenWinograd(), choice) << value;
+    EXPECT_EQ(OnednnWinogradAvailable(), choice == WinogradChoice::kOnednn && CpuHasAvx512()) << value;
+  }
+  setenv("CGMATCH_WINOGRAD", "fast", 1);
+  EXPECT_THROW(ChosenWinograd(), std::invalid_argument);
+  unsetenv("CGMATCH_WINOGRAD");
+  EXPECT_EQ(ChosenWinograd(), WinogradChoice::kF2x3);
 }
 
 TEST(OnednnConv, RefusesWhatItCannotRun) {

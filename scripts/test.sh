@@ -42,7 +42,7 @@ export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 phase "sanitizer build (ASan + UBSan, torch-free unit test targets)"
 build_or_fail "${TMPDIR:-/tmp}/cgmatch-build-asan.log" cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCGMATCH_SANITIZE=ON
 build_or_fail "${TMPDIR:-/tmp}/cgmatch-build-asan.log" cmake --build build-asan -j"$(nproc)" --target db_io_tests localization_tests \
-  safetensors_tests image_rotation_tests patch_refinement_tests covisibility_tests local_scale_tests
+  safetensors_tests image_rotation_tests patch_refinement_tests covisibility_tests local_scale_tests winograd_tests
 
 phase "tests under ASan + UBSan (ctest -L unit -LE torch: the torch-free libraries)"
 (cd build-asan && ctest -j"$(nproc)" -L unit -LE torch --output-on-failure --timeout 600)
