@@ -52,6 +52,7 @@ add_library(cgmatch_matcher STATIC
   matcher.cc
   model.cc
   weights.cc
+  winograd_choice.cc
 )
 # PRIVATE: dependents get the torch libraries at link time but never its headers.
 target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement

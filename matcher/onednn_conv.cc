@@ -1,10 +1,7 @@
 #include "matcher/onednn_conv.h"
 
 #include <algorithm>
-#include <cstdlib>
 #include <tuple>
-#include <cstring>
-#include <stdexcept>
 
 namespace cgmatch {
 namespace {
@@ -30,18 +27,6 @@ std::pair<memory, torch::Tensor> Allocate(const memory::desc& desc) {
 }
 
 }  // namespace
-
-WinogradChoice ChosenWinograd() {
-  const char* v = std::getenv("CGMATCH_WINOGRAD");
-  if (v == nullptr || std::strcmp(v, "f2x3") == 0 || *v == '\0') return WinogradChoice::kF2x3;
-  if (std::strcmp(v, "onednn") == 0) return WinogradChoice::kOnednn;
-  if (std::strcmp(v, "0") == 0) return WinogradChoice::kNone;
-  throw std::invalid_argument(std::string("CGMATCH_WINOGRAD: expected f2x3, onednn or 0, not '") + v + "'");
-}
-
-bool OnednnWinogradAvailable() {
-  return ChosenWinograd() == WinogradChoice::kOnednn && dnnl::get_effective_cpu_isa() >= dnnl::cpu_isa::avx512_core;
-}
 
 OnednnMap WrapDense(const torch::Tensor& dense) {
   TORCH_CHECK(dense.dim() == 4 && dense.is_cpu() && dense.scalar_type() == torch::kFloat32,

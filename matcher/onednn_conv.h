@@ -16,6 +16,7 @@
 
 #include <oneapi/dnnl/dnnl.hpp>
 
+#include "matcher/winograd_choice.h"
 #include "matcher/winograd_f2x3.h"
 
 namespace cgmatch {
@@ -56,19 +57,7 @@ class OnednnConv3x3 {
   mutable std::vector<OnednnMap> weights_;  // In each layout a plan needed.
 };
 
-// Which Winograd the network's stride-1 3x3 convs run on the CPU, from CGMATCH_WINOGRAD (read
-// when a model is fused):
-// - unset or "f2x3": WinogradF2x3 on every x86-64 CPU (2.25x fewer multiply-adds; its kernels
-//   take 1.8x the dense weights' memory);
-// - "onednn": oneDNN's F(4x4, 3x3) through OnednnConv3x3 where oneDNN has it (avx512_core; an
-//   ONEDNN_MAX_CPU_ISA cap below it counts), WinogradF2x3 elsewhere: 4x fewer multiply-adds,
-//   3.8x the weights' memory and a larger scratchpad;
-// - "0": none, libtorch's direct convolutions.
-// Anything else throws std::invalid_argument.
-enum class WinogradChoice { kNone, kF2x3, kOnednn };
-WinogradChoice ChosenWinograd();
-// ChosenWinograd() is kOnednn and oneDNN has the kernels for this CPU.
-bool OnednnWinogradAvailable();
+
 
 // WinogradF2x3 (winograd_f2x3.h) from a [K, C, 3, 3] weight and [K] bias, and run on a
 // [N, C, H, W] map (any memory format); the result is channels-last.

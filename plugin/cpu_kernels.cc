@@ -1,5 +1,7 @@
 #include "plugin/cpu_kernels.h"
 
+#include "matcher/winograd_choice.h"
+
 #include <dlfcn.h>
 #include <link.h>
 
@@ -72,6 +74,7 @@ CpuKernels DetectCpuKernels() {
   }
   __builtin_cpu_init();
   kernels.cpu_has_avx512 = __builtin_cpu_supports("avx512f");
+  kernels.convolutions = DescribeWinograd();
   return kernels;
 }
 
@@ -80,6 +83,7 @@ std::string Describe(const CpuKernels& kernels) {
   text += ", " + (kernels.blas.vendor.empty() ? kernels.blas.library : kernels.blas.vendor);
   if (!kernels.blas.core.empty()) text += " " + kernels.blas.core;
   text += kernels.cpu_has_avx512 ? ", CPU with AVX-512" : ", CPU without AVX-512";
+  if (!kernels.convolutions.empty()) text += ", convolutions " + kernels.convolutions;
   return text;
 }
 

@@ -22,11 +22,12 @@ struct CpuKernels {
   BlasInfo blas;
   std::string onednn_isa;  // oneDNN's effective ISA ("avx2", "avx512_core", ...); empty without oneDNN.
   bool cpu_has_avx512 = false;  // The CPU's AVX-512F, whatever the libraries are capped to.
+  std::string convolutions;     // The network's 3x3 convolutions (matcher/winograd_choice.h).
 };
 
 CpuKernels DetectCpuKernels();
 
-// One line: "oneDNN avx2, OpenBLAS Haswell, CPU with AVX-512".
+// One line: "oneDNN avx2, OpenBLAS Haswell, CPU with AVX-512, convolutions Winograd F(2x2,3x3)".
 std::string Describe(const CpuKernels& kernels);
 
 }  // namespace cgmatch
