@@ -14,6 +14,15 @@ namespace {
 // transformed kernel, once per product, costs little.
 int64_t TilesPerPass(int64_t channels) { return std::max<int64_t>(256, (int64_t{12} << 20) / (64 * channels)); }
 
+// Bᵀ's combination of four values (a0 - a2, a1 + a2, a2 - a1, a1 - a3), stored `stride` apart.
+__attribute__((always_inline)) inline void BtRow(float a0, float a1, float a2, float a3, float* __restrict out,
+                                                int64_t stride) {
+  out[0] = a0 - a2;
+  out[stride] = a1 + a2;
+  out[2 * stride] = a2 - a1;
+  out[3 * stride] = a1 - a3;
+}
+
 // V = Bᵀ d B for the 4x4 input tiles [t0, t0 + tc) of x, every channel; v is [tc][16][c], so
 // that a tile's transform is written in one run (the products read it with a leading dimension
 // of 16 c).
@@ -46,23 +55,11 @@ void InputTransform(const float* x, int64_t h, int64_t w, int64_t c, int64_t til
       const float r22 = CGMATCH_D(2, 2) - CGMATCH_D(1, 2), r23 = CGMATCH_D(2, 3) - CGMATCH_D(1, 3);
       const float r30 = CGMATCH_D(1, 0) - CGMATCH_D(3, 0), r31 = CGMATCH_D(1, 1) - CGMATCH_D(3, 1);
       const float r32 = CGMATCH_D(1, 2) - CGMATCH_D(3, 2), r33 = CGMATCH_D(1, 3) - CGMATCH_D(3, 3);
-      // V = r B: the same combination of the columns.
-      out[0 * stride + ch] = r00 - r02;
-      out[1 * stride + ch] = r01 + r02;
-      out[2 * stride + ch] = r02 - r01;
-      out[3 * stride + ch] = r01 - r03;
-      out[4 * stride + ch] = r10 - r12;
-      out[5 * stride + ch] = r11 + r12;
-      out[6 * stride + ch] = r12 - r11;
-      out[7 * stride + ch] = r11 - r13;
-      out[8 * stride + ch] = r20 - r22;
-      out[9 * stride + ch] = r21 + r22;
-      out[10 * stride + ch] = r22 - r21;
-      out[11 * stride + ch] = r21 - r23;
-      out[12 * stride + ch] = r30 - r32;
-      out[13 * stride + ch] = r31 + r32;
-      out[14 * stride + ch] = r32 - r31;
-      out[15 * stride + ch] = r31 - r33;
+      // V = r B: the same combination of the columns, row by row.
+      BtRow(r00, r01, r02, r03, out + 0 * stride + ch, stride);
+      BtRow(r10, r11, r12, r13, out + 4 * stride + ch, stride);
+      BtRow(r20, r21, r22, r23, out + 8 * stride + ch, stride);
+      BtRow(r30, r31, r32, r33, out + 12 * stride + ch, stride);
     }
 #undef CGMATCH_D
   }
