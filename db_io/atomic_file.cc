@@ -1,6 +1,8 @@
 #include "db_io/atomic_file.h"
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -60,38 +62,113 @@ void RenameOver(const std::string& temporary, const std::string& path) {
   }
 }
 
-AtomicFile::AtomicFile(std::string path) : path_(std::move(path)), temporary_(TemporaryPathFor(path_)) {
-  RemoveStaleTemporaries(path_);
-  file_ = std::fopen(temporary_.c_str(), "wb");
-  if (!file_) throw std::runtime_error(path_ + ": cannot write (" + std::strerror(errno) + ")");
+namespace {
+
+std::string ErrnoText(int error) { return std::strerror(error); }
+
+// Paths the kernel resolves to an open file of this process (a pipe, a terminal, a socket):
+// never replaced, whatever they point to.
+bool IsDescriptorAlias(const std::string& path) {
+  for (const char* prefix : {"/dev/stdout", "/dev/stderr", "/dev/fd/", "/proc/"}) {
+    if (path.rfind(prefix, 0) == 0) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+OutputTarget ResolveOutputTarget(const std::string& path) {
+  if (path == "-") return {OutputTarget::Kind::kStdout, path};
+  if (path.empty()) throw std::runtime_error("an output path is empty");
+  struct stat followed {};
+  if (::stat(path.c_str(), &followed) == 0) {
+    if (S_ISDIR(followed.st_mode)) throw std::runtime_error(path + ": is a folder, not a file");
+    if (!S_ISREG(followed.st_mode) || IsDescriptorAlias(path)) return {OutputTarget::Kind::kInPlace, path};
+  }
+  // A regular file, a new one, or a symlink (possibly dangling) to either: the final target
+  // is what gets replaced, so the link stays a link.
+  std::filesystem::path current(path);
+  for (int hops = 0;; ++hops) {
+    struct stat own {};
+    if (::lstat(current.c_str(), &own) != 0) {
+      if (errno == ENOENT) return {OutputTarget::Kind::kReplace, current.string()};
+      throw std::runtime_error(path + ": cannot write (" + ErrnoText(errno) + ")");
+    }
+    if (!S_ISLNK(own.st_mode)) return {OutputTarget::Kind::kReplace, current.string()};
+    if (hops == 40) throw std::runtime_error(path + ": cannot write (too many levels of symbolic links)");
+    std::error_code error;
+    const std::filesystem::path link = std::filesystem::read_symlink(current, error);
+    if (error) throw std::runtime_error(path + ": cannot read the symbolic link (" + error.message() + ")");
+    current = link.is_absolute() ? link : current.parent_path() / link;
+  }
+}
+
+AtomicFile::AtomicFile(std::string path) : path_(std::move(path)), target_(ResolveOutputTarget(path_)) {
+  switch (target_.kind) {
+    case OutputTarget::Kind::kReplace:
+      temporary_ = TemporaryPathFor(target_.path);
+      RemoveStaleTemporaries(target_.path);
+      file_ = std::fopen(temporary_.c_str(), "wb");
+      break;
+    case OutputTarget::Kind::kInPlace: {
+      // O_NOCTTY: a terminal given as the output never becomes the controlling one.
+      const int fd = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+      file_ = fd >= 0 ? ::fdopen(fd, "wb") : nullptr;
+      if (fd >= 0 && !file_) ::close(fd);
+      break;
+    }
+    case OutputTarget::Kind::kStdout: {
+      std::fflush(stdout);  // What the process printed before comes first.
+      const int fd = ::dup(STDOUT_FILENO);
+      file_ = fd >= 0 ? ::fdopen(fd, "wb") : nullptr;
+      if (fd >= 0 && !file_) ::close(fd);
+      break;
+    }
+  }
+  if (!file_) throw std::runtime_error(path_ + ": cannot write (" + ErrnoText(errno) + ")");
 }
 
 AtomicFile::~AtomicFile() {
   if (committed_) return;
   if (file_) std::fclose(file_);
-  std::error_code ignored;
-  std::filesystem::remove(temporary_, ignored);
+  if (target_.kind == OutputTarget::Kind::kReplace) {
+    std::error_code ignored;
+    std::filesystem::remove(temporary_, ignored);
+  }
 }
 
 void AtomicFile::Write(const std::string& text) {
   if (std::fwrite(text.data(), 1, text.size(), file_) != text.size()) {
-    throw std::runtime_error(path_ + ": write error (" + std::strerror(errno) + "); the file was not written");
+    throw std::runtime_error(path_ + ": write error (" + ErrnoText(errno) + "); the file was not written");
   }
 }
 
 void AtomicFile::Commit() {
-  const bool written = std::fflush(file_) == 0 && !std::ferror(file_) && fsync(fileno(file_)) == 0;
+  const bool replace = target_.kind == OutputTarget::Kind::kReplace;
+  errno = 0;
+  // fsync only where there is a file to make durable (a pipe or a device refuses it).
+  const bool written = std::fflush(file_) == 0 && !std::ferror(file_) && (!replace || fsync(fileno(file_)) == 0);
   const int write_errno = errno;
   const bool closed = std::fclose(file_) == 0;
+  const int close_errno = errno;
   file_ = nullptr;
   if (!written || !closed) {
-    std::error_code ignored;
-    std::filesystem::remove(temporary_, ignored);
-    throw std::runtime_error(path_ + ": write error (" + std::strerror(written ? errno : write_errno) +
-                             "); the file was not written");
+    if (replace) {
+      std::error_code ignored;
+      std::filesystem::remove(temporary_, ignored);
+    }
+    const int error = !written ? write_errno : close_errno;
+    throw std::runtime_error(path_ + ": write error (" + (error ? ErrnoText(error) : std::string("short write")) +
+                             (replace ? "); the file was not written" : ")"));
   }
-  RenameOver(temporary_, path_);
+  if (replace) RenameOver(temporary_, target_.path);
   committed_ = true;
+}
+
+void WriteOutputFile(const std::string& path, const std::string& bytes) {
+  AtomicFile file(path);
+  file.Write(bytes);
+  file.Commit();
 }
 
 }  // namespace cgmatch

@@ -1,6 +1,7 @@
 #include "db_io/hloc_files.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include <fcntl.h>
@@ -10,7 +11,9 @@
 #include "db_io/atomic_file.h"
 
 #include <filesystem>
+#include <memory>
 #include <stdexcept>
+#include <vector>
 
 namespace cgmatch {
 
@@ -34,8 +37,18 @@ class Hdf5File {
       if (id_ < 0) throw std::runtime_error(path + ": cannot open as an HDF5 file");
       return;
     }
-    RemoveStaleTemporaries(path);
-    temporary_ = TemporaryPathFor(path);
+    // HDF5 needs a seekable file: a device, a FIFO or "-" gets the finished file copied
+    // into it (Publish); a symlink's target is replaced, the link stays.
+    const OutputTarget target = ResolveOutputTarget(path);
+    if (target.kind == OutputTarget::Kind::kReplace) {
+      final_path_ = target.path;
+      RemoveStaleTemporaries(final_path_);
+      temporary_ = TemporaryPathFor(final_path_);
+    } else {
+      temporary_ = (std::filesystem::temp_directory_path() /
+                    ("cgmatch-" + std::filesystem::path(path).filename().string() + ".h5.tmp-" + std::to_string(getpid())))
+                       .string();
+    }
     std::error_code error;
     std::filesystem::remove(temporary_, error);
     id_ = H5Fcreate(temporary_.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
@@ -69,7 +82,11 @@ class Hdf5File {
   void Publish() {
     if (temporary_.empty()) return;
     Finish();
-    RenameOver(temporary_, path_);
+    if (final_path_.empty()) {
+      CopyIntoStream();
+    } else {
+      RenameOver(temporary_, final_path_);
+    }
     temporary_.clear();
   }
 
@@ -150,8 +167,22 @@ class Hdf5File {
   const std::string& path() const { return path_; }
 
  private:
+  // The finished temporary into a target that is not a regular file, then removed.
+  void CopyIntoStream() {
+    const std::unique_ptr<std::FILE, int (*)(std::FILE*)> in(std::fopen(temporary_.c_str(), "rb"), std::fclose);
+    if (!in) throw std::runtime_error(path_ + ": cannot read back the finished file " + temporary_);
+    AtomicFile out(path_);
+    std::vector<char> buffer(1 << 16);
+    size_t n;
+    while ((n = std::fread(buffer.data(), 1, buffer.size(), in.get())) > 0) out.Write(std::string(buffer.data(), n));
+    out.Commit();
+    std::error_code ignored;
+    std::filesystem::remove(temporary_, ignored);
+  }
+
   std::string path_;
-  std::string temporary_;  // Set while writing.
+  std::string final_path_;  // The regular file renamed over (a symlink's target); empty: streamed.
+  std::string temporary_;   // Set while writing.
   hid_t id_ = -1;
 };
 
@@ -212,6 +243,13 @@ void HlocFeaturesFile::Write(const std::string& image_name, const HlocFeatures& 
   for (const auto& k : features.keypoints) {
     xy.push_back(k.x);
     xy.push_back(k.y);
+  }
+  if (features.keypoints.empty()) {
+    // What hloc's match_dense writes for an image left without keypoints: `keypoints` of
+    // shape (0,) and an empty float64 `score` (hloc's readers index f[name]["score"]).
+    file_->WriteDataset(image_name + "/keypoints", xy, 0, H5T_NATIVE_FLOAT, H5T_IEEE_F32LE);
+    file_->WriteDataset(image_name + "/score", std::vector<double>{}, 0, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE);
+    return;
   }
   file_->WriteDataset(image_name + "/keypoints", xy, 2, H5T_NATIVE_FLOAT, H5T_IEEE_F32LE);
   if (!features.scores.empty()) {

@@ -53,6 +53,22 @@ TEST(ConfidenceMapsFile, RoundTripAndRefusals) {
   EXPECT_FALSE(file.Read("b.jpg", "db/a.jpg"));
 }
 
+TEST(HlocFiles, AnImageWithoutKeypointsIsWrittenAsHlocWritesIt) {
+  // hloc: keypoints of shape (0,) and an empty score (the shapes are checked against hloc's
+  // recorded files by python.hloc_quantization); cgmatch reads it back as no keypoints.
+  TempDir dir;
+  {
+    HlocFeaturesFile features(dir.File("features.h5"), HlocFeaturesFile::Mode::kWrite);
+    features.Write("lonely/g.png", {});
+    features.Commit();
+  }
+  HlocFeaturesFile features(dir.File("features.h5"), HlocFeaturesFile::Mode::kRead);
+  ASSERT_TRUE(features.Contains("lonely/g.png"));
+  const auto read = features.Read("lonely/g.png");
+  EXPECT_TRUE(read.keypoints.empty());
+  EXPECT_TRUE(read.scores.empty());
+}
+
 TEST(HlocFiles, FeaturesAndMatchesRoundTrip) {
   TempDir dir;
   {

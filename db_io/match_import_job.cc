@@ -208,6 +208,14 @@ void MatchImportJob::StartOrResume() {
       for (const auto& img : db_->ReadImages()) {
         if (img.image_id == image_id) name = img.name;
       }
+      if (have_job) {
+        // A finished cgmatch job with other pairs or options (an interrupted one is refused
+        // above): --resume only continues the same job.
+        throw std::runtime_error(db_->path() + ": image '" + name +
+                                 "' already has keypoints from an earlier cgmatch job with other pairs or options; "
+                                 "--resume continues only the same job (same pairs and options), --overwrite "
+                                 "replaces its keypoints and matches");
+      }
       throw std::runtime_error(db_->path() + ": image '" + name +
                                "' already has keypoints (from another extractor or an earlier job); "
                                "pass --overwrite to replace them and their matches");

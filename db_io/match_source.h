@@ -26,6 +26,9 @@ class MatchSource {
   // Matches of pair.name0 -> pair.name1 in pixels of the original images (RawMatch: hloc's
   // convention).
   virtual std::vector<RawMatch> Load(const ImagePair& pair) = 0;
+  // Where match `index` of the pair last loaded came from, for errors ("matches.txt:57");
+  // empty when the source has no such place (the network).
+  virtual std::string Where(const ImagePair& /*pair*/, size_t /*index*/) const { return ""; }
 };
 
 // Raw matches that arrive in an order of the producer's choosing: pairs matched elsewhere and

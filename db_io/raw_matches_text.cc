@@ -24,6 +24,16 @@ LineKind ParseLine(const std::string& line, std::vector<std::string>* tokens, Ra
   if (tokens->empty()) return LineKind::kNothing;
   const std::vector<std::string>& t = *tokens;
   if (t.size() == 2) {
+    // Two numbers are a match line cut short (a truncated file, a lost column), not a pair of
+    // images named like numbers: image files have extensions.
+    const auto is_number = [](const std::string& field) {
+      char* end = nullptr;
+      std::strtod(field.c_str(), &end);
+      return end != field.c_str() && *end == '\0';
+    };
+    if (is_number(t[0]) && is_number(t[1])) {
+      fail("a match line with 2 numbers, expected 5 (x0 y0 x1 y1 score): a line cut short?");
+    }
     if (t[0] == t[1]) fail("self-pair '" + t[0] + "'");
     return LineKind::kPair;
   }
@@ -161,17 +171,23 @@ std::vector<RawMatch> TextMatchSource::ReadBlock(const Block& block) {
   auto fail = [&](const std::string& why) {  // The file changed since it was checked.
     throw PairSourceError(path_ + ":" + std::to_string(line_number) + ": " + why);
   };
+  last_lines_.clear();
   while (std::getline(file_, line)) {
     ++line_number;
     const LineKind kind = ParseLine(line, &tokens, &match, fail);
     if (kind == LineKind::kPair) break;
-    if (kind == LineKind::kMatch) matches.push_back(match);
+    if (kind == LineKind::kMatch) {
+      matches.push_back(match);
+      last_lines_.push_back(line_number);
+    }
   }
   if (file_.bad()) throw PairSourceError(path_ + ": read error");
   return matches;
 }
 
 std::vector<RawMatch> TextMatchSource::Load(const ImagePair& pair) {
+  last_pair_ = {pair.name0, pair.name1};
+  last_lines_.clear();
   auto it = index_.find({pair.name0, pair.name1});
   if (it != index_.end()) return ReadBlock(it->second);
   it = index_.find({pair.name1, pair.name0});
@@ -184,6 +200,13 @@ std::vector<RawMatch> TextMatchSource::Load(const ImagePair& pair) {
     std::swap(m.y0, m.y1);
   }
   return swapped;
+}
+
+std::string TextMatchSource::Where(const ImagePair& pair, size_t index) const {
+  const bool last = (last_pair_.first == pair.name0 && last_pair_.second == pair.name1) ||
+                    (last_pair_.first == pair.name1 && last_pair_.second == pair.name0);
+  if (!last || index >= last_lines_.size()) return "";
+  return path_ + ":" + std::to_string(last_lines_[index]);
 }
 
 std::vector<ImagePair> TextMatchSource::Pairs() const { return pairs_; }
@@ -208,6 +231,11 @@ std::vector<RawMatch> TextMatchSources::Load(const ImagePair& pair) {
   if (it->second != open_) files_[open_]->Close();
   open_ = it->second;
   return files_[it->second]->Load(pair);
+}
+
+std::string TextMatchSources::Where(const ImagePair& pair, size_t index) const {
+  const auto it = file_of_.find(UnorderedPairKey(pair));
+  return it == file_of_.end() ? "" : files_[it->second]->Where(pair, index);
 }
 
 std::vector<ImagePair> TextMatchSources::Pairs() const {

@@ -57,6 +57,7 @@ class TextMatchSource : public MatchSource {
  public:
   explicit TextMatchSource(const std::string& path);  // Throws RawMatchesParseError.
   std::vector<RawMatch> Load(const ImagePair& pair) override;
+  std::string Where(const ImagePair& pair, size_t index) const override;
   // The pairs in file order.
   std::vector<ImagePair> Pairs() const;
   // Closes the file until the next Load() (a job over many files keeps one open).
@@ -69,6 +70,8 @@ class TextMatchSource : public MatchSource {
   };
   std::vector<RawMatch> ReadBlock(const Block& block);
   std::string path_;
+  std::pair<std::string, std::string> last_pair_;  // The pair Load() read last (either order).
+  std::vector<int> last_lines_;                    // Its match lines' numbers.
   std::ifstream file_;
   std::vector<ImagePair> pairs_;
   std::map<std::pair<std::string, std::string>, Block> index_;
@@ -80,6 +83,7 @@ class TextMatchSources : public MatchSource {
  public:
   explicit TextMatchSources(const std::vector<std::string>& paths);
   std::vector<RawMatch> Load(const ImagePair& pair) override;
+  std::string Where(const ImagePair& pair, size_t index) const override;
   std::vector<ImagePair> Pairs() const;  // File by file, each in file order.
 
  private:

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <map>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 
 #include "db_io/quantizer.h"
@@ -65,6 +66,30 @@ std::vector<std::string> QueryLocalizer::ImageNames() const {
   return names;
 }
 
+namespace {
+
+// Raw matches are hloc pixels: an image spans [-0.5, size - 0.5]. A match outside either
+// image is bad input (as import-matches says), never a correspondence.
+void CheckMatchesInside(const QueryWithIntrinsics& query, const std::string& db_name, const colmap::Camera& db_camera,
+                        const std::vector<RawMatch>& matches, const MatchSource& source) {
+  const auto within = [](float v, double size) { return v >= -0.5f && v <= size - 0.5; };
+  const double qw = static_cast<double>(query.camera.width), qh = static_cast<double>(query.camera.height);
+  const double dw = static_cast<double>(db_camera.Width()), dh = static_cast<double>(db_camera.Height());
+  for (size_t i = 0; i < matches.size(); ++i) {
+    const RawMatch& m = matches[i];
+    if (within(m.x0, qw) && within(m.y0, qh) && within(m.x1, dw) && within(m.y1, dh)) continue;
+    const std::string where = source.Where({query.name, db_name}, i);
+    std::ostringstream s;
+    s << (where.empty() ? "" : where + ": ") << "pair '" << query.name << " " << db_name << "', match " << i << " ("
+      << HlocToColmap(m.x0) << ", " << HlocToColmap(m.y0) << ") -> (" << HlocToColmap(m.x1) << ", "
+      << HlocToColmap(m.y1) << ") lies outside the images (query " << query.camera.width << "x" << query.camera.height
+      << ", database image " << db_camera.Width() << "x" << db_camera.Height() << ")";
+    throw std::invalid_argument(s.str());
+  }
+}
+
+}  // namespace
+
 QueryResult QueryLocalizer::Localize(const QueryWithIntrinsics& query, const std::vector<std::string>& retrieved,
                                      MatchSource& source, const WarningFn& warn) const {
   const auto start = std::chrono::steady_clock::now();
@@ -91,8 +116,9 @@ QueryResult QueryLocalizer::Localize(const QueryWithIntrinsics& query, const std
       if (warn) warn(e.what());
       continue;
     }
-    result.num_matches += matches.size();
     const auto& image = model_->reconstruction.Image(id->second);
+    CheckMatchesInside(query, db_name, model_->reconstruction.Camera(image.CameraId()), matches, source);
+    result.num_matches += matches.size();
     const KeypointIndex& index = model_->IndexOf(id->second, options_.snap_radius);
     for (const auto& m : matches) {
       // Raw matches come in hloc's pixel convention; the model is in COLMAP's (the shift in

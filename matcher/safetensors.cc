@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 
@@ -130,6 +131,10 @@ SafetensorsFile ParseSafetensors(const std::vector<uint8_t>& bytes, const std::s
 }
 
 SafetensorsFile ReadSafetensors(const std::string& path) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    throw SafetensorsError(path + ": is a folder, not a weights file (.safetensors)");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw SafetensorsError(path + ": cannot open weights file");
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

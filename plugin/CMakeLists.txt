@@ -36,10 +36,12 @@ add_library(cgmatch_cli STATIC
   cpu_kernels.cc
   cli_main.cc
   curve_plot.cc
+  image_output.cc
   database_commands.cc
   demo_command.cc
   evaluate_command.cc
   example_command.cc
+  finite_numbers.cc
   indoor_benchmark.cc
   export_hloc_command.cc
   import_matches_command.cc
@@ -68,7 +70,10 @@ set_target_properties(cgmatch_python PROPERTIES OUTPUT_NAME cgmatch LIBRARY_OUTP
 target_link_libraries(cgmatch_python PRIVATE cgmatch_plugin)
 foreach(test cgmatch_python cgmatch_hloc hloc_quantization)
   add_test(NAME python.${test}
-    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/${test}_test.py)
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/${test}_test.py)
   set_tests_properties(python.${test} PROPERTIES LABELS "integration"
     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}/python;CGMATCH_BIN=$<TARGET_FILE:cgmatch>")
 endforeach()
+# hloc itself is the user's (CGMATCH_HLOC_DIR or an installed hloc): without it the test
+# module skips with one line, and ctest reports the test as skipped, not passed.
+set_tests_properties(python.cgmatch_hloc PROPERTIES SKIP_REGULAR_EXPRESSION "hloc not found")

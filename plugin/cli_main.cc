@@ -2,6 +2,8 @@
 
 #include <malloc.h>
 
+#include <csignal>
+
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -11,6 +13,7 @@
 
 #include "localization/colmap_logging.h"
 #include "plugin/commands.h"
+#include "plugin/finite_numbers.h"
 #include "plugin/mpi_match.h"
 
 namespace {
@@ -47,6 +50,9 @@ int RunCommandLine(int argc, char** argv) {
     // (step 997 -> 744 ms for two pairs, measured with `cgmatch bench --train_config`).
     mallopt(M_ARENA_MAX, 1);
   }
+  // A reader that goes away (a FIFO, `| head`) makes a write fail with EPIPE, reported as
+  // a write error naming the output, instead of killing the process silently.
+  std::signal(SIGPIPE, SIG_IGN);
   CLI::App app{"cgmatch: semi-dense matching into COLMAP databases and hloc files"};
   app.require_subcommand(1);
   RegisterVersionCommand(app);
@@ -63,6 +69,7 @@ int RunCommandLine(int argc, char** argv) {
   RegisterLocalizeCommand(app);
   RegisterTrainCommand(app);
   RegisterEvaluateCommands(app);
+  RequireFiniteNumbers(app);
   InstallColmapLogging();
   try {
     app.parse(argc, argv);

@@ -1,4 +1,5 @@
 #include "plugin/curve_plot.h"
+#include "plugin/image_output.h"
 
 #include <algorithm>
 #include <cmath>
@@ -72,7 +73,7 @@ void WriteCurvePlot(const std::string& path, const std::vector<Curve>& curves, c
     cv::line(image, {area.x + area.width - 280, ly - 5}, {area.x + area.width - 255, ly - 5}, colour, 2);
     cv::putText(image, curves[c].label, {area.x + area.width - 250, ly}, font, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
-  if (!cv::imwrite(path, image)) throw std::runtime_error(path + ": cannot write plot");
+  WriteImageOutput(path, image, "the plot");
 }
 
 }  // namespace cgmatch

@@ -18,6 +18,7 @@
 #include "plugin/matcher_flags.h"
 #include "plugin/network_match_source.h"
 #include "plugin/visualization.h"
+#include "plugin/summary_stream.h"
 
 namespace cgmatch {
 namespace {
@@ -55,10 +56,11 @@ void RunMatchPair(const MatchPairFlags& flags) {
                 c.score});
     maps.Commit();
   }
-  std::printf("%s: %zu matches (%s)", flags.output.c_str(), result.scores.size(), matcher.Describe().c_str());
-  if (flags.matcher.rotations.size() > 1) std::printf(", second image best at %d degrees", result.rotation_deg);
-  if (result.relative_scale != 1) std::printf(", best with relative scale %g", result.relative_scale);
-  std::printf("\n");
+  std::FILE* summary = SummaryStream(flags.output);
+  std::fprintf(summary, "%s: %zu matches (%s)", flags.output.c_str(), result.scores.size(), matcher.Describe().c_str());
+  if (flags.matcher.rotations.size() > 1) std::fprintf(summary, ", second image best at %d degrees", result.rotation_deg);
+  if (result.relative_scale != 1) std::fprintf(summary, ", best with relative scale %g", result.relative_scale);
+  std::fprintf(summary, "\n");
 }
 
 struct MatchFlags {
@@ -212,7 +214,7 @@ void RegisterMatchCommands(CLI::App& app) {
   auto* pair = app.add_subcommand("match-pair", "Match two images; write x0 y0 x1 y1 confidence per line");
   pair->add_option("image0", pair_flags->image0, "First image")->required();
   pair->add_option("image1", pair_flags->image1, "Second image")->required();
-  pair->add_option("--output", pair_flags->output, "Raw matches text file (COLMAP pixel coordinates)")->required();
+  pair->add_option("--output", pair_flags->output, "Raw matches text file (COLMAP pixel coordinates; - : standard output)")->required();
   pair->add_option("--visualize", pair_flags->visualize, "PNG with the matches and both confidence maps");
   pair->add_option("--confidence_output", pair_flags->confidence_output,
                    "HDF5 file with both confidence maps and the co-visibility score (docs/formats.md)");

@@ -2,6 +2,7 @@
 #include <set>
 
 #include "db_io/atomic_file.h"
+#include "plugin/summary_stream.h"
 #include "db_io/colmap_database.h"
 #include "db_io/pairs.h"
 #include "db_io/query_list.h"
@@ -36,7 +37,7 @@ std::vector<std::string> ImageNames(const PairsFlags& flags) {
 
 void Write(const PairsFlags& flags, const std::vector<ImagePair>& pairs) {
   WritePairsFile(flags.output_path, pairs);
-  std::printf("%s: %zu pairs\n", flags.output_path.c_str(), pairs.size());
+  std::fprintf(SummaryStream(flags.output_path), "%s: %zu pairs\n", flags.output_path.c_str(), pairs.size());
 }
 
 CLI::App* AddCommon(CLI::App* parent, const std::string& name, const std::string& help, PairsFlags* flags,
@@ -102,7 +103,7 @@ void RunPrune(const ScoreFlags& flags) {
   for (const auto& s : result.scores) scores.push_back(s.score);
   const std::vector<ImagePair> kept = SelectScoredPairs(pairs, scores, flags.selection);
   WritePairsFile(flags.output_path, kept);
-  std::printf("%s: %zu of %zu pairs\n", flags.output_path.c_str(), kept.size(), pairs.size());
+  std::fprintf(SummaryStream(flags.output_path), "%s: %zu of %zu pairs\n", flags.output_path.c_str(), kept.size(), pairs.size());
 }
 
 // hloc's retrieval step: each query scored against every database image.
@@ -125,7 +126,7 @@ void RunFromCovisibility(const ScoreFlags& flags) {
   const ScorePairsResult result = ScoreWithProgress(flags, candidates);
   const std::vector<ImagePair> pairs = BestPairsPerQuery(result.scores, flags.num_matched);
   WritePairsFile(flags.output_path, pairs);
-  std::printf("%s: %zu pairs for %zu queries\n", flags.output_path.c_str(), pairs.size(), queries.size());
+  std::fprintf(SummaryStream(flags.output_path), "%s: %zu pairs for %zu queries\n", flags.output_path.c_str(), pairs.size(), queries.size());
 }
 
 void AddScoreFlags(CLI::App* cmd, ScoreFlags* flags) {

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "db_io/points.h"
+#include "plugin/image_output.h"
 
 namespace cgmatch {
 namespace {
@@ -52,7 +53,7 @@ void WriteMatchVisualization(const std::string& path, const GrayImage& image0, c
     const cv::Point2f b(ColmapToHloc(result.keypoints1[i].x) + image0.width, ColmapToHloc(result.keypoints1[i].y));
     cv::line(canvas, a, b, cv::Scalar(c[0], c[1], c[2]), 1, cv::LINE_AA);
   }
-  if (!cv::imwrite(path, canvas)) throw std::runtime_error(path + ": cannot write the visualization");
+  WriteImageOutput(path, canvas, "the visualization");
 }
 
 }  // namespace cgmatch

@@ -4,10 +4,15 @@
 #  2. the COLMAP 3.8 *library*, built from Debian's own source package with GUI/CUDA/OpenGL
 #     off, installed to $CGMATCH_COLMAP_PREFIX and skipped when that prefix is complete;
 #  3. OpenBLAS as the system BLAS (the `colmap` package pulls in ATLAS, which is far slower).
+# Works from whatever form the machine's apt sources take (scripts/debian_archive.sh).
+# Compilations go through ccache ($CGMATCH_CCACHE_DIR), so a rebuild of the same source, also
+# in a fresh root that shares the folder (scripts/fresh_machine_check.sh), costs minutes.
 set -euo pipefail
+HERE=$(cd "$(dirname "$0")" && pwd)
 
 PREFIX=${CGMATCH_COLMAP_PREFIX:-/opt/cgmatch/colmap-3.8}
 WORK=${CGMATCH_DEPS_WORK:-/var/tmp/cgmatch-deps}
+export CCACHE_DIR=${CGMATCH_CCACHE_DIR:-/var/cache/cgmatch/ccache}
 export DEBIAN_FRONTEND=noninteractive
 
 phase() { echo "[install_deps $(date +%T)] $*"; }
@@ -16,6 +21,10 @@ APT_PACKAGES=(
   build-essential cmake pkg-config ccache git python3 python3-numpy python3-torch
   libopencv-dev libtorch-dev libdnnl-dev libceres-dev libeigen3-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libhdf5-dev
+  # Debian's oneDNN is built with its OpenCL GPU runtime: dnnl-config.cmake runs
+  # find_package(OpenCL REQUIRED) (CL/cl.h and libOpenCL.so) and DNNL::dnnl links OpenCL::OpenCL,
+  # but libdnnl-dev pulls in neither. The ICD loader's -dev package and the headers are enough.
+  ocl-icd-opencl-dev opencl-c-headers
   # The Python module and its tests (pybind11; Debian's NumPy, h5py, OpenCV and pytest)
   pybind11-dev python3-dev python3-pytest python3-h5py python3-opencv
   # What hloc's modules import in the tests that drive them (SciPy's KDTree, torchvision, tqdm)
@@ -62,14 +71,19 @@ if [ -f "$PREFIX/share/colmap/COLMAPConfig.cmake" ] && [ -f "$PREFIX/lib/colmap/
 fi
 
 phase "fetching Debian's colmap source package"
-mkdir -p "$WORK/apt/lists/partial" "$WORK/src"
-# A private apt configuration with a deb-src entry derived from the system's own sources;
-# the system's apt state is left untouched.
-sed 's/^Types: deb$/Types: deb-src/' /etc/apt/sources.list.d/debian.sources > "$WORK/apt/src.sources"
+mkdir -p "$WORK/apt/lists/partial" "$WORK/src" "$WORK/apt-parts" "$WORK/apt/cache"
+# A private apt configuration with deb-src entries for the Debian archive the system's own
+# sources name (one-line or deb822, any file); the system's apt state is left untouched.
+archive=$(bash "$HERE/debian_archive.sh")
+keyring=/usr/share/keyrings/debian-archive-keyring.gpg
+signed=""
+[ -f "$keyring" ] && signed="[signed-by=$keyring] "
+echo "$archive" | while read -r uri suite comps; do echo "deb-src ${signed}$uri $suite $comps"; done \
+  > "$WORK/apt-parts/src.list"
+rm -f "$WORK/apt-parts/src.sources"  # written by earlier versions of this script
+phase "deb-src: $(head -n1 "$WORK/apt-parts/src.list")"
 APT_OPTS=(-o "Dir::Etc::SourceList=/dev/null" -o "Dir::Etc::SourceParts=$WORK/apt-parts"
           -o "Dir::State::Lists=$WORK/apt/lists" -o "Dir::Cache=$WORK/apt/cache")
-mkdir -p "$WORK/apt-parts" "$WORK/apt/cache"
-cp "$WORK/apt/src.sources" "$WORK/apt-parts/src.sources"
 apt-get "${APT_OPTS[@]}" update -qq
 src_dir=$(ls -d "$WORK"/src/colmap-3.8* 2>/dev/null | head -n1 || true)
 if [ -z "$src_dir" ]; then
@@ -90,11 +104,23 @@ if(NOT EXE_ENABLED)
 endif()
 CM
 
+# Shows a step's log only when it fails (the step's own error, not a missing file later).
+quiet_or_fail() {
+  local log=$1
+  shift
+  if ! "$@" >"$log" 2>&1; then
+    tail -40 "$log" >&2
+    echo "install_deps.sh: failed: $* (log: $log)" >&2
+    exit 1
+  fi
+}
+
 phase "configuring COLMAP (GUI/CUDA/OpenGL/CGAL off)"
-cmake -S "$src_dir" -B "$WORK/build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$PREFIX" \
+quiet_or_fail "$WORK/configure.log" cmake -S "$src_dir" -B "$WORK/build" -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_INSTALL_PREFIX="$PREFIX" -DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
   -DGUI_ENABLED=OFF -DCUDA_ENABLED=OFF -DOPENGL_ENABLED=OFF -DCGAL_ENABLED=OFF \
-  -DTESTS_ENABLED=OFF -DEXE_ENABLED=OFF >/dev/null
-phase "building COLMAP library (about 10-20 min on 2 cores)"
-cmake --build "$WORK/build" -j"$(nproc)" -- -s >/dev/null
-cmake --install "$WORK/build" >/dev/null
-phase "COLMAP library installed in $PREFIX"
+  -DTESTS_ENABLED=OFF -DEXE_ENABLED=OFF
+phase "building COLMAP library (about 10-20 min on 2 cores; minutes with a warm ccache)"
+quiet_or_fail "$WORK/build.log" cmake --build "$WORK/build" -j"$(nproc)"
+quiet_or_fail "$WORK/install.log" cmake --install "$WORK/build"
+phase "COLMAP library installed in $PREFIX ($(ccache -s 2>/dev/null | grep -iE '^ *(cache )?hits?' | head -n1 | tr -s ' ' || true))"

@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/example}
 bash scripts/install_deps.sh
-bash scripts/build.sh 2>&1 | grep -E "warning|error|Error" || true
+bash scripts/build.sh   # exits 1 with the compiler's or CMake's error when the build fails
 CGMATCH=build/plugin/cgmatch
 rm -rf "$OUT" && mkdir -p "$OUT"
 set -x

@@ -10,22 +10,10 @@ phase() { echo "== [$(( $(date +%s) - start )) s] $*"; }
 phase "dependencies (scripts/install_deps.sh)"
 bash scripts/install_deps.sh
 
-# A failed build fails the run (an older binary left in build/ must not be tested); the
-# log's warnings and errors are shown either way.
-build_or_fail() {
-  local log=$1
-  shift
-  if ! "$@" >"$log" 2>&1; then
-    grep -E "warning|error|Error" "$log" | head -100 || true
-    tail -30 "$log"
-    echo "== build failed: $*" >&2
-    exit 1
-  fi
-  grep -E "warning|error|Error" "$log" || true
-}
-
 phase "build (Release)"
-build_or_fail "${TMPDIR:-/tmp}/cgmatch-build.log" bash scripts/build.sh
+# A failed build fails the run (build.sh exits 1 and shows the error): an older binary left
+# in build/ is never tested.
+bash scripts/build.sh
 test -x build/plugin/cgmatch
 
 phase "tests (ctest: unit + integration)"
@@ -40,9 +28,9 @@ export LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
 phase "sanitizer build (ASan + UBSan, torch-free unit test targets)"
-build_or_fail "${TMPDIR:-/tmp}/cgmatch-build-asan.log" cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCGMATCH_SANITIZE=ON
-build_or_fail "${TMPDIR:-/tmp}/cgmatch-build-asan.log" cmake --build build-asan -j"$(nproc)" --target db_io_tests localization_tests \
-  safetensors_tests image_rotation_tests patch_refinement_tests covisibility_tests local_scale_tests winograd_tests
+CGMATCH_BUILD_DIR=build-asan CGMATCH_BUILD_TYPE=Debug CGMATCH_BUILD_TARGETS="db_io_tests localization_tests \
+  safetensors_tests image_rotation_tests patch_refinement_tests covisibility_tests local_scale_tests winograd_tests" \
+  bash scripts/build.sh -DCGMATCH_SANITIZE=ON
 
 phase "tests under ASan + UBSan (ctest -L unit -LE torch: the torch-free libraries)"
 (cd build-asan && ctest -j"$(nproc)" -L unit -LE torch --output-on-failure --timeout 600)

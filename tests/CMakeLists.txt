@@ -8,6 +8,7 @@ add_executable(integration_tests
   hostile_input_test.cc
   localize_command_test.cc
   match_command_test.cc
+  output_targets_test.cc
   sfm_commands_test.cc
 )
 target_link_libraries(integration_tests PRIVATE cgmatch_localization GTest::gtest_main)

@@ -144,6 +144,17 @@ TEST(LocalizeCommand, BadQueryListsAndPairsAreClearErrors) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("the reference model has no 3D points (triangulate it first)"), std::string::npos)
       << r.output;
+
+  // A query coordinate outside the 640x480 query image: an error naming the line.
+  std::ofstream(t.pairs_loc) << "templeSR0004.png templeSR0001.png\n";
+  const std::string outside = t.dir.File("outside.txt");
+  std::ofstream(outside) << "templeSR0004.png templeSR0001.png\n320 240 300 200 0.9\n# a comment\n700.5 10 10 10 0.9\n";
+  r = t.Localize(outside);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(outside + ":4: pair 'templeSR0004.png templeSR0001.png', match 1 (700.5, 10) -> (10, 10) "
+                                    "lies outside the images (query 640x480"),
+            std::string::npos)
+      << r.output;
 }
 
 TEST(LocalizeCommand, EvaluationCountsMissingQueriesAsFailures) {

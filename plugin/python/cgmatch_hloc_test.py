@@ -1,26 +1,33 @@
-"""hloc's own `match_dense` (from ../shared/vendor/hloc) running cgmatch as its model.
+"""hloc's own `match_dense` running cgmatch as its model. It needs hloc itself: a checkout of
+Hierarchical-Localization named by CGMATCH_HLOC_DIR, or an installed `hloc` package. Without
+either, the module is skipped with one line (ctest reports it as skipped).
 
-pycolmap is not packaged for Debian and hloc's vendored copy lacks extract_features.py,
-so this test provides two stand-ins: a pycolmap that raises if anything in it is used, and
-read_image / resize_image (OpenCV, as hloc reads images). hloc's DataLoader runs with
-num_workers=0: its 16 forked workers would fork a process whose OpenMP pool is running.
+pycolmap is not packaged for Debian: where it cannot be imported, a stand-in that raises if
+anything in it is used lets hloc's modules import (match_dense uses none of it). hloc's
+DataLoader runs with num_workers=0: its 16 forked workers would fork a process whose OpenMP
+pool is running.
 """
+import importlib.util
 import os
 import subprocess
 import sys
 import types
 from pathlib import Path
 
-import cv2
 import h5py
 import numpy as np
 import pytest
 
-HLOC_DIR = Path(os.environ.get("CGMATCH_HLOC_DIR", Path(__file__).resolve().parents[3] / "shared" / "vendor" / "hloc"))
 CLI = os.environ["CGMATCH_BIN"]
-
-if not (HLOC_DIR / "hloc" / "match_dense.py").exists():
-    pytest.fail(f"hloc not found in {HLOC_DIR} (set CGMATCH_HLOC_DIR)", pytrace=False)
+HLOC_DIR = os.environ.get("CGMATCH_HLOC_DIR")
+if HLOC_DIR:
+    if not (Path(HLOC_DIR) / "hloc" / "match_dense.py").exists():
+        pytest.fail(f"CGMATCH_HLOC_DIR={HLOC_DIR} is not a Hierarchical-Localization checkout "
+                    "(no hloc/match_dense.py)", pytrace=False)
+    sys.path.insert(0, HLOC_DIR)
+elif importlib.util.find_spec("hloc") is None:
+    pytest.skip("hloc not found: set CGMATCH_HLOC_DIR to a Hierarchical-Localization checkout "
+                "or install hloc to run this test", allow_module_level=True)
 
 
 class _Unavailable(types.ModuleType):
@@ -42,26 +49,10 @@ class _Unavailable(types.ModuleType):
 
 
 def _install_stand_ins():
-    stand_in = _Unavailable("pycolmap")
-    stand_in.__version__ = "dev"  # hloc's import checks it; "dev" skips the version test.
-    sys.modules.setdefault("pycolmap", stand_in)
-    sys.path.insert(0, str(HLOC_DIR))
-    import hloc  # noqa: F401
-
-    extract = types.ModuleType("hloc.extract_features")
-
-    def read_image(path, grayscale=False):
-        image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE if grayscale else cv2.IMREAD_COLOR)
-        if image is None:
-            raise ValueError(f"Cannot read image {path}.")
-        return image if grayscale else image[:, :, ::-1]
-
-    def resize_image(image, size, interp):
-        assert interp == "cv2_area", interp
-        return cv2.resize(image, size, interpolation=cv2.INTER_AREA)
-
-    extract.read_image, extract.resize_image = read_image, resize_image
-    sys.modules["hloc.extract_features"] = extract
+    if importlib.util.find_spec("pycolmap") is None:
+        stand_in = _Unavailable("pycolmap")
+        stand_in.__version__ = "dev"  # hloc's import checks it; "dev" skips the version test.
+        sys.modules["pycolmap"] = stand_in
     import torch
 
     loader = torch.utils.data.DataLoader

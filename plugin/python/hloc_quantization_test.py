@@ -1,241 +1,206 @@
-"""cgmatch's quantization against hloc's own: the same raw matches through hloc's
-`match_dense.match_and_assign` (from ../shared/vendor/hloc, its network replaced by the raw
-matches as match_dense writes them) and through `cgmatch.import_matches` + `export_hloc`
-must give bit-identical keypoints, keypoint scores, matches0 and float16 match scores, for
-every preset, on real pairs and on adversarial synthetic sets.
+"""cgmatch's quantization against hloc's own recorded outputs (../shared/data/hloc_golden).
 
-Ties are broken as NumPy's argsort and SciPy's KDTree break them; the versions this test ran
-with are printed when it fails.
+Each golden case holds raw two-view matches and, for six configurations, the features.h5 and
+matches.h5 that hloc's `match_dense.match_and_assign` wrote from them (hloc c13273b, NumPy
+1.24.2, SciPy 1.10.1; the folder's README says how). Every case x configuration goes through
+the CLI (`database create` + `import-matches` + `export-hloc`) and through the Python module
+(`cgmatch.import_matches` + `export_hloc`), and the files must equal hloc's bit for bit: per
+image `keypoints` (float32) and `score` (float64), per listed pair `matches0` (int32) and
+`matching_scores0` (float16), and the same set of images and pairs. No hloc code is needed.
 """
 import os
-import sys
+import subprocess
 from pathlib import Path
 
-import cv2
 import h5py
 import numpy as np
 import pytest
-import scipy
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import cgmatch_hloc_test as stand_ins  # noqa: E402,F401  (pycolmap / extract_features stand-ins)
-from hloc import match_dense  # noqa: E402
-from hloc.utils.parsers import names_to_pair  # noqa: E402
-
-import cgmatch  # noqa: E402
+import cgmatch
 
 SHARED = Path(os.environ.get("CGMATCH_SHARED_DATA", Path(__file__).resolve().parents[3] / "shared" / "data"))
-VERSIONS = f"NumPy {np.__version__}, SciPy {scipy.__version__}"
+GOLDEN = SHARED / "hloc_golden"
+CLI = os.environ["CGMATCH_BIN"]
 
-PRESETS = {  # hloc's confs and cgmatch's default: (cell_size, max_error).
-    "cgmatch": (8, 4),
-    "loftr": (1, 1),
-    "loftr_aachen": (8, 2),
-    "loftr_superpoint": (4, 4),
+CASES = ["edge", "random_uniform", "random_snapped", "cap_8192", "temple", "leuven"]
+CONFIGS = {  # name: (cell_size, max_error, max_keypoints), as the golden README's table.
+    "loftr-8192": (1, 1, 8192),
+    "loftr_aachen-8192": (8, 2, 8192),
+    "loftr_superpoint-8192": (4, 4, 8192),
+    "cgmatch-8192": (8, 4, 8192),
+    "cgmatch-0": (8, 4, 0),
+    "cgmatch-50": (8, 4, 50),
 }
 
+if not GOLDEN.is_dir():
+    pytest.fail(f"{GOLDEN} is missing (set CGMATCH_SHARED_DATA)", pytrace=False)
 
-def hloc_quantize(tmp, sizes, raw, cell_size, max_error, max_kps):
-    """hloc's match_and_assign on `raw` {(name0, name1): (k0, k1, scores)}."""
+
+def names_to_pair(name0, name1):
+    """hloc.utils.parsers.names_to_pair: '/' becomes '-' in each name, joined by '/'."""
+    return "/".join(n.replace("/", "-") for n in (name0, name1))
+
+
+def listed_pairs(case):
+    lines = (GOLDEN / case / "pairs.txt").read_text().splitlines()
+    return [tuple(line.split()) for line in lines if line.strip() and not line.startswith("#")]
+
+
+def image_names(case):
+    lines = (GOLDEN / case / "images.txt").read_text().splitlines()
+    return [line.split()[0] for line in lines if line.strip() and not line.startswith("#")]
+
+
+def read_files(folder):
+    """{image name: (keypoints N x 2 float32, score)} and {pair key: (matches0, scores0)}."""
+    images, pairs = {}, {}
+    with h5py.File(folder / "features.h5", "r") as fd:
+        def image(name, obj):
+            if isinstance(obj, h5py.Group) and "keypoints" in obj:
+                score = obj["score"] if "score" in obj else None
+                images[name] = (obj["keypoints"], None if score is None else score[()])
+        fd.visititems(image)
+        images = {n: (k.shape, k.dtype, k[()], s) for n, (k, s) in images.items()}
+    with h5py.File(folder / "matches.h5", "r") as fd:
+        def pair(name, obj):
+            if isinstance(obj, h5py.Group) and "matches0" in obj:
+                pairs[name] = (obj["matches0"][()], obj["matching_scores0"][()])
+        fd.visititems(pair)
+    return images, pairs
+
+
+def assert_same_as_hloc(case, config, ours_folder, route):
+    theirs_images, theirs_pairs = read_files(GOLDEN / case / "hloc" / config)
+    ours_images, ours_pairs = read_files(ours_folder)
+    where = f"{case} / {config} ({route})"
+    assert sorted(ours_images) == sorted(theirs_images), f"{where}: images {sorted(ours_images)}"
+    assert set(theirs_images) <= set(image_names(case))
+    for name, (shape, dtype, kp, score) in theirs_images.items():
+        o_shape, o_dtype, o_kp, o_score = ours_images[name]
+        at = f"{where}, image {name}"
+        # hloc's own shape, also for an image without keypoints ((0,), not (0, 2)).
+        assert (o_shape, o_dtype) == (shape, dtype), f"{at}: keypoints {o_shape} {o_dtype}, hloc {shape} {dtype}"
+        kp, o_kp = kp.reshape(-1, 2), o_kp.reshape(-1, 2)
+        differ = np.flatnonzero((kp.view(np.uint32) != o_kp.view(np.uint32)).any(axis=1))
+        assert len(differ) == 0, f"{at}: {len(differ)} of {len(kp)} keypoints differ, first rows {differ[:5]}"
+        assert o_score is not None, f"{at}: no 'score' dataset (hloc has {score.shape} {score.dtype})"
+        assert o_score.dtype == score.dtype and o_score.shape == score.shape, f"{at}: score {o_score.dtype} {o_score.shape}"
+        differ = np.flatnonzero(score.view(np.uint64) != o_score.view(np.uint64))
+        assert len(differ) == 0, f"{at}: {len(differ)} scores differ, first {differ[:5]}"
+    expected_keys = [names_to_pair(a, b) for a, b in listed_pairs(case)]
+    assert sorted(ours_pairs) == sorted(theirs_pairs) == sorted(set(expected_keys)), f"{where}: pairs {sorted(ours_pairs)}"
+    for key, (m0, s0) in theirs_pairs.items():
+        o_m0, o_s0 = ours_pairs[key]
+        at = f"{where}, pair {key}"
+        assert o_m0.dtype == m0.dtype == np.int32 and o_s0.dtype == s0.dtype == np.float16, f"{at}: dtypes"
+        assert o_m0.shape == m0.shape and o_s0.shape == s0.shape, f"{at}: length {o_m0.shape}, hloc {m0.shape}"
+        differ = np.flatnonzero(m0 != o_m0)
+        assert len(differ) == 0, f"{at}: {len(differ)} of {len(m0)} matches0 entries differ, first {differ[:5]}"
+        differ = np.flatnonzero(s0.view(np.uint16) != o_s0.view(np.uint16))
+        assert len(differ) == 0, f"{at}: {len(differ)} float16 scores differ, first {differ[:5]}"
+
+
+def run_cli(*args):
+    done = subprocess.run([CLI, *map(str, args)], capture_output=True, text=True)
+    assert done.returncode == 0, f"cgmatch {' '.join(map(str, args))}: {done.stderr}"
+
+
+def quantize_with_cli(case, config, tmp):
+    cell, err, max_kps = CONFIGS[config]
     tmp.mkdir(parents=True, exist_ok=True)
-    pairs_path = tmp / "pairs.txt"
-    pairs_path.write_text("".join(f"{a} {b}\n" for a, b in raw))
-    match_path, feature_path = tmp / "matches.h5", tmp / "features.h5"
-
-    def write_raw(conf, pairs, image_dir, path, existing_refs=()):
-        with h5py.File(str(path), "a") as fd:
-            for a, b in pairs:
-                k0, k1, s = raw[(a, b)]
-                grp = fd.create_group(names_to_pair(a, b))
-                grp.create_dataset("keypoints0", data=k0)
-                grp.create_dataset("keypoints1", data=k1)
-                grp.create_dataset("scores", data=s)
-
-    real = match_dense.match_dense
-    match_dense.match_dense = write_raw
-    try:
-        conf = {"max_error": max_error, "cell_size": cell_size}
-        match_dense.match_and_assign(conf, pairs_path, tmp, match_path, feature_path, [], max_kps=max_kps)
-    finally:
-        match_dense.match_dense = real
-    return read_outputs(feature_path, match_path, sizes, raw)
+    db, images = tmp / "db.db", GOLDEN / case / "images"
+    run_cli("database", "create", "--database_path", db, "--image_path", images)
+    run_cli("import-matches", "--database_path", db, "--image_path", images, "--matches_path",
+            GOLDEN / case / "matches.txt", "--cell_size", cell, "--max_error", err, "--max_keypoints", max_kps)
+    run_cli("export-hloc", "--database_path", db, "--output_path", tmp / "out")
+    return tmp / "out"
 
 
-def cgmatch_quantize(tmp, sizes, raw, preset, max_kps):
-    tmp.mkdir(parents=True, exist_ok=True)
-    images = tmp / "images"
-    images.mkdir(exist_ok=True)
-    for name, (w, h) in sizes.items():
-        cv2.imwrite(str(images / name), np.zeros((h, w), np.uint8))
-    cgmatch.import_matches(str(tmp / "db.db"), raw, image_path=str(images), preset=preset,
-                           max_keypoints=max_kps or 0)
-    cgmatch.export_hloc(str(tmp / "db.db"), str(tmp / "out"))
-    return read_outputs(tmp / "out" / "features.h5", tmp / "out" / "matches.h5", sizes, raw)
-
-
-def read_outputs(feature_path, match_path, sizes, raw):
-    out = {}
-    with h5py.File(feature_path, "r") as fd:
-        for name in sizes:
-            kp = fd[name]["keypoints"][()].reshape(-1, 2)  # hloc writes (0,) for no keypoints.
-            out[name] = (kp.astype(np.float32), fd[name]["score"][()])
-    with h5py.File(match_path, "r") as fd:
-        for a, b in raw:
+def raw_from_golden(case, config):
+    """The pairs' raw matches, as hloc's match_dense wrote them (hloc pixels, float32)."""
+    raw = {}
+    with h5py.File(GOLDEN / case / "hloc" / config / "matches.h5", "r") as fd:
+        for a, b in listed_pairs(case):
             grp = fd[names_to_pair(a, b)]
-            out[(a, b)] = (grp["matches0"][()], grp["matching_scores0"][()])
+            raw[(a, b)] = tuple(np.asarray(grp[k][()], np.float32) for k in ("keypoints0", "keypoints1", "scores"))
+    return raw
+
+
+def quantize_with_python(case, config, tmp):
+    cell, err, max_kps = CONFIGS[config]
+    tmp.mkdir(parents=True, exist_ok=True)
+    db = tmp / "db.db"
+    cgmatch.import_matches(str(db), raw_from_golden(case, config), image_path=str(GOLDEN / case / "images"),
+                           cell_size=float(cell), max_error=float(err), max_keypoints=max_kps)
+    cgmatch.export_hloc(str(db), str(tmp / "out"))
+    return tmp / "out"
+
+
+@pytest.mark.parametrize("config", list(CONFIGS))
+@pytest.mark.parametrize("case", CASES)
+def test_cli_writes_what_hloc_wrote(tmp_path, case, config):
+    assert_same_as_hloc(case, config, quantize_with_cli(case, config, tmp_path), "CLI")
+
+
+@pytest.mark.parametrize("config", list(CONFIGS))
+@pytest.mark.parametrize("case", CASES)
+def test_python_writes_what_hloc_wrote(tmp_path, case, config):
+    assert_same_as_hloc(case, config, quantize_with_python(case, config, tmp_path), "Python")
+
+
+def test_presets_are_hlocs_confs(tmp_path):
+    """`preset=` gives the same files as the preset's (cell_size, max_error) spelled out."""
+    presets = {"loftr": "loftr-8192", "loftr_aachen": "loftr_aachen-8192",
+               "loftr_superpoint": "loftr_superpoint-8192", "cgmatch": "cgmatch-8192"}
+    for preset, config in presets.items():
+        db = tmp_path / f"{preset}.db"
+        cgmatch.import_matches(str(db), raw_from_golden("edge", config), image_path=str(GOLDEN / "edge" / "images"),
+                               preset=preset)
+        cgmatch.export_hloc(str(db), str(tmp_path / preset))
+        assert_same_as_hloc("edge", config, tmp_path / preset, f"preset {preset}")
+
+
+def file_bytes_of_datasets(folder):
+    out = {}
+    for file in ("features.h5", "matches.h5"):
+        with h5py.File(folder / file, "r") as fd:
+            fd.visititems(lambda name, obj: out.__setitem__((file, name), obj[()].tobytes())
+                          if isinstance(obj, h5py.Dataset) else None)
     return out
 
 
-def assert_identical(theirs, ours, label):
-    for key, (t0, t1) in theirs.items():
-        o0, o1 = ours[key]
-        where = f"{label}, {key} ({VERSIONS})"
-        assert t0.dtype == o0.dtype and t1.dtype == o1.dtype, f"{where}: dtypes {t0.dtype}/{t1.dtype} vs {o0.dtype}/{o1.dtype}"
-        assert t0.shape == o0.shape, f"{where}: shape {t0.shape} vs {o0.shape}"
-        differ = np.flatnonzero((t0 != o0).reshape(len(t0), -1).any(axis=1)) if t0.size else []
-        assert len(differ) == 0, f"{where}: {len(differ)} of {len(t0)} rows differ, first {differ[:5]}"
-        assert np.array_equal(t1.view(np.uint8), o1.view(np.uint8)), f"{where}: scores differ"
-
-
-def compare(tmp_path, label, sizes, raw, presets=PRESETS, max_kps_values=(8192,)):
-    for preset, (cell, err) in presets.items():
-        for max_kps in max_kps_values:
-            case = f"{label}-{preset}-{max_kps}"
-            theirs = hloc_quantize(tmp_path / case / "hloc", sizes, raw, cell, err, max_kps)
-            ours = cgmatch_quantize(tmp_path / case / "cgmatch", sizes, raw, preset, max_kps)
-            assert_identical(theirs, ours, case)
-
-
-def random_pairs(rng, sizes, pairs, n, snap=None, score_levels=None):
-    raw = {}
-    for a, b in pairs:
-        ends = []
-        for name in (a, b):
-            w, h = sizes[name]
-            p = np.stack([rng.uniform(-0.5, w - 0.5, n), rng.uniform(-0.5, h - 0.5, n)], 1)
-            if snap is not None:
-                p = snap(p, w, h)
-            ends.append(p.astype(np.float32))
-        if score_levels:
-            scores = rng.choice(score_levels, n).astype(np.float32)
-        else:
-            scores = rng.uniform(0, 1, n).astype(np.float32)
-        raw[(a, b)] = (ends[0], ends[1], scores)
-    return raw
-
-
-SIZES = {"a.png": (320, 240), "b.png": (300, 260), "c.png": (320, 240), "d.png": (256, 256)}
-PAIRS = [("a.png", "b.png"), ("b.png", "c.png"), ("a.png", "c.png"), ("d.png", "a.png"), ("c.png", "d.png")]
-
-
-def test_random_matches(tmp_path):
-    rng = np.random.default_rng(1)
-    compare(tmp_path, "random", SIZES, random_pairs(rng, SIZES, PAIRS, 1500), max_kps_values=(8192, 150, 0))
-
-
-def test_points_on_cell_borders_bin_borders_and_at_max_error(tmp_path):
-    """Coordinates on hloc's cell and bin borders (x + 0.5 an odd multiple of half the
-    spacing), exactly max_error from a lattice point, and on the half-pixel grid."""
-    rng = np.random.default_rng(2)
-
-    def snap(p, w, h):
-        kind = rng.integers(0, 4, len(p))
-        spacing = rng.choice([1, 2, 4, 8], (len(p), 1))
-        border = (np.round((p + 0.5) / spacing - 0.5) + 0.5) * spacing - 0.5
-        at_error = np.round((p + 0.5) / spacing) * spacing - 0.5 + rng.choice([-4, -2, -1, 1, 2, 4], p.shape)
-        half = np.round(p * 2) / 2
-        out = np.where(kind[:, None] == 0, border, np.where(kind[:, None] == 1, at_error, np.where(kind[:, None] == 2, half, p)))
-        return np.clip(out, -0.5, np.array([w - 0.5, h - 0.5]))
-
-    raw = random_pairs(rng, SIZES, PAIRS, 1200, snap=snap, score_levels=[0.25, 0.5, 0.75, 1.0])
-    compare(tmp_path, "borders", SIZES, raw, max_kps_values=(8192, 60))
-
-
-def test_crowded_cells_duplicates_ties_and_one_point_matched_twice(tmp_path):
-    rng = np.random.default_rng(3)
-    raw = {}
-    for a, b in PAIRS:
-        # Most matches crowd a few cells; exact duplicates; one image0 point to two targets.
-        k0 = np.concatenate([rng.uniform(100, 116, (400, 2)), rng.uniform(0, 200, (300, 2))])
-        k1 = np.concatenate([rng.uniform(50, 60, (400, 2)), rng.uniform(0, 200, (300, 2))])
-        k0 = np.concatenate([k0, k0[:100], k0[100:150]])
-        k1 = np.concatenate([k1, k1[:100], rng.uniform(0, 200, (50, 2))])
-        s = np.ones(len(k0)) if a == "a.png" else rng.choice([0.5, 1.0], len(k0))
-        raw[(a, b)] = (k0.astype(np.float32), k1.astype(np.float32), s.astype(np.float32))
-    compare(tmp_path, "crowded", SIZES, raw, max_kps_values=(8192, 25))
-
-
-def test_pairs_without_matches_and_images_over_the_cap(tmp_path):
-    rng = np.random.default_rng(4)
-    raw = random_pairs(rng, SIZES, PAIRS, 2000)
-    empty = np.zeros((0, 2), np.float32)
-    raw[("a.png", "b.png")] = (empty, empty, np.zeros(0, np.float32))
-    compare(tmp_path, "empty", SIZES, raw, presets={"cgmatch": (8, 4), "loftr": (1, 1)}, max_kps_values=(8192, 40))
-
-
-def network_matches(sizes, pairs, paths, resize_max):
-    matcher = cgmatch.Matcher(resize_max=resize_max)
-    raw = {}
-    for a, b in pairs:
-        img = [cv2.imread(str(paths[n]), cv2.IMREAD_GRAYSCALE).astype(np.float32) / 255.0 for n in (a, b)]
-        pred = matcher.match(img[0], img[1])
-        raw[(a, b)] = (pred["keypoints0"], pred["keypoints1"], pred["scores"])
-    return raw
-
-
-@pytest.mark.parametrize("scene,names,resize_max", [
-    ("multiview/middlebury_templeSparseRing", None, 640),
-    ("homography/oxford_graf", None, 640),
-])
-def test_real_pairs(tmp_path, scene, names, resize_max):
-    folder = SHARED / scene
-    if not folder.exists():
-        pytest.fail(f"{folder} is missing (set CGMATCH_SHARED_DATA)", pytrace=False)
-    files = sorted(p for p in folder.rglob("*") if p.suffix.lower() in (".png", ".jpg", ".ppm", ".pgm"))[:4]
-    paths = {p.name: p for p in files}
-    sizes = {}
-    for name, p in paths.items():
-        h, w = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE).shape
-        sizes[name] = (w, h)
-    names = list(paths)
-    pairs = [(names[0], names[1]), (names[1], names[2]), (names[0], names[2]), (names[3], names[1])]
-    raw = network_matches(sizes, pairs, paths, resize_max)
-    assert all(len(v[2]) > 100 for v in raw.values())
-    compare(tmp_path, Path(scene).name, sizes, raw, max_kps_values=(8192, 500))
+def test_the_same_input_gives_the_same_files_every_time(tmp_path):
+    """Determinism beyond the golden set: two runs, and CLI against Python, agree dataset for
+    dataset (the case with the most ties)."""
+    a = quantize_with_cli("random_snapped", "cgmatch-50", tmp_path / "a")
+    b = quantize_with_cli("random_snapped", "cgmatch-50", tmp_path / "b")
+    c = quantize_with_python("random_snapped", "cgmatch-50", tmp_path / "c")
+    assert file_bytes_of_datasets(a) == file_bytes_of_datasets(b) == file_bytes_of_datasets(c)
 
 
 def test_hlocs_own_files_import_back_as_they_are(tmp_path):
-    """hloc's features.h5 / matches.h5 into a database with `import-matches --hloc_*`: an
-    image hloc leaves without keypoints (shape (0,)) imports with none; a pair missing from
-    matches.h5 is an error that keeps what was committed."""
+    """hloc's features.h5 / matches.h5 into a database with `import-matches --hloc_*`: the
+    export gives hloc's files back (also the image hloc left without keypoints, shape (0,));
+    a pair missing from matches.h5 is an error that keeps what was committed."""
     import sqlite3
-    import subprocess
 
-    sizes = {**SIZES, "e.png": (64, 48)}
-    rng = np.random.default_rng(5)
-    raw = random_pairs(rng, SIZES, PAIRS, 500)
-    empty = np.zeros((0, 2), np.float32)
-    raw[("e.png", "a.png")] = (empty, empty, np.zeros(0, np.float32))
-    hloc_quantize(tmp_path / "hloc", sizes, raw, 8, 4, 8192)
-    with h5py.File(tmp_path / "hloc" / "features.h5", "r") as fd:
-        assert fd["e.png"]["keypoints"].shape == (0,)  # What this test is about.
-    images = tmp_path / "images"
-    images.mkdir()
-    for name, (w, h) in sizes.items():
-        cv2.imwrite(str(images / name), np.zeros((h, w), np.uint8))
+    golden = GOLDEN / "edge" / "hloc" / "cgmatch-8192"
+    images = GOLDEN / "edge" / "images"
 
     def run(pairs_text, db):
         (tmp_path / "pairs.txt").write_text(pairs_text)
-        return subprocess.run([os.environ["CGMATCH_BIN"], "import-matches", "--database_path", str(db), "--image_path",
-                               str(images), "--hloc_features", str(tmp_path / "hloc" / "features.h5"),
-                               "--hloc_matches", str(tmp_path / "hloc" / "matches.h5"), "--pairs",
-                               str(tmp_path / "pairs.txt")], capture_output=True, text=True)
+        return subprocess.run([CLI, "import-matches", "--database_path", str(db), "--image_path", str(images),
+                               "--hloc_features", str(golden / "features.h5"), "--hloc_matches",
+                               str(golden / "matches.h5"), "--pairs", str(tmp_path / "pairs.txt")],
+                              capture_output=True, text=True)
 
-    ok = run("".join(f"{a} {b}\n" for a, b in raw), tmp_path / "db.db")
+    ok = run((GOLDEN / "edge" / "pairs.txt").read_text(), tmp_path / "db.db")
     assert ok.returncode == 0, ok.stderr
     with sqlite3.connect(tmp_path / "db.db") as c:
         rows = dict(c.execute("SELECT name, k.rows FROM images JOIN keypoints k USING (image_id)"))
-    assert rows["e.png"] == 0 and rows["a.png"] > 100
-    bad = run("a.png b.png\nb.png d.png\n", tmp_path / "new.db")  # (b, d) is not in matches.h5.
-    assert bad.returncode == 1 and "no entry for pair 'b.png d.png'" in bad.stderr, bad.stderr
+    assert rows["lonely/g.png"] == 0 and rows["rig/left/a.png"] > 100
+    run_cli("export-hloc", "--database_path", tmp_path / "db.db", "--output_path", tmp_path / "out")
+    assert_same_as_hloc("edge", "cgmatch-8192", tmp_path / "out", "hloc files imported")
+    bad = run("rig/left/a.png rig/right/b.png\nc.png lonely/g.png\n", tmp_path / "new.db")  # Not in matches.h5.
+    assert bad.returncode == 1 and "no entry for pair 'c.png lonely/g.png'" in bad.stderr, bad.stderr
     assert (tmp_path / "new.db").exists()  # Its committed images stay for --resume.
