@@ -1,5 +1,4 @@
 #include "plugin/curve_plot.h"
-#include "plugin/image_output.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,6 +6,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+
+#include "plugin/image_output.h"
 
 namespace cgmatch {
 namespace {

@@ -83,7 +83,7 @@ fi
 phase "debootstrap a clean $SUITE root"
 # A root left by an earlier run may still have mounts (a killed run): they go first.
 if [ -d "$ROOT" ]; then
-  grep -o " $ROOT[^ ]*" /proc/mounts | sort -r | while read -r m; do umount -l "$m" || true; done
+  { grep -o " $ROOT[^ ]*" /proc/mounts || true; } | sort -r | while read -r m; do umount -l "$m" || true; done
   rm -rf --one-file-system "$ROOT"
 fi
 mkdir -p "$ROOT"

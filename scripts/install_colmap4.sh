@@ -30,7 +30,7 @@ mirror=$(bash "$HERE/debian_archive.sh" --uri) || fail "no Debian archive in thi
 
 # A root left half-made (a killed run) starts again.
 if [ -d "$ROOT" ]; then
-  grep -o " $ROOT[^ ]*" /proc/mounts | sort -r | while read -r m; do umount -l "$m" || true; done
+  { grep -o " $ROOT[^ ]*" /proc/mounts || true; } | sort -r | while read -r m; do umount -l "$m" || true; done
   rm -rf --one-file-system "$ROOT"
 fi
 mkdir -p "$(dirname "$ROOT")"
@@ -40,6 +40,10 @@ debootstrap --variant=minbase sid "$ROOT" "$mirror" >"$log" 2>&1 || { tail -15 "
 printf '#!/bin/sh\nexit 101\n' >"$ROOT/usr/sbin/policy-rc.d"
 chmod +x "$ROOT/usr/sbin/policy-rc.d"
 cp /etc/resolv.conf "$ROOT/etc/resolv.conf"
+# sid's Release files carry a Valid-Until date (stable's do not); an archive that serves a
+# snapshot (as a mirror frozen at a date does) would be refused as expired. The signatures
+# are still checked.
+echo 'Acquire::Check-Valid-Until "false";' >"$ROOT/etc/apt/apt.conf.d/99cgmatch-snapshot-archives"
 say "apt-get install colmap in the root"
 chroot "$ROOT" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin DEBIAN_FRONTEND=noninteractive \
   sh -c 'apt-get update -qq && apt-get install -y -qq --no-install-recommends colmap' >>"$log" 2>&1 ||

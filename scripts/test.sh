@@ -10,6 +10,17 @@ phase() { echo "== [$(( $(date +%s) - start )) s] $*"; }
 phase "dependencies (scripts/install_deps.sh)"
 bash scripts/install_deps.sh
 
+# COLMAP 4.2.1 (Debian sid's, in a root of its own) for the Colmap4Interop tests. Under CI a
+# failed install fails the run; elsewhere (no network, say) those tests skip with one line.
+phase "COLMAP 4 root (scripts/install_colmap4.sh)"
+if ! bash scripts/install_colmap4.sh; then
+  if [ "${CI:-}" = true ]; then
+    echo "== CI needs the COLMAP 4 root (the line above says why it could not be made)" >&2
+    exit 1
+  fi
+  echo "== the COLMAP 4 interop tests will be skipped (the line above says why)"
+fi
+
 phase "build (Release)"
 # A failed build fails the run (build.sh exits 1 and shows the error): an older binary left
 # in build/ is never tested.

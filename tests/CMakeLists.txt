@@ -2,6 +2,7 @@
 # ../shared/data (skipped with a message when it is absent).
 add_executable(integration_tests
   cli_failure_test.cc
+  colmap4_interop_test.cc
   colmap_interop_test.cc
   crash_soak_test.cc
   evaluate_commands_test.cc

@@ -20,6 +20,7 @@ namespace fs = std::filesystem;
 using testing::CanonicalDump;
 using testing::Cgmatch;
 using testing::CommandResult;
+using testing::ExpectOneLineError;
 using testing::RunCommand;
 using testing::TempDir;
 
@@ -47,24 +48,6 @@ void WritePng(const std::string& path, int width, int height, int bit_depth, int
   std::ofstream(path + ".py") << script;
   ASSERT_EQ(RunCommand("python3 " + path + ".py " + path).exit_code, 0);
   fs::remove(path + ".py");
-}
-
-// One line on stderr, starting "cgmatch: error: ", and exit code 1.
-void ExpectOneLineError(const CommandResult& r, const std::string& must_contain) {
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  std::string errors;
-  std::istringstream lines(r.output);
-  int count = 0;
-  for (std::string line; std::getline(lines, line);) {
-    if (line.rfind("cgmatch: error: ", 0) == 0) {
-      errors = line;
-      ++count;
-    }
-  }
-  EXPECT_EQ(count, 1) << r.output;
-  EXPECT_NE(errors.find(must_contain), std::string::npos) << r.output;
-  EXPECT_EQ(r.output.find("Check failed"), std::string::npos) << r.output;
-  EXPECT_EQ(r.output.find("stack trace"), std::string::npos) << r.output;
 }
 
 TEST(HostileInput, APairWithoutASingleMatchIsRecordedAndTheJobFinishes) {

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <sstream>
 #include <string>
 
 namespace cgmatch::testing {
@@ -26,6 +27,24 @@ inline CommandResult RunCommand(const std::string& command) {
   const int status = pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return result;
+}
+
+// One line on stderr, starting "cgmatch: error: ", and exit code 1.
+inline void ExpectOneLineError(const CommandResult& r, const std::string& must_contain) {
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  std::string errors;
+  std::istringstream lines(r.output);
+  int count = 0;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("cgmatch: error: ", 0) == 0) {
+      errors = line;
+      ++count;
+    }
+  }
+  EXPECT_EQ(count, 1) << r.output;
+  EXPECT_NE(errors.find(must_contain), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("Check failed"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("stack trace"), std::string::npos) << r.output;
 }
 
 inline std::string Cgmatch(const std::string& args) { return std::string(CGMATCH_BIN) + " " + args; }

@@ -24,24 +24,9 @@ namespace {
 namespace fs = std::filesystem;
 using testing::Cgmatch;
 using testing::CommandResult;
+using testing::ExpectOneLineError;
 using testing::RunCommand;
 using testing::TempDir;
-
-// One line on stderr starting "cgmatch: error: " holding `must_contain`, and exit code 1.
-void ExpectOneLineError(const CommandResult& r, const std::string& must_contain) {
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  int count = 0;
-  std::string error;
-  std::istringstream lines(r.output);
-  for (std::string line; std::getline(lines, line);) {
-    if (line.rfind("cgmatch: error: ", 0) == 0) {
-      error = line;
-      ++count;
-    }
-  }
-  EXPECT_EQ(count, 1) << r.output;
-  EXPECT_NE(error.find(must_contain), std::string::npos) << r.output;
-}
 
 bool IsCharacterDevice(const std::string& path) {
   struct stat s {};
