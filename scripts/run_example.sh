@@ -5,8 +5,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/example}
+start=$(date +%s)
+phase() { echo "== [$(( $(date +%s) - start )) s] $*"; }
+phase "dependencies (scripts/install_deps.sh)"
 bash scripts/install_deps.sh
+phase "build (Release)"
 bash scripts/build.sh   # exits 1 with the compiler's or CMake's error when the build fails
+phase "the example"
 CGMATCH=build/plugin/cgmatch
 rm -rf "$OUT" && mkdir -p "$OUT"
 set -x
@@ -27,3 +32,5 @@ $CGMATCH export-hloc --database_path "$OUT/database.db" --output_path "$OUT/hloc
 # -> known-pose verification -> COLMAP triangulation -> localize 2 held-out views -> evaluate.
 $CGMATCH demo --output_path "$OUT/demo" 2>&1 | \
   grep -E '^(rendered|matcher|pairs:|verified|map:|query|localized)'
+set +x
+phase "done"
