@@ -103,7 +103,8 @@ git clone -q --no-hardlinks "$REPO" "$ROOT/work/main"
 if [ -d "$SHARED" ]; then
   mkdir -p "$ROOT/work/shared"
   cp -a "$SHARED" "$ROOT/work/shared/data"
-  [ -d "$REPO/../shared/parity" ] && cp -a "$REPO/../shared/parity" "$ROOT/work/shared/parity"
+  parity=$(dirname "$SHARED")/parity
+  if [ -d "$parity" ]; then cp -a "$parity" "$ROOT/work/shared/parity"; fi
 else
   echo "note: no shared data at $SHARED; the tests that need it fail inside the root"
 fi
