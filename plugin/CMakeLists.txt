@@ -8,6 +8,7 @@ add_library(cgmatch_plugin STATIC
   covisibility_step.cc
   network_match_source.cc
   pipeline.cc
+  reconstruct.cc
   refinement_evidence.cc
   weights_search.cc
 )
@@ -48,6 +49,7 @@ add_library(cgmatch_cli STATIC
   localize_command.cc
   match_commands.cc
   pairs_command.cc
+  reconstruct_command.cc
   progress_bar.cc
   sfm_commands.cc
   train_command.cc

@@ -66,6 +66,7 @@ int RunCommandLine(int argc, char** argv) {
   RegisterBenchCommand(app);
   RegisterBenchJobCommand(app);
   RegisterSfmCommands(app);
+  RegisterReconstructCommand(app);
   RegisterLocalizeCommand(app);
   RegisterTrainCommand(app);
   RegisterEvaluateCommands(app);

@@ -17,6 +17,7 @@ void RegisterMatchCommands(CLI::App& app);
 void RegisterBenchCommand(CLI::App& app);
 void RegisterBenchJobCommand(CLI::App& app);
 void RegisterSfmCommands(CLI::App& app);
+void RegisterReconstructCommand(CLI::App& app);
 void RegisterLocalizeCommand(CLI::App& app);
 void RegisterTrainCommand(CLI::App& app);
 void RegisterEvaluateCommands(CLI::App& app);

@@ -16,6 +16,9 @@ for t in ${CGMATCH_BUILD_TARGETS:-}; do targets+=(--target "$t"); done
 launcher=()
 if command -v ccache >/dev/null; then
   export CCACHE_DIR=${CGMATCH_CCACHE_DIR:-/var/cache/cgmatch/ccache} CCACHE_BASEDIR=$PWD
+  # The torch-heavy files use a precompiled header, which ccache caches only when told that
+  # the header's macros and __TIME__ do not vary (they do not here).
+  export CCACHE_SLOPPINESS=pch_defines,time_macros
   launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 fi
 

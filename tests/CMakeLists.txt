@@ -10,6 +10,7 @@ add_executable(integration_tests
   localize_command_test.cc
   match_command_test.cc
   output_targets_test.cc
+  reconstruct_command_test.cc
   sfm_commands_test.cc
 )
 target_link_libraries(integration_tests PRIVATE cgmatch_localization GTest::gtest_main)

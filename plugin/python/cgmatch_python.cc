@@ -22,6 +22,7 @@
 #include "db_io/points.h"
 #include "localization/image_files.h"
 #include "matcher/matcher.h"
+#include "plugin/reconstruct.h"
 #include "plugin/refinement_evidence.h"
 #include "plugin/weights_search.h"
 
@@ -224,6 +225,53 @@ py::dict ExportHlocFiles(const std::string& database_path, const std::string& ou
   return out;
 }
 
+py::dict ReconstructFolder(const std::string& image_path, const std::string& output_path, const std::string& pairs,
+                           int keep_top_k, bool resume, const std::string& camera_model, const std::string& weights,
+                           int min_num_inliers, bool refine_intrinsics, int num_threads) {
+  ReconstructOptions options;  // The CLI's defaults unless given.
+  options.image_path = image_path;
+  options.output_path = output_path;
+  options.pairs = pairs;
+  options.keep_top_k = keep_top_k;
+  options.resume = resume;
+  options.images.camera_model = camera_model;
+  options.matcher.weights = weights.empty() ? ShippedWeights() : weights;
+  options.verification.min_num_inliers = min_num_inliers;
+  options.mapper.refine_intrinsics = refine_intrinsics;
+  options.mapper.num_threads = num_threads;
+  ReconstructResult r;
+  {
+    py::gil_scoped_release release;
+    r = Reconstruct(options);
+  }
+  py::list models, stages;
+  for (size_t i = 0; i < r.models.size(); ++i) {
+    py::dict m;
+    m["path"] = r.model_paths[i];
+    m["num_registered"] = r.models[i].num_registered;
+    m["num_points"] = r.models[i].num_points;
+    m["mean_track_length"] = r.models[i].mean_track_length;
+    m["mean_reprojection_error"] = r.models[i].mean_reprojection_error;
+    models.append(m);
+  }
+  for (const auto& stage : r.stages) {
+    py::dict d;
+    d["name"] = stage.name;
+    d["seconds"] = stage.seconds;
+    d["resumed"] = stage.resumed;
+    stages.append(d);
+  }
+  py::dict out;
+  out["num_images"] = r.num_images;
+  out["num_pairs"] = r.num_pairs;
+  out["num_pairs_matched"] = r.num_pairs_matched;
+  out["num_pairs_verified"] = r.verification.num_verified;
+  out["skipped_images"] = r.skipped_images;
+  out["models"] = models;
+  out["stages"] = stages;
+  return out;
+}
+
 }  // namespace
 }  // namespace cgmatch
 
@@ -284,6 +332,14 @@ PYBIND11_MODULE(cgmatch, m) {
         "to sub-pixel positions that agree with their tracks' raw matches (as --refine_keypoints), taking as evidence "
         "the raw matches within refine_epipolar_px of their pair's epipolar geometry (0: all, as "
         "--refine_epipolar_px); returns the job's counts.");
+  m.def("reconstruct", &ReconstructFolder, py::arg("image_path"), py::arg("output_path"), py::arg("pairs") = "auto",
+        py::arg("keep_top_k") = ReconstructOptions{}.keep_top_k, py::arg("resume") = false,
+        py::arg("camera_model") = "SIMPLE_RADIAL", py::arg("weights") = "",
+        py::arg("min_num_inliers") = VerificationOptions{}.min_num_inliers,
+        py::arg("refine_intrinsics") = MapperOptions{}.refine_intrinsics, py::arg("num_threads") = -1,
+        "SfM from a folder of images, as `cgmatch reconstruct` (the same defaults): database, pairs, match, verify, "
+        "map into output_path; resume=True continues an interrupted run. Returns the models (largest first) and "
+        "the stages' times.");
   m.def("export_hloc", &ExportHlocFiles, py::arg("database_path"), py::arg("output_path"),
         "Write output_path/features.h5 and matches.h5 from a database, as `cgmatch export-hloc` does.");
 }

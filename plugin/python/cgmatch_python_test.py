@@ -197,3 +197,32 @@ def test_import_errors_are_exceptions_not_crashes(example, tmp_path):
         cgmatch.import_matches(str(tmp_path / "d.db"), {}, quantization="mean")
     with pytest.raises(RuntimeError, match="database does not exist"):
         cgmatch.export_hloc(str(tmp_path / "missing.db"), str(tmp_path / "out"))
+
+
+def test_reconstruct_gives_the_clis_database_and_model(tmp_path):
+    """cgmatch.reconstruct and `cgmatch reconstruct` with their (shared) defaults on three
+    fountain-P11 views: the same keypoints and matches, and every view registered."""
+    shared = Path(os.environ.get("CGMATCH_SHARED_DATA", Path(__file__).resolve().parents[3] / "shared" / "data"))
+    fountain = shared / "multiview" / "strecha_fountain-P11" / "images"
+    if not fountain.is_dir():
+        pytest.fail(f"{fountain} is missing (set CGMATCH_SHARED_DATA)", pytrace=False)
+    images = tmp_path / "images"
+    images.mkdir()
+    for name in ("0003.jpg", "0004.jpg", "0005.jpg"):
+        (images / name).write_bytes((fountain / name).read_bytes())
+    ours = cgmatch.reconstruct(str(images), str(tmp_path / "py"))
+    run("reconstruct", "--image_path", str(images), "--output_path", str(tmp_path / "cli"))
+    assert ours["num_images"] == 3 and ours["num_pairs"] == 3
+    assert [s["name"] for s in ours["stages"]] == ["database", "pairs", "match", "verify", "map"]
+    assert ours["models"][0]["num_registered"] == 3, ours
+
+    def tables(db):
+        with sqlite3.connect(db) as c:
+            return (sorted(c.execute("SELECT image_id, rows, data FROM keypoints")),
+                    sorted(c.execute("SELECT pair_id, rows, data FROM matches")))
+
+    assert tables(tmp_path / "py" / "database.db") == tables(tmp_path / "cli" / "database.db")
+    with pytest.raises(ValueError, match="holds an earlier reconstruction"):
+        cgmatch.reconstruct(str(images), str(tmp_path / "py"))
+    again = cgmatch.reconstruct(str(images), str(tmp_path / "py"), resume=True)
+    assert all(s["resumed"] for s in again["stages"]) and again["models"][0]["num_registered"] == 3

@@ -1,0 +1,61 @@
+// SfM from a folder of images in one call (`cgmatch reconstruct`, `cgmatch.reconstruct`), as
+// COLMAP's automatic_reconstructor does it: database -> pairs -> match -> verify -> map, into
+// OUTPUT/database.db, OUTPUT/pairs.txt and OUTPUT/sparse/N. The stages are the separate
+// commands' library calls with the same defaults; each finished stage is recorded in
+// OUTPUT/stages.txt, so `resume` after a kill at any point redoes only the unfinished stage
+// (matching resumes pair by pair, as `match --resume` does).
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "db_io/pairs.h"
+#include "localization/image_files.h"
+#include "localization/sfm.h"
+#include "matcher/matcher.h"
+#include "plugin/pipeline.h"
+
+namespace cgmatch {
+
+struct ReconstructOptions {
+  std::string image_path;   // The images (every image file below it).
+  std::string output_path;  // Created; holds database.db, pairs.txt, stages.txt, sparse/N.
+  // "auto": every pair scored from the confidence maps, then each image's keep_top_k best
+  // matched (the co-visibility pre-pass of `match --keep_top_k`); "exhaustive": every pair
+  // matched; any other value: a pairs file.
+  std::string pairs = "auto";
+  int keep_top_k = 5;         // For "auto".
+  bool resume = false;        // Continue an interrupted run in output_path (same options).
+  ImageImportOptions images;  // Cameras as COLMAP makes them (size and EXIF focal length).
+  MatcherOptions matcher;     // No weights: the shipped ones.
+  size_t cache_bytes = kDefaultFeatureCacheBytes;
+  VerificationOptions verification;
+  MapperOptions mapper;
+  void Check() const;  // Throws std::invalid_argument naming the option.
+};
+
+struct ReconstructStage {
+  std::string name;      // "database", "pairs", "match", "verify", "map".
+  double seconds = 0;    // 0 when it was done by an earlier run (resumed).
+  bool resumed = false;  // Finished by an earlier run.
+};
+
+struct ReconstructResult {
+  std::vector<ReconstructStage> stages;
+  size_t num_images = 0;
+  std::vector<std::string> skipped_images;  // With images.skip_bad_images: "name: why".
+  size_t num_pairs = 0;                     // Listed.
+  size_t num_pairs_matched = 0;             // After the co-visibility selection.
+  VerificationStats verification;           // Zero when resumed past it.
+  std::string matcher;                      // Empty when resumed past matching.
+  std::vector<std::string> model_paths;     // OUTPUT/sparse/N, largest first.
+  std::vector<ModelStats> models;           // The same order.
+};
+
+// `starting(stage)` is called as each stage that this run does begins (for a progress line).
+ReconstructResult Reconstruct(const ReconstructOptions& options, const StepCallbacks& callbacks = {},
+                              const std::function<void(const std::string& stage)>& starting = {});
+
+}  // namespace cgmatch
