@@ -1,7 +1,11 @@
 # db_io: COLMAP databases, hloc files, pair lists and quantization. SQLite and HDF5 only:
 # no libtorch, no COLMAP library.
+# How every output file is written (atomic_file.h): plain C++, shared with matcher/'s
+# safetensors writer.
+add_library(cgmatch_atomic_file STATIC atomic_file.cc)
+target_include_directories(cgmatch_atomic_file PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+
 add_library(cgmatch_db_io STATIC
-  atomic_file.cc
   blob.cc
   camera_models.cc
   centroid_quantizer.cc
@@ -26,7 +30,7 @@ add_library(cgmatch_db_io STATIC
 set_source_files_properties(quantizer.cc scipy_kdtree.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_include_directories(cgmatch_db_io PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_include_directories(cgmatch_db_io PRIVATE ${HDF5_INCLUDE_DIRS})
-target_link_libraries(cgmatch_db_io PUBLIC SQLite::SQLite3 PRIVATE ${HDF5_C_LIBRARIES})
+target_link_libraries(cgmatch_db_io PUBLIC cgmatch_atomic_file SQLite::SQLite3 PRIVATE ${HDF5_C_LIBRARIES})
 
 add_executable(db_io_tests
   atomic_file_test.cc

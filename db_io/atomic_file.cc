@@ -137,8 +137,8 @@ AtomicFile::~AtomicFile() {
   }
 }
 
-void AtomicFile::Write(const std::string& text) {
-  if (std::fwrite(text.data(), 1, text.size(), file_) != text.size()) {
+void AtomicFile::Write(const void* data, size_t size) {
+  if (std::fwrite(data, 1, size, file_) != size) {
     throw std::runtime_error(path_ + ": write error (" + ErrnoText(errno) + "); the file was not written");
   }
 }

@@ -8,6 +8,7 @@
 // "-" is standard output. Every write error is an exception naming the path.
 #pragma once
 
+#include <cstddef>
 #include <cstdio>
 #include <string>
 
@@ -48,7 +49,8 @@ class AtomicFile {
   AtomicFile& operator=(const AtomicFile&) = delete;
 
   std::FILE* stream() { return file_; }
-  void Write(const std::string& text);
+  void Write(const std::string& text) { Write(text.data(), text.size()); }
+  void Write(const void* data, size_t size);
   // Checks every write, flushes, closes and (for a regular file) fsyncs and renames; throws
   // naming the path given.
   void Commit();

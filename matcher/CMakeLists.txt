@@ -8,6 +8,7 @@ find_package(Torch REQUIRED GLOBAL)
 # The safetensors format itself needs no torch: a small library the sanitizer job covers.
 add_library(cgmatch_safetensors STATIC safetensors.cc)
 target_include_directories(cgmatch_safetensors PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(cgmatch_safetensors PRIVATE cgmatch_atomic_file)
 
 # Quarter-turn image rotations for rotation search: plain C++, covered by the sanitizer job.
 add_library(cgmatch_image_rotation STATIC image_rotation.cc)

@@ -1,5 +1,7 @@
 #include "matcher/safetensors.h"
 
+#include "db_io/atomic_file.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -156,22 +158,21 @@ void WriteSafetensors(const std::string& path, const SafetensorsFile& file) {
   }
   std::string text = header.dump();
   while ((8 + text.size()) % 8 != 0) text.push_back(' ');  // Align the data section as the reference writer does.
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw SafetensorsError(tmp + ": cannot write");
+  // Through the project's output writer: a regular file is replaced whole (temporary, fsync,
+  // rename), a symlink's target is replaced and the link stays, a device or FIFO is written in
+  // place; write errors name the file.
+  try {
+    AtomicFile out(path);
     uint8_t len[8];
     uint64_t n = text.size();
     for (int i = 0; i < 8; ++i) len[i] = static_cast<uint8_t>(n >> (8 * i));
-    out.write(reinterpret_cast<const char*>(len), 8);
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    for (const auto& [name, tensor] : file.tensors) {
-      out.write(reinterpret_cast<const char*>(tensor.data.data()), static_cast<std::streamsize>(tensor.data.size()));
-    }
-    if (!out.flush()) throw SafetensorsError(tmp + ": write error");
+    out.Write(len, sizeof(len));
+    out.Write(text);
+    for (const auto& [name, tensor] : file.tensors) out.Write(tensor.data.data(), tensor.data.size());
+    out.Commit();
+  } catch (const std::runtime_error& e) {
+    throw SafetensorsError(e.what());
   }
-  // Rename so that a crash never leaves a half-written weights file under the real name.
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw SafetensorsError(path + ": cannot rename " + tmp);
 }
 
 }  // namespace cgmatch

@@ -4,6 +4,9 @@
 
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
 
 namespace cgmatch {
 namespace {
@@ -44,6 +47,26 @@ TEST(Safetensors, RoundTripsEveryDtype) {
   EXPECT_EQ(back.tensors.at("b").data, f16.data);
   EXPECT_EQ(back.tensors.at("c").dtype, Dtype::kBF16);
   EXPECT_EQ(back.tensors.at("d.num_batches_tracked").shape.size(), 0u);
+}
+
+TEST(Safetensors, WritingThroughASymlinkKeepsTheLinkAndAFolderIsNoWeightsFile) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("cgmatch_st_link_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "real.safetensors") << "old";
+  fs::create_symlink("real.safetensors", dir / "link.safetensors");
+  SafetensorsFile file;
+  file.tensors = {{"w", RawTensor{Dtype::kF32, {1}, std::vector<uint8_t>(4, 7)}}};
+  WriteSafetensors((dir / "link.safetensors").string(), file);
+  EXPECT_TRUE(fs::is_symlink(dir / "link.safetensors"));
+  EXPECT_EQ(ReadSafetensors((dir / "real.safetensors").string()).tensors.at("w").data, std::vector<uint8_t>(4, 7));
+  try {
+    ReadSafetensors(dir.string());
+    ADD_FAILURE() << "a folder was read as weights";
+  } catch (const SafetensorsError& e) {
+    EXPECT_EQ(std::string(e.what()), dir.string() + ": is a folder, not a weights file (.safetensors)");
+  }
+  fs::remove_all(dir);
 }
 
 TEST(Safetensors, RejectsTruncatedFiles) {
