@@ -152,19 +152,26 @@ TEST(CliFailure, ExternalKillNineThenResume) {
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", (Cgmatch(args) + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+    // `exec`: the shell becomes cgmatch, so the pid is the process to kill (no pattern kill).
+    execl("/bin/sh", "sh", "-c", ("exec " + Cgmatch(args) + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  // The moment: the new database has appeared (with its whole schema, linked into place), so
+  // the job has started; polled, bounded, not slept on.
+  bool started = false;
+  for (int i = 0; i < 3000 && !started; ++i) {
+    started = std::filesystem::exists(db);
+    if (!started && waitpid(pid, nullptr, WNOHANG) == pid) break;  // Ended without a database.
+    if (!started) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const bool running = started && waitpid(pid, nullptr, WNOHANG) == 0;
   kill(pid, SIGKILL);
   waitpid(pid, nullptr, 0);
-  // sh may have been killed before its child: kill any cgmatch still writing this database.
-  RunCommand("pkill -9 -f 'database_path " + db + "'");
-  if (std::filesystem::exists(db)) {
-    EXPECT_EQ(ColmapDatabase(db, ColmapDatabase::Mode::kOpenExisting).connection().IntegrityCheck(), "ok");
-  }
-  auto r = RunCommand(Cgmatch(args + " --resume"));
-  if (r.exit_code != 0) r = RunCommand(Cgmatch(args));  // Killed before the job was registered.
+  ASSERT_TRUE(started) << "the import never created " << db;
+  ASSERT_TRUE(running) << "the import had finished before the kill";
+  EXPECT_EQ(ColmapDatabase(db, ColmapDatabase::Mode::kOpenExisting).connection().IntegrityCheck(), "ok");
+  // --resume also starts a job killed before it was registered.
+  const auto r = RunCommand(Cgmatch(args + " --resume"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_SAME_DUMP(CanonicalDump(ColmapDatabase(db, ColmapDatabase::Mode::kOpenExisting)), expected);
 }

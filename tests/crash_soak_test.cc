@@ -89,6 +89,9 @@ SoakCounts Soak(const std::string& name, const std::string& command, const std::
     check_final();
     if (::testing::Test::HasFailure()) break;
   }
+  // A soak whose kills all came after the end tested nothing: most must land mid-run (the
+  // moments are uniform over 1.1 x the run, so about 9 in 10 do).
+  EXPECT_GE(2 * counts.killed_while_running, counts.kills) << name << ": too few kills landed while the command ran";
   std::printf("soak %s: %d kills (%d while running, full run %.2f s), %s\n", name.c_str(), counts.kills,
               counts.killed_while_running, full_run_s,
               ::testing::Test::HasFailure() ? "FAILED" : "each resumed to the uninterrupted result");
