@@ -10,6 +10,7 @@
 
 #include "db_io/atomic_file.h"
 #include "db_io/colmap_database.h"
+#include "plugin/refinement_evidence.h"
 
 namespace cgmatch {
 
@@ -24,7 +25,7 @@ const char* const kStages[] = {"database", "pairs", "match", "verify", "map"};
 std::string Fingerprint(const ReconstructOptions& o) {
   std::ostringstream s;
   s << "cgmatch reconstruct: image_path=" << fs::absolute(o.image_path).lexically_normal().string()
-    << " pairs=" << o.pairs << " keep_top_k=" << o.keep_top_k << " camera_model=" << o.images.camera_model
+    << " pairs=" << o.pairs << " keep_top_k=" << o.keep_top_k << " refine_keypoints=" << o.refine_keypoints << " camera_model=" << o.images.camera_model
     << " camera_mode=" << static_cast<int>(o.images.camera_mode) << " camera_params=" << o.images.camera_params.size()
     << " verify=" << o.verification.max_error << "," << o.verification.min_num_inliers
     << " map=" << o.mapper.min_num_matches << "," << o.mapper.min_model_size << "," << o.mapper.refine_intrinsics
@@ -138,6 +139,8 @@ ReconstructResult Reconstruct(const ReconstructOptions& options, const StepCallb
     match.images = options.images;
     // A job that was never registered starts; an interrupted one continues pair by pair.
     match.job.resume = true;
+    match.job.refine_keypoints = options.refine_keypoints;
+    match.job = WithRefinementEvidence(match.job);
     match.matcher = options.matcher;
     if (options.pairs == "auto") match.covisibility = PairSelection{0.0, options.keep_top_k};
     result.matcher = MatchImagesIntoDatabase(match, callbacks).matcher;

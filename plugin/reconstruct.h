@@ -28,6 +28,7 @@ struct ReconstructOptions {
   std::string pairs = "auto";
   int keep_top_k = 5;         // For "auto".
   bool resume = false;        // Continue an interrupted run in output_path (same options).
+  bool refine_keypoints = false;  // As `match --refine_keypoints` (its default evidence).
   ImageImportOptions images;  // Cameras as COLMAP makes them (size and EXIF focal length).
   MatcherOptions matcher;     // No weights: the shipped ones.
   size_t cache_bytes = kDefaultFeatureCacheBytes;
