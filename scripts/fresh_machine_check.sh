@@ -109,6 +109,11 @@ else
   echo "note: no shared data at $SHARED; the tests that need it fail inside the root"
 fi
 mkdir -p "$CCACHE"
+# The root is a mount point of its own, as / is on a machine: a private mount namespace
+# (unshare, scripts/colmap4) can then be made inside the chroot.
+mount --bind "$ROOT" "$ROOT"
+mounts+=("$ROOT")
+mount --make-private "$ROOT"
 mount_in_root /proc -t proc proc
 mount_in_root /dev/pts -t devpts devpts
 mount_in_root /dev/shm -t tmpfs tmpfs

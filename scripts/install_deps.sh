@@ -30,6 +30,9 @@ APT_PACKAGES=(
   # What hloc's modules import in the tests that drive them (SciPy's KDTree, torchvision, tqdm)
   python3-scipy python3-torchvision python3-tqdm
   libopenblas0-pthread libopenblas-pthread-dev libopenblas0-openmp
+  # libc's symbols for LeakSanitizer: the one allocation it must not report (a static strdup
+  # in COLMAP's PoissonRecon, scripts/lsan.supp) is named only through libc's call_init.
+  libc6-dbg
   # Sharded matching over ranks (`mpirun -np N cgmatch match ...`)
   openmpi-bin libopenmpi-dev
   colmap
