@@ -39,6 +39,7 @@ add_executable(db_io_tests
   centroid_quantizer_test.cc
   colmap_database_test.cc
   colmap_model_files_test.cc
+  fnv1a_test.cc
   covisibility_scores_test.cc
   hloc_files_test.cc
   hloc_import_test.cc

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "db_io/fnv1a.h"
 #include "db_io/hloc_files.h"
 #include "db_io/pair_order.h"
 
@@ -80,14 +81,6 @@ std::vector<uint8_t> HlocKeypointsToBytes(const std::vector<ScoredKeypoint>& key
     std::memcpy(r + 8, &keypoints[i].score, 8);
   }
   return bytes;
-}
-
-uint64_t Fnv1a(const std::string& text, uint64_t hash = 1469598103934665603ull) {
-  for (unsigned char c : text) {
-    hash ^= c;
-    hash *= 1099511628211ull;
-  }
-  return hash;
 }
 
 std::string PairName(const ImagePair& p) { return "'" + p.name0 + " " + p.name1 + "'"; }

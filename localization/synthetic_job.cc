@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "db_io/camera_models.h"
+#include "db_io/fnv1a.h"
 #include "db_io/sqlite_handle.h"
 
 namespace cgmatch {
@@ -34,11 +35,8 @@ size_t CameraIndex(const std::string& name) {
 }
 
 uint64_t PairSeed(uint64_t seed, const std::string& a, const std::string& b) {
-  uint64_t h = 1469598103934665603ull ^ seed;
-  for (const std::string* s : {&a, &b}) {
-    for (unsigned char c : *s) h = (h ^ c) * 1099511628211ull;
-    h = (h ^ '\n') * 1099511628211ull;
-  }
+  uint64_t h = kFnv1aOffset ^ seed;
+  for (const std::string* s : {&a, &b}) h = Fnv1a("\n", Fnv1a(*s, h));
   return h;
 }
 

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "db_io/fnv1a.h"
 
 namespace cgmatch {
 namespace {
@@ -39,13 +40,12 @@ PairScore ScoreOne(NetworkMatchSource& source, const ImagePair& pair, Confidence
 
 std::string CovisibilityScorerName(const Matcher& matcher, const MatcherOptions& options) {
   // The weights by their bytes, not their path: a moved or reinstalled file scores the same.
-  uint64_t hash = 1469598103934665603ull;  // FNV-1a.
+  uint64_t hash = kFnv1aOffset;
   if (!options.weights.empty()) {
     std::ifstream in(options.weights, std::ios::binary);
     if (!in) throw std::runtime_error(options.weights + ": cannot read the weights");
-    for (std::istreambuf_iterator<char> it(in), end; it != end; ++it) {
-      hash = (hash ^ static_cast<unsigned char>(*it)) * 1099511628211ull;
-    }
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    hash = Fnv1a(bytes);
   }
   std::ostringstream name;
   name << "config " << matcher.config().name << "; weights "
