@@ -6,6 +6,9 @@
 
 #include <fstream>
 #include <map>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "db_io/pairs.h"
 #include "db_io/query_list.h"
@@ -22,6 +25,19 @@ namespace {
 using testing::Cgmatch;
 using testing::RunCommand;
 using testing::TempDir;
+
+// The whitespace-separated fields of the printed table's row that starts with `label`
+// (empty when there is none): the figures, whatever the column widths.
+std::vector<std::string> TableRow(const std::string& output, const std::string& label) {
+  std::istringstream lines(output);
+  for (std::string line; std::getline(lines, line);) {
+    std::istringstream words(line);
+    std::vector<std::string> fields;
+    for (std::string w; words >> w;) fields.push_back(w);
+    if (!fields.empty() && fields[0] == label) return fields;
+  }
+  return {};
+}
 
 SyntheticMatchOptions MatchOptions() {
   SyntheticMatchOptions options;
@@ -91,7 +107,10 @@ TEST(LocalizeCommand, HeldOutTempleViewsAreLocalizedAgainstTheTriangulatedMap) {
   const auto eval = RunCommand(Cgmatch("evaluate localization --poses " + t.dir.File("poses.txt") + " --gt " + t.gt +
                                        " --queries " + t.queries + " --thresholds '0.001,0.1;0.01,1'"));
   ASSERT_EQ(eval.exit_code, 0) << eval.output;
-  EXPECT_NE(eval.output.find("all               2        0         100.0%         100.0%"), std::string::npos)
+  const std::vector<std::string> all = TableRow(eval.output, "all");
+  ASSERT_GE(all.size(), 5u) << eval.output;
+  EXPECT_EQ(std::vector<std::string>(all.begin(), all.begin() + 5),
+            (std::vector<std::string>{"all", "2", "0", "100.0%", "100.0%"}))
       << eval.output;
 }
 
@@ -168,10 +187,19 @@ TEST(LocalizeCommand, EvaluationCountsMissingQueriesAsFailures) {
   auto r = RunCommand(Cgmatch("evaluate localization --poses " + dir.File("poses.txt") + " --gt " + gt +
                               " --subset day=" + dir.File("day.txt") + " --subset night=" + dir.File("night.txt")));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("day               2        1          50.0%          50.0%          50.0%"),
-            std::string::npos)
-      << r.output;
-  EXPECT_NE(r.output.find("night             1        0         100.0%"), std::string::npos) << r.output;
+  const std::vector<std::string> day = TableRow(r.output, "day"), night = TableRow(r.output, "night");
+  ASSERT_GE(day.size(), 6u) << r.output;
+  EXPECT_EQ(std::vector<std::string>(day.begin(), day.begin() + 6),
+            (std::vector<std::string>{"day", "2", "1", "50.0%", "50.0%", "50.0%"}));
+  ASSERT_GE(night.size(), 4u) << r.output;
+  EXPECT_EQ(std::vector<std::string>(night.begin(), night.begin() + 4),
+            (std::vector<std::string>{"night", "1", "0", "100.0%"}));
+  // The library's figures behind the table: the missing query counts as a failure.
+  const auto subsets = EvaluateLocalization(ReadPoses(dir.File("poses.txt")), poses,
+                                            {{"day", {"templeSR0001.png", "templeSR0002.png"}}}, {});
+  ASSERT_EQ(subsets.size(), 1u);
+  EXPECT_EQ(subsets[0].num_missing, 1u);
+  EXPECT_EQ(subsets[0].recall, (std::vector<double>{0.5, 0.5, 0.5}));
   r = RunCommand(Cgmatch("evaluate localization --poses " + dir.File("poses.txt") + " --gt " + gt));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("give --queries or at least one --subset"), std::string::npos) << r.output;
