@@ -177,7 +177,8 @@ void MatchImportJob::StartOrResume() {
   if (options_.resume && have_job && (same || !complete)) {
     if (!same) {
       throw std::runtime_error(db_->path() +
-                               ": --resume given but the database holds an interrupted job with other pairs or options");
+                               ": --resume given but the database holds an interrupted job with other pairs or options; "
+                               "rerun with that job's pairs and options, or --overwrite to start this one");
     }
     txn.Commit();
     return;
