@@ -19,6 +19,7 @@ mkdir -p "$OUT"
 images_of() { if [ -d "$DATA/$1/images" ]; then echo "$DATA/$1/images"; else echo "$DATA/$1"; fi; }
 report() {  # report LABEL SPARSE_FOLDER GT
   for model in "$2"/*/; do
+    [ -d "$model" ] || { echo "== $1: no model"; continue; }
     echo "== $1: $model"
     $CGMATCH evaluate model --model_path "$model" --gt "$3" | tail -2
   done
