@@ -174,7 +174,7 @@ class Hdf5File {
     AtomicFile out(path_);
     std::vector<char> buffer(1 << 16);
     size_t n;
-    while ((n = std::fread(buffer.data(), 1, buffer.size(), in.get())) > 0) out.Write(std::string(buffer.data(), n));
+    while ((n = std::fread(buffer.data(), 1, buffer.size(), in.get())) > 0) out.Write(buffer.data(), n);
     out.Commit();
     std::error_code ignored;
     std::filesystem::remove(temporary_, ignored);

@@ -187,7 +187,7 @@ std::vector<RawMatch> TextMatchSource::ReadBlock(const Block& block) {
 
 std::vector<RawMatch> TextMatchSource::Load(const ImagePair& pair) {
   last_pair_ = {pair.name0, pair.name1};
-  last_lines_.clear();
+  last_lines_.clear();  // Also when the pair is not in the file (ReadBlock refills it).
   auto it = index_.find({pair.name0, pair.name1});
   if (it != index_.end()) return ReadBlock(it->second);
   it = index_.find({pair.name1, pair.name0});

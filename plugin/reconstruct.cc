@@ -166,22 +166,21 @@ ReconstructResult Reconstruct(const ReconstructOptions& options, const StepCallb
     fs::create_directories(sparse_path);
     MapFromScratch(database_path, options.image_path, sparse_path, options.mapper);
   });
+  // Every model the mapper wrote, largest first (ties in the mapper's order).
+  std::vector<std::pair<std::string, ModelStats>> models;
   for (const auto& entry : fs::directory_iterator(sparse_path)) {
-    if (entry.is_directory()) result.model_paths.push_back(entry.path().string());
+    if (entry.is_directory()) models.emplace_back(entry.path().string(), ModelStats{});
   }
-  for (const auto& path : result.model_paths) result.models.push_back(AnalyzeModel(path));
-  std::vector<size_t> order(result.models.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-    return result.models[a].num_registered > result.models[b].num_registered;
-  });
-  ReconstructResult sorted = result;
-  for (size_t i = 0; i < order.size(); ++i) {
-    sorted.model_paths[i] = result.model_paths[order[i]];
-    sorted.models[i] = result.models[order[i]];
+  std::sort(models.begin(), models.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (auto& [path, stats] : models) stats = AnalyzeModel(path);
+  std::stable_sort(models.begin(), models.end(),
+                   [](const auto& a, const auto& b) { return a.second.num_registered > b.second.num_registered; });
+  if (models.empty()) throw std::runtime_error(sparse_path + ": the mapper left no model");
+  for (const auto& [path, stats] : models) {
+    result.model_paths.push_back(path);
+    result.models.push_back(stats);
   }
-  if (sorted.models.empty()) throw std::runtime_error(sparse_path + ": the mapper left no model");
-  return sorted;
+  return result;
 }
 
 }  // namespace cgmatch
