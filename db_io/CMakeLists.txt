@@ -19,6 +19,8 @@ add_library(cgmatch_db_io STATIC
   pair_order.cc
   pairs.cc
   covisibility_scores.cc
+  global_descriptor_store.cc
+  retrieval_pairs.cc
   quantizer.cc
   query_list.cc
   raw_matches_text.cc
@@ -47,6 +49,8 @@ add_executable(db_io_tests
   match_import_job_test.cc
   pair_order_test.cc
   pairs_test.cc
+  retrieval_pairs_test.cc
+  global_descriptor_store_test.cc
   parsers_fuzz_test.cc
   quantizer_test.cc
   query_list_test.cc

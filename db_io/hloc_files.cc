@@ -1,5 +1,6 @@
 #include "db_io/hloc_files.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -12,6 +13,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -162,6 +164,57 @@ class Hdf5File {
     if (dset >= 0) H5Dclose(dset);
     if (!ok) throw std::runtime_error(path_ + ": " + object + " is not a dataset");
     return dims;
+  }
+
+  // A string attribute of the file's root group (cgmatch's own notes; hloc ignores them).
+  void WriteRootAttribute(const std::string& name, const std::string& value) {
+    if (temporary_.empty() || id_ < 0) throw std::logic_error(path_ + ": not open for writing");
+    const hid_t type = H5Tcopy(H5T_C_S1);
+    herr_t status = type >= 0 ? H5Tset_size(type, std::max<size_t>(value.size(), 1)) : -1;
+    const hid_t space = H5Screate(H5S_SCALAR);
+    if (status >= 0 && H5Aexists(id_, name.c_str()) > 0) status = H5Adelete(id_, name.c_str());
+    const hid_t attr = status >= 0 ? H5Acreate2(id_, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT) : -1;
+    std::string padded = value.empty() ? std::string(1, '\0') : value;
+    status = attr >= 0 ? H5Awrite(attr, type, padded.data()) : -1;
+    if (attr >= 0) H5Aclose(attr);
+    H5Sclose(space);
+    if (type >= 0) H5Tclose(type);
+    if (status < 0) throw std::runtime_error(path_ + ": cannot write attribute " + name);
+  }
+  // A string attribute of the root group; nullopt when absent or not a fixed-length string.
+  std::optional<std::string> ReadRootAttribute(const std::string& name) const {
+    if (H5Aexists(id_, name.c_str()) <= 0) return std::nullopt;
+    const hid_t attr = H5Aopen(id_, name.c_str(), H5P_DEFAULT);
+    const hid_t type = attr >= 0 ? H5Aget_type(attr) : -1;
+    std::optional<std::string> value;
+    if (type >= 0 && H5Tget_class(type) == H5T_STRING && H5Tis_variable_str(type) == 0) {
+      std::string buffer(H5Tget_size(type), '\0');
+      if (H5Aread(attr, type, buffer.data()) >= 0) value = buffer.substr(0, buffer.find('\0'));
+    }
+    if (type >= 0) H5Tclose(type);
+    if (attr >= 0) H5Aclose(attr);
+    return value;
+  }
+  // The paths (without the leading '/') of every dataset named `leaf`.
+  std::vector<std::string> DatasetsNamed(const std::string& leaf) const {
+    struct Visit {
+      std::string leaf;
+      std::vector<std::string> found;
+    } visit{leaf, {}};
+    const auto callback = [](hid_t, const char* name, const H5O_info_t* info, void* data) -> herr_t {
+      auto* v = static_cast<Visit*>(data);
+      const std::string path(name);
+      if (info->type == H5O_TYPE_DATASET &&
+          (path == v->leaf || (path.size() > v->leaf.size() &&
+                               path.compare(path.size() - v->leaf.size() - 1, std::string::npos, "/" + v->leaf) == 0))) {
+        v->found.push_back(path);
+      }
+      return 0;
+    };
+    if (H5Ovisit2(id_, H5_INDEX_NAME, H5_ITER_INC, callback, &visit, H5O_INFO_BASIC) < 0) {
+      throw std::runtime_error(path_ + ": cannot list its datasets");
+    }
+    return visit.found;
   }
 
   const std::string& path() const { return path_; }
@@ -405,5 +458,46 @@ std::optional<PairConfidence> ConfidenceMapsFile::Read(const std::string& name0,
   pair.score = file_->ReadDataset<double>(key + "/score", 0, H5T_NATIVE_DOUBLE)->at(0);
   return pair;
 }
+
+HlocGlobalFeaturesFile::HlocGlobalFeaturesFile(const std::string& path, Mode mode)
+    : file_(std::make_unique<Hdf5File>(path, mode == Mode::kWrite)) {}
+HlocGlobalFeaturesFile::~HlocGlobalFeaturesFile() = default;
+
+void HlocGlobalFeaturesFile::Write(const std::string& image_name, const std::vector<float>& descriptor) {
+  if (descriptor.empty()) throw std::invalid_argument(image_name + ": an empty global descriptor");
+  file_->WriteDataset(image_name + "/global_descriptor", descriptor, 0, H5T_NATIVE_FLOAT, H5T_IEEE_F32LE);
+}
+
+void HlocGlobalFeaturesFile::SetExtractor(const std::string& extractor) {
+  file_->WriteRootAttribute("cgmatch_extractor", extractor);
+}
+
+void HlocGlobalFeaturesFile::Commit() { file_->Publish(); }
+
+std::vector<std::string> HlocGlobalFeaturesFile::Names() const {
+  std::vector<std::string> names;
+  for (const auto& dataset : file_->DatasetsNamed("global_descriptor")) {
+    const size_t slash = dataset.rfind('/');
+    if (slash != std::string::npos) names.push_back(dataset.substr(0, slash));
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::vector<float> HlocGlobalFeaturesFile::Read(const std::string& image_name) const {
+  const std::string object = image_name + "/global_descriptor";
+  const std::vector<hsize_t> dims = file_->Dims(object);
+  if (dims.empty()) throw std::runtime_error(file_->path() + ": no global descriptor for image '" + image_name + "'");
+  // hloc writes shape (D,); a (1, D) row is the same vector.
+  if (dims.size() > 2 || (dims.size() == 2 && dims[0] != 1)) {
+    throw std::runtime_error(file_->path() + ": " + object + " is not a vector");
+  }
+  const hsize_t cols = dims.size() == 2 ? dims[1] : 0;
+  auto values = *file_->ReadDataset<float>(object, cols, H5T_NATIVE_FLOAT);  // float16 converts too.
+  if (values.empty()) throw std::runtime_error(file_->path() + ": " + object + " is empty");
+  return values;
+}
+
+std::optional<std::string> HlocGlobalFeaturesFile::Extractor() const { return file_->ReadRootAttribute("cgmatch_extractor"); }
 
 }  // namespace cgmatch

@@ -99,4 +99,25 @@ class ConfidenceMapsFile {
   std::unique_ptr<Hdf5File> file_;
 };
 
+// Global descriptors for retrieval in hloc's global-feats.h5 layout (extract_features with
+// NetVLAD, OpenIBL, MegaLoc...): per image the group of its name with `global_descriptor`, a
+// vector of D floats (float32; hloc's float16 reads too). hloc's pairs_from_retrieval reads
+// cgmatch's; cgmatch reads hloc's (`pairs retrieval --global_features`). cgmatch's files also
+// carry the root attribute `cgmatch_extractor`: what made the descriptors.
+class HlocGlobalFeaturesFile {
+ public:
+  using Mode = HlocFeaturesFile::Mode;
+  HlocGlobalFeaturesFile(const std::string& path, Mode mode);
+  ~HlocGlobalFeaturesFile();
+  void Write(const std::string& image_name, const std::vector<float>& descriptor);
+  void SetExtractor(const std::string& extractor);
+  void Commit();  // Writes the file under its final name (until then it is a temporary).
+  std::vector<std::string> Names() const;  // Every image with a descriptor, sorted.
+  std::vector<float> Read(const std::string& image_name) const;
+  std::optional<std::string> Extractor() const;  // Absent in hloc's own files.
+
+ private:
+  std::unique_ptr<Hdf5File> file_;
+};
+
 }  // namespace cgmatch

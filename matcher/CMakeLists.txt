@@ -34,6 +34,12 @@ target_link_libraries(cgmatch_winograd PRIVATE DNNL::dnnl OpenMP::OpenMP_CXX)
 add_library(cgmatch_covisibility STATIC covisibility.cc)
 target_include_directories(cgmatch_covisibility PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 
+# Global descriptors for retrieval (VLAD, GeM) from the coarse features: Eigen only, covered by the sanitizer job.
+find_package(Eigen3 REQUIRED NO_MODULE)
+add_library(cgmatch_global_descriptor STATIC global_descriptor.cc)
+target_include_directories(cgmatch_global_descriptor PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(cgmatch_global_descriptor PRIVATE Eigen3::Eigen)
+
 # The anti-aliased perspective warp of the training pairs and the generated benchmarks, and
 # their grayscale photo I/O: OpenCV only.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
@@ -57,7 +63,7 @@ add_library(cgmatch_matcher STATIC
 )
 # PRIVATE: dependents get the torch libraries at link time but never its headers.
 target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement
-  cgmatch_covisibility cgmatch_local_scale cgmatch_winograd PRIVATE ${TORCH_LIBRARIES} DNNL::dnnl)
+  cgmatch_covisibility cgmatch_local_scale cgmatch_winograd cgmatch_global_descriptor PRIVATE ${TORCH_LIBRARIES} DNNL::dnnl)
 target_include_directories(cgmatch_matcher PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
@@ -97,6 +103,10 @@ gtest_discover_tests(local_scale_tests PROPERTIES LABELS "unit")
 add_executable(winograd_tests winograd_f2x3_test.cc)
 target_link_libraries(winograd_tests PRIVATE cgmatch_winograd GTest::gtest_main)
 gtest_discover_tests(winograd_tests PROPERTIES LABELS "unit")
+
+add_executable(global_descriptor_tests global_descriptor_test.cc)
+target_link_libraries(global_descriptor_tests PRIVATE cgmatch_global_descriptor GTest::gtest_main)
+gtest_discover_tests(global_descriptor_tests PROPERTIES LABELS "unit")
 
 add_executable(covisibility_tests covisibility_test.cc)
 target_link_libraries(covisibility_tests PRIVATE cgmatch_covisibility GTest::gtest_main)

@@ -310,6 +310,19 @@ void Matcher::Impl::AddTimes(const StageTimes& call) {
   for (const auto& [stage, mb] : call.peak_raise_mb) times.peak_raise_mb[stage] += mb;
 }
 
+FeatureMap Matcher::CoarseFeatures(const ImageFeatures& image) const {
+  const auto& features = dynamic_cast<const TorchImageFeatures&>(image);
+  torch::InferenceMode guard;
+  // [1, C, h, w] -> [h, w, C]: one location's channels side by side.
+  const torch::Tensor t = features.View(0).features.coarse[0].permute({1, 2, 0}).contiguous().to(torch::kFloat32);
+  FeatureMap map;
+  map.height = static_cast<int>(t.size(0));
+  map.width = static_cast<int>(t.size(1));
+  map.channels = static_cast<int>(t.size(2));
+  map.values.assign(t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+  return map;
+}
+
 std::shared_ptr<const ImageFeatures> Matcher::Extract(const GrayImage& image) const {
   if (image.width <= 0 || image.height <= 0 ||
       image.pixels.size() != static_cast<size_t>(image.width) * static_cast<size_t>(image.height)) {

@@ -13,6 +13,7 @@
 #include "matcher/config.h"
 #include "matcher/confidence_map.h"
 #include "matcher/covisibility.h"
+#include "matcher/global_descriptor.h"
 
 namespace cgmatch {
 
@@ -119,6 +120,9 @@ class Matcher {
   // W1, W2 of the pair from the cached backbone features and one correlation: no transformer,
   // no fine stage. The maps are those Match's attention uses.
   CovisibilityResult Covisibility(const ImageFeatures& image0, const ImageFeatures& image1) const;
+  // The backbone's 1/8-resolution features of the image as given (the local features that
+  // retrieval aggregates, matcher/global_descriptor.h).
+  FeatureMap CoarseFeatures(const ImageFeatures& image) const;
   // Milliseconds per stage of the calls so far (backbone, confidence, transformer,
   // coarse_matching, fpn, fine, and refinement when on).
   std::map<std::string, double> StageMilliseconds() const;

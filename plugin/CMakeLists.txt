@@ -10,10 +10,12 @@ add_library(cgmatch_plugin STATIC
   pipeline.cc
   reconstruct.cc
   refinement_evidence.cc
+  retrieval_step.cc
   weights_search.cc
 )
 target_include_directories(cgmatch_plugin PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(cgmatch_plugin PUBLIC cgmatch_localization cgmatch_matcher PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
+find_package(Eigen3 REQUIRED NO_MODULE)
+target_link_libraries(cgmatch_plugin PUBLIC cgmatch_localization cgmatch_matcher PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS} Eigen3::Eigen)
 
 add_executable(plugin_tests covisibility_step_test.cc evaluation_test.cc indoor_benchmark_test.cc
   network_match_source_test.cc indoor_benchmark.cc)
@@ -49,6 +51,7 @@ add_library(cgmatch_cli STATIC
   localize_command.cc
   match_commands.cc
   pairs_command.cc
+  pairs_retrieval_command.cc
   reconstruct_command.cc
   progress_bar.cc
   sfm_commands.cc

@@ -26,7 +26,8 @@ class CliProgress {
   StepCallbacks Callbacks() {
     StepCallbacks callbacks;
     callbacks.progress = [this](PipelineStage stage, size_t done, size_t total) {
-      const bool counted = stage == PipelineStage::kMatching || stage == PipelineStage::kScoringPairs;
+      const bool counted = stage == PipelineStage::kMatching || stage == PipelineStage::kScoringPairs ||
+                           stage == PipelineStage::kDescribingImages;
       if (counted && MatchingHook()) MatchingHook()(++matching_calls_);
       if (!show_bars_) return;
       auto& bar = bars_[stage];

@@ -22,6 +22,7 @@ void RegisterLocalizeCommand(CLI::App& app);
 void RegisterTrainCommand(CLI::App& app);
 void RegisterEvaluateCommands(CLI::App& app);
 void RegisterMergeShardsCommand(CLI::App* database);  // `database merge-shards`, by RegisterDatabaseCommands.
+void RegisterPairsRetrievalCommand(CLI::App* pairs);  // `pairs retrieval`, by RegisterPairsCommand.
 
 // A command that failed where another process reports why (an MPI rank other than 0): exit
 // code 1 and no line of its own.

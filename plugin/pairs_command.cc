@@ -187,6 +187,8 @@ void RegisterPairsCommand(CLI::App& app) {
   retrieval->add_option("--num_matched", retrieval_flags->num_matched, "Database images per query")->capture_default_str();
   AddScoreFlags(retrieval, retrieval_flags.get());
   retrieval->callback([=] { RunFromCovisibility(*retrieval_flags); });
+
+  RegisterPairsRetrievalCommand(pairs);
 }
 
 }  // namespace cgmatch

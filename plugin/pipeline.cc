@@ -24,7 +24,8 @@ std::string ToString(PipelineStage stage) {
   static constexpr NameTable<PipelineStage> kStages = {{PipelineStage::kReadingImages, "reading images"},
                                                        {PipelineStage::kScoringPairs, "scoring pairs"},
                                                        {PipelineStage::kMatching, "matching"},
-                                                       {PipelineStage::kLocalizing, "localizing"}};
+                                                       {PipelineStage::kLocalizing, "localizing"},
+                                                       {PipelineStage::kDescribingImages, "global descriptors"}};
   return EnumName(stage, kStages);
 }
 

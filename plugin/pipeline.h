@@ -23,8 +23,9 @@
 namespace cgmatch {
 
 // What a step is doing when it reports progress.
-enum class PipelineStage { kReadingImages, kScoringPairs, kMatching, kLocalizing };
-std::string ToString(PipelineStage stage);  // "reading images", "scoring pairs", "matching", "localizing"
+enum class PipelineStage { kReadingImages, kScoringPairs, kMatching, kLocalizing, kDescribingImages };
+// "reading images", "scoring pairs", "matching", "localizing", "global descriptors"
+std::string ToString(PipelineStage stage);
 
 struct StepCallbacks {
   std::function<void(PipelineStage stage, size_t done, size_t total)> progress;

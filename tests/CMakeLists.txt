@@ -41,6 +41,17 @@ target_compile_definitions(evaluation_tests PRIVATE
   CGMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(evaluation_tests PROPERTIES LABELS "integration" DISCOVERY_TIMEOUT 60)
 
+# Retrieval on real images: the library's result structs and the real binary (store, hloc file, kills).
+add_executable(retrieval_tests retrieval_test.cc)
+target_link_libraries(retrieval_tests PRIVATE cgmatch_plugin GTest::gtest_main)
+target_compile_definitions(retrieval_tests PRIVATE
+  CGMATCH_BIN="$<TARGET_FILE:cgmatch>"
+  CGMATCH_KILLABLE_BIN="$<TARGET_FILE:cgmatch_killable>"
+  CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}"
+  CGMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(retrieval_tests cgmatch cgmatch_killable)
+gtest_discover_tests(retrieval_tests PROPERTIES LABELS "integration" DISCOVERY_TIMEOUT 60)
+
 add_test(NAME ConvertEloftrCheckpoint
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_ckpt_test.sh $<TARGET_FILE:cgmatch>
           ${CMAKE_SOURCE_DIR}/../shared/parity ${CMAKE_SOURCE_DIR})

@@ -1,0 +1,263 @@
+#include "plugin/retrieval_step.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <stdexcept>
+
+#include "db_io/global_descriptor_store.h"
+#include "db_io/hloc_files.h"
+#include "db_io/retrieval_pairs.h"
+#include "plugin/covisibility_step.h"
+#include "plugin/image_loading.h"
+
+namespace cgmatch {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// Every name once, database images first (the codebook's sample comes from them).
+std::vector<std::string> AllNames(const RetrievalOptions& options) {
+  std::vector<std::string> names;
+  std::set<std::string> seen;
+  for (const auto* list : {&options.database_images, &options.query_images}) {
+    for (const auto& n : *list) {
+      if (seen.insert(n).second) names.push_back(n);
+    }
+  }
+  return names;
+}
+
+// The network's side of the step: the feature maps and their aggregation.
+class DescriptorExtractor {
+ public:
+  DescriptorExtractor(const RetrievalOptions& options, const StepCallbacks& callbacks) : options_(options) {
+    MatcherOptions matcher = WithShippedWeights(options.matcher, callbacks);
+    matcher.resize_max = options.resize_max;
+    matcher.rotations = {0};
+    matcher.scale_search = std::vector<double>{};
+    matcher_ = std::make_unique<Matcher>(matcher);
+    name_ = "cgmatch " + ToString(options.descriptor) +
+            (options.descriptor == GlobalDescriptorKind::kVlad ? "-" + std::to_string(options.num_words) : "") +
+            " of " + CovisibilityScorerName(*matcher_, matcher);
+  }
+  const std::string& name() const { return name_; }
+
+  FeatureMap Map(const std::string& image_name) const {
+    const GrayImage image = LoadGrayImage((std::filesystem::path(options_.image_path) / image_name).string());
+    return matcher_->CoarseFeatures(*matcher_->Extract(image));
+  }
+
+  std::vector<float> Describe(const FeatureMap& map) const {
+    if (options_.descriptor == GlobalDescriptorKind::kGem) return GemDescriptor(map);
+    return VladDescriptor(map, *codebook_);
+  }
+
+  bool NeedsCodebook() const { return options_.descriptor == GlobalDescriptorKind::kVlad && !codebook_; }
+  void SetCodebook(VladCodebook codebook) { codebook_ = std::move(codebook); }
+  const VladCodebook& codebook() const { return *codebook_; }
+  int channels() const { return matcher_->config().d_model(); }
+
+ private:
+  const RetrievalOptions& options_;
+  std::unique_ptr<Matcher> matcher_;
+  std::string name_;
+  std::optional<VladCodebook> codebook_;
+};
+
+// Computes the descriptors `store` lacks, batch by batch; returns every name's descriptor.
+std::map<std::string, std::vector<float>> ComputeDescriptors(const RetrievalOptions& options,
+                                                             const std::vector<std::string>& names,
+                                                             const StepCallbacks& callbacks, RetrievalResult* result) {
+  DescriptorExtractor extractor(options, callbacks);
+  result->extractor = extractor.name();
+  std::unique_ptr<GlobalDescriptorStore> store;
+  if (!options.descriptors_path.empty()) {
+    store = std::make_unique<GlobalDescriptorStore>(
+        options.descriptors_path, extractor.name(),
+        options.overwrite ? GlobalDescriptorStore::Stored::kReplace : GlobalDescriptorStore::Stored::kKeep);
+  }
+  const std::set<std::string> stored = store ? store->Names() : std::set<std::string>{};
+  std::map<std::string, std::vector<float>> descriptors;
+  std::vector<std::string> missing;
+  for (const auto& n : names) {
+    if (!stored.count(n)) missing.push_back(n);
+  }
+
+  // Pending results of this run, stored every `batch`.
+  std::vector<std::pair<std::string, std::vector<float>>> pending;
+  size_t done = names.size() - missing.size();
+  const auto flush = [&] {
+    if (store && !pending.empty()) store->Write(pending);
+    for (auto& [n, d] : pending) descriptors[n] = std::move(d);
+    pending.clear();
+  };
+  const auto add = [&](const std::string& name, std::vector<float> d) {
+    pending.emplace_back(name, std::move(d));
+    ++result->num_computed;
+    ++done;
+    if (pending.size() >= options.batch) flush();
+    if (callbacks.progress) callbacks.progress(PipelineStage::kDescribingImages, done, names.size());
+  };
+  if (callbacks.progress) callbacks.progress(PipelineStage::kDescribingImages, done, names.size());
+
+  std::set<std::string> finished;
+  if (options.descriptor == GlobalDescriptorKind::kVlad) {
+    std::optional<std::vector<float>> words = store ? store->ReadCodebook() : std::nullopt;
+    if (words) {
+      VladCodebook codebook;
+      codebook.dim = extractor.channels();
+      codebook.num_words = static_cast<int>(words->size() / static_cast<size_t>(codebook.dim));
+      codebook.words = std::move(*words);
+      codebook.Check();
+      extractor.SetCodebook(std::move(codebook));
+    } else if (!missing.empty()) {
+      // The codebook from database images spread over the list; their maps are aggregated
+      // as soon as it exists, so they cost one network pass like every other image.
+      const auto start = Clock::now();
+      const std::vector<std::string>& pool = options.database_images.empty() ? names : options.database_images;
+      const size_t take = std::min(pool.size(), static_cast<size_t>(options.codebook_images));
+      std::vector<std::pair<std::string, FeatureMap>> maps;
+      std::vector<float> samples;
+      double map_ms = 0;
+      for (size_t k = 0; k < take; ++k) {
+        const std::string& name = pool[(2 * k + 1) * pool.size() / (2 * take)];
+        const auto map_start = Clock::now();
+        FeatureMap map = extractor.Map(name);
+        map_ms += MsSince(map_start);
+        SampleLocalFeatures(map, static_cast<size_t>(options.codebook_samples), &samples);
+        maps.emplace_back(name, std::move(map));
+      }
+      const int dim = extractor.channels();
+      const size_t num_samples = samples.size() / static_cast<size_t>(dim);
+      if (num_samples < static_cast<size_t>(options.num_words)) {
+        throw std::invalid_argument("retrieval: " + std::to_string(num_samples) + " local features for a codebook of " +
+                                    std::to_string(options.num_words) + " words; give fewer --num_words");
+      }
+      extractor.SetCodebook(LearnVladCodebook(samples, dim, options.num_words, options.codebook_iterations, 0));
+      // Stored before any descriptor made with it: a resumed pass reuses it.
+      if (store) store->WriteCodebook(extractor.codebook().words);
+      result->codebook_ms = MsSince(start) - map_ms;
+      for (auto& [name, map] : maps) {
+        const auto describe_start = Clock::now();
+        if (!stored.count(name) && !finished.count(name)) {
+          add(name, extractor.Describe(map));
+          finished.insert(name);
+        }
+        result->descriptor_ms += MsSince(describe_start);
+      }
+      result->descriptor_ms += map_ms;
+    }
+  }
+  for (const auto& name : missing) {
+    if (finished.count(name)) continue;
+    const auto start = Clock::now();
+    add(name, extractor.Describe(extractor.Map(name)));
+    result->descriptor_ms += MsSince(start);
+  }
+  flush();
+  if (store) {
+    std::vector<std::string> reused;
+    for (const auto& n : names) {
+      if (stored.count(n)) reused.push_back(n);
+    }
+    const auto read = store->Read(reused);
+    for (size_t i = 0; i < reused.size(); ++i) descriptors[reused[i]] = read[i];
+    result->num_reused = reused.size();
+  }
+  return descriptors;
+}
+
+std::map<std::string, std::vector<float>> ReadUserDescriptors(const std::string& path,
+                                                              const std::vector<std::string>& names,
+                                                              RetrievalResult* result) {
+  const HlocGlobalFeaturesFile file(path, HlocGlobalFeaturesFile::Mode::kRead);
+  const auto available = file.Names();
+  const std::set<std::string> have(available.begin(), available.end());
+  std::map<std::string, std::vector<float>> descriptors;
+  for (const auto& n : names) {
+    if (!have.count(n)) throw std::runtime_error(path + ": no global descriptor for image '" + n + "'");
+    descriptors[n] = file.Read(n);
+    ++result->num_reused;
+  }
+  result->extractor = file.Extractor().value_or("global descriptors of " + path);
+  return descriptors;
+}
+
+}  // namespace
+
+void RetrievalOptions::Check() const {
+  if (num_matched < 1) throw std::invalid_argument("retrieval: --num_matched must be at least 1");
+  if (database_images.empty()) throw std::invalid_argument("retrieval: no database images");
+  if (query_images.empty()) throw std::invalid_argument("retrieval: no query images");
+  if (num_words < 1) throw std::invalid_argument("retrieval: --num_words must be at least 1");
+  if (resize_max < 32) throw std::invalid_argument("retrieval: --descriptor_resize_max must be at least 32");
+  if (codebook_images < 1 || codebook_samples < 1 || codebook_iterations < 0 || batch < 1) {
+    throw std::invalid_argument("retrieval: codebook sizes must be positive");
+  }
+  if (global_features.empty() && image_path.empty()) {
+    throw std::invalid_argument("retrieval: give the images (--image_path) or their descriptors (--global_features)");
+  }
+}
+
+RetrievalResult RetrieveImagePairs(const RetrievalOptions& options, const StepCallbacks& callbacks) {
+  options.Check();
+  RetrievalResult result;
+  const std::vector<std::string> names = AllNames(options);
+  const std::map<std::string, std::vector<float>> descriptors =
+      options.global_features.empty() ? ComputeDescriptors(options, names, callbacks, &result)
+                                      : ReadUserDescriptors(options.global_features, names, &result);
+  result.dimension = static_cast<int>(descriptors.at(names.front()).size());
+  for (const auto& [name, d] : descriptors) {
+    if (static_cast<int>(d.size()) != result.dimension) {
+      throw std::runtime_error("retrieval: the descriptor of '" + name + "' has " + std::to_string(d.size()) +
+                               " dimensions, others have " + std::to_string(result.dimension));
+    }
+  }
+  if (!options.export_global_features.empty()) {
+    HlocGlobalFeaturesFile out(options.export_global_features, HlocGlobalFeaturesFile::Mode::kWrite);
+    for (const auto& n : names) out.Write(n, descriptors.at(n));
+    out.SetExtractor(result.extractor);
+    out.Commit();
+  }
+
+  // The similarities in blocks of queries, against the database held once.
+  const auto start = Clock::now();
+  const auto dim = static_cast<Eigen::Index>(result.dimension);
+  RowMatrix database(static_cast<Eigen::Index>(options.database_images.size()), dim);
+  for (size_t i = 0; i < options.database_images.size(); ++i) {
+    database.row(static_cast<Eigen::Index>(i)) =
+        Eigen::Map<const Eigen::RowVectorXf>(descriptors.at(options.database_images[i]).data(), dim);
+  }
+  constexpr size_t kBlock = 256;
+  for (size_t q0 = 0; q0 < options.query_images.size(); q0 += kBlock) {
+    const size_t q1 = std::min(options.query_images.size(), q0 + kBlock);
+    RowMatrix queries(static_cast<Eigen::Index>(q1 - q0), dim);
+    for (size_t q = q0; q < q1; ++q) {
+      queries.row(static_cast<Eigen::Index>(q - q0)) =
+          Eigen::Map<const Eigen::RowVectorXf>(descriptors.at(options.query_images[q]).data(), dim);
+    }
+    const RowMatrix scores = queries * database.transpose();
+    const std::vector<std::string> block(options.query_images.begin() + static_cast<std::ptrdiff_t>(q0),
+                                         options.query_images.begin() + static_cast<std::ptrdiff_t>(q1));
+    const auto pairs = PairsFromScoreMatrix(block, options.database_images,
+                                            std::vector<float>(scores.data(), scores.data() + scores.size()),
+                                            options.num_matched);
+    result.pairs.insert(result.pairs.end(), pairs.begin(), pairs.end());
+  }
+  result.search_ms = MsSince(start);
+  return result;
+}
+
+}  // namespace cgmatch

@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""Recall of retrieval pairs against the ground-truth partners of a mixed collection.
+
+A collection image's GT partners are the images of its own scene sharing at least
+--min_shared points of the scene's reference model (COLMAP's SIFT triangulated with the GT
+poses, scripts/retrieval_benchmark.sh); a scene given with --all_pairs (a planar homography
+sequence) has every other image of the scene as partner. Images of other scenes and the
+distractors are never partners. For each K: recall@K = the mean over images with partners of
+|top-K retrieved & partners| / min(K, |partners|) (1.0 is reachable at every K), hit@K = the
+share of those images with a partner among their top K, and wrong@K = the share of retrieved
+images that come from another scene or the distractors.
+
+Usage: retrieval_eval.py --scene NAME=MODEL_TXT_DIR ... [--all_pairs NAME ...] PAIRS [PAIRS...]
+Names in the pairs are "scene/image"; the model's image names are the image's own name.
+"""
+import argparse
+import collections
+import itertools
+import os
+
+
+def shared_points(model):
+    names = {}
+    with open(os.path.join(model, "images.txt")) as f:
+        lines = [l for l in f if not l.startswith("#")]
+    for line in lines[0::2]:
+        fields = line.split()
+        if fields:
+            names[int(fields[0])] = fields[9]
+    shared = collections.Counter()
+    with open(os.path.join(model, "points3D.txt")) as f:
+        for line in f:
+            if line.startswith("#") or not line.strip():
+                continue
+            track = line.split()[8:]
+            for a, b in itertools.combinations(sorted({names[int(i)] for i in track[0::2]}), 2):
+                shared[(a, b)] += 1
+    return shared
+
+
+def partners(args):
+    truth = collections.defaultdict(set)
+    for spec in args.scene:
+        scene, model = spec.split("=", 1)
+        for (a, b), n in shared_points(model).items():
+            if n >= args.min_shared:
+                truth[f"{scene}/{a}"].add(f"{scene}/{b}")
+                truth[f"{scene}/{b}"].add(f"{scene}/{a}")
+    return truth
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("pairs", nargs="+")
+    parser.add_argument("--scene", action="append", default=[])
+    parser.add_argument("--all_pairs", action="append", default=[], help="scene=image1,image2,...")
+    parser.add_argument("--min_shared", type=int, default=20)
+    parser.add_argument("--k", default="5,10,20")
+    args = parser.parse_args()
+    truth = partners(args)
+    for spec in args.all_pairs:
+        scene, images = spec.split("=", 1)
+        names = [f"{scene}/{i}" for i in images.split(",")]
+        for a in names:
+            truth[a] |= set(names) - {a}
+    ks = [int(k) for k in args.k.split(",")]
+    print("| pairs | images | " + " | ".join(f"recall@{k} | hit@{k} | wrong@{k}" for k in ks) + " |")
+    for path in args.pairs:
+        retrieved = collections.defaultdict(list)
+        with open(path) as f:
+            for line in f:
+                if line.strip():
+                    q, d = line.split()[:2]
+                    retrieved[q].append(d)
+        row = []
+        queries = sorted(q for q in truth if truth[q])
+        for k in ks:
+            recall = [len(set(retrieved[q][:k]) & truth[q]) / min(k, len(truth[q])) for q in queries]
+            hit = [any(d in truth[q] for d in retrieved[q][:k]) for q in queries]
+            scene = lambda n: n.split("/", 1)[0]
+            wrong = [scene(d) != scene(q) for q in queries for d in retrieved[q][:k]]
+            row.append(f"{sum(recall) / len(recall):.3f} | {sum(hit) / len(hit):.3f} | "
+                       f"{sum(wrong) / max(1, len(wrong)):.3f}")
+        print(f"| {os.path.basename(path)} | {len(queries)} | " + " | ".join(row) + " |")
+
+
+if __name__ == "__main__":
+    main()
