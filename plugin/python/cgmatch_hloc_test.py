@@ -162,3 +162,48 @@ def test_match_dense_with_cgmatch_writes_the_files_of_cgmatch_match_and_export_h
         return kps, ms
 
     assert tables(back) == tables(db)
+
+
+def _shared_data():
+    path = Path(os.environ.get("CGMATCH_SHARED_DATA", Path(__file__).resolve().parents[2] / ".." / "shared" / "data"))
+    if not path.is_dir():
+        pytest.skip("shared data not found: set CGMATCH_SHARED_DATA")
+    return path
+
+
+def test_hlocs_pairs_from_retrieval_reads_cgmatchs_descriptors_and_finds_its_pairs(tmp_path):
+    """cgmatch's global-feats.h5 through hloc's own pairs_from_retrieval: the same pairs as
+    `cgmatch pairs retrieval`, for every query, with hloc's query/database split too."""
+    from hloc import pairs_from_retrieval
+
+    shared = _shared_data()
+    images = tmp_path / "images"
+    for scene, folder in (("temple", "multiview/middlebury_templeSparseRing"), ("graf", "homography/oxford_graf"),
+                          ("photos", "train_photos/kodak24")):
+        (images / scene).mkdir(parents=True)
+        for f in sorted((shared / folder).glob("*.png"))[:6]:
+            (images / scene / f.name).symlink_to(f)
+    h5 = tmp_path / "global-feats.h5"
+    ours = tmp_path / "cgmatch_pairs.txt"
+    run("pairs", "retrieval", "--image_path", str(images), "--num_matched", "4", "--output_path", str(ours),
+        "--export_global_features", str(h5), "--num_threads", "2")
+    theirs = tmp_path / "hloc_pairs.txt"
+    pairs_from_retrieval.main(h5, theirs, num_matched=4)
+
+    def by_query(path):
+        ranked = {}
+        for line in path.read_text().split("\n"):
+            if line.strip():
+                q, d = line.split()
+                ranked.setdefault(q, []).append(d)
+        return ranked
+
+    assert by_query(theirs) == by_query(ours)
+    # Queries by prefix, the database by list, as hloc's Aachen pipeline splits them.
+    db_list = tmp_path / "db.txt"
+    db_list.write_text("".join(f"{n}\n" for n in sorted(by_query(ours)) if not n.startswith("graf/")))
+    pairs_from_retrieval.main(h5, theirs, num_matched=3, query_prefix="graf/", db_list=db_list)
+    run("pairs", "retrieval", "--global_features", str(h5), "--num_matched", "3", "--query_prefix", "graf/",
+        "--db_list", str(db_list), "--output_path", str(ours))
+    assert by_query(theirs) == by_query(ours)
+    assert len(by_query(ours)) == 6
