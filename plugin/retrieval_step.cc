@@ -215,7 +215,7 @@ RetrievalResult RetrieveImagePairs(const RetrievalOptions& options, const StepCa
   options.Check();
   RetrievalResult result;
   const std::vector<std::string> names = AllNames(options);
-  const std::map<std::string, std::vector<float>> descriptors =
+  std::map<std::string, std::vector<float>> descriptors =
       options.global_features.empty() ? ComputeDescriptors(options, names, callbacks, &result)
                                       : ReadUserDescriptors(options.global_features, names, &result);
   result.dimension = static_cast<int>(descriptors.at(names.front()).size());
@@ -232,21 +232,34 @@ RetrievalResult RetrieveImagePairs(const RetrievalOptions& options, const StepCa
     out.Commit();
   }
 
-  // The similarities in blocks of queries, against the database held once.
+  // The database's descriptors move into one matrix (the index: what the search holds), and
+  // a query that is a database image uses its row, so memory stays at one copy of them.
   const auto start = Clock::now();
   const auto dim = static_cast<Eigen::Index>(result.dimension);
   RowMatrix database(static_cast<Eigen::Index>(options.database_images.size()), dim);
+  std::map<std::string, Eigen::Index> row_of;
   for (size_t i = 0; i < options.database_images.size(); ++i) {
-    database.row(static_cast<Eigen::Index>(i)) =
-        Eigen::Map<const Eigen::RowVectorXf>(descriptors.at(options.database_images[i]).data(), dim);
+    const std::string& name = options.database_images[i];
+    const auto row = static_cast<Eigen::Index>(i);
+    if (row_of.count(name)) {
+      database.row(row) = database.row(row_of.at(name));
+      continue;
+    }
+    auto it = descriptors.find(name);
+    database.row(row) = Eigen::Map<const Eigen::RowVectorXf>(it->second.data(), dim);
+    descriptors.erase(it);
+    row_of[name] = row;
   }
   constexpr size_t kBlock = 256;
   for (size_t q0 = 0; q0 < options.query_images.size(); q0 += kBlock) {
     const size_t q1 = std::min(options.query_images.size(), q0 + kBlock);
     RowMatrix queries(static_cast<Eigen::Index>(q1 - q0), dim);
     for (size_t q = q0; q < q1; ++q) {
+      const std::string& name = options.query_images[q];
+      const auto row = row_of.find(name);
       queries.row(static_cast<Eigen::Index>(q - q0)) =
-          Eigen::Map<const Eigen::RowVectorXf>(descriptors.at(options.query_images[q]).data(), dim);
+          row != row_of.end() ? RowMatrix(database.row(row->second))
+                              : RowMatrix(Eigen::Map<const Eigen::RowVectorXf>(descriptors.at(name).data(), dim));
     }
     const RowMatrix scores = queries * database.transpose();
     const std::vector<std::string> block(options.query_images.begin() + static_cast<std::ptrdiff_t>(q0),
