@@ -64,7 +64,7 @@ TEST(Examples, FountainHeldOutViewsAreLocalizedWithTheShippedWeights) {
   // The quick pair lists (22 pairs, not 52) keep this test far inside ctest's timeout on a
   // loaded 2-core machine; README's figures come from the full run of the same script.
   const auto r = RunCommand("FOUNTAIN_QUICK=1 CGMATCH=" + std::string(CGMATCH_BIN) + " bash " + CGMATCH_SOURCE_DIR +
-                            "/scripts/fountain_localization.sh " + dir.File("fountain"));
+                            "/scripts/benchmarks/fountain_localization.sh " + dir.File("fountain"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::vector<QueryResult> log = LocalizationLog::Read(dir.File("fountain/poses.txt_log.csv"));
   ASSERT_EQ(log.size(), 3u);

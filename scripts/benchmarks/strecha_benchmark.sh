@@ -4,10 +4,10 @@
 # (feature_extractor -> exhaustive_matcher -> mapper, CPU) on the same images; each model
 # against the ground truth after a similarity alignment (`cgmatch evaluate model`: registered,
 # points, reprojection error, camera centre and rotation errors, median and max), and the time.
-# Usage: scripts/strecha_benchmark.sh [OUT] [SCENE...]   (SIFT=0 skips COLMAP SIFT;
+# Usage: scripts/benchmarks/strecha_benchmark.sh [OUT] [SCENE...]   (SIFT=0 skips COLMAP SIFT;
 #        REFINE=1 adds a `reconstruct --refine_keypoints` run)
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=${1:-out/strecha_benchmark}
 shift || true
 DATA=${CGMATCH_SHARED_DATA:-../shared/data}/multiview

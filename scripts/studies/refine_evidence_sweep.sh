@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
 # The evidence threshold of --refine_keypoints (docs/quantization.md "Sub-pixel keypoints"):
 # each scene's network matches once (`match --shard 1/1`, the flags of
-# scripts/refine_keypoints_study.sh), then for every threshold the database from those raw
+# scripts/benchmarks/refine_keypoints_study.sh), then for every threshold the database from those raw
 # matches (`database merge-shards --refine_keypoints --refine_epipolar_px X`; `none`: no
 # refinement), the known-pose check and COLMAP's point triangulator with the GT poses.
-#  - templeSparseRing: the raw matches of scripts/refine_keypoints_study.sh in OUT (all 120
+#  - templeSparseRing: the raw matches of scripts/benchmarks/refine_keypoints_study.sh in OUT (all 120
 #    pairs, `--rotations 0,180 --match_threshold 0.5`), made by it when missing;
-#  - fountain-P11, the 8 map views of scripts/fountain_localization.sh, all 28 pairs.
-# Usage: scripts/refine_evidence_sweep.sh [OUT] [X ...]   (default: none 0 0.5 1 2 4)
+#  - fountain-P11, the 8 map views of scripts/benchmarks/fountain_localization.sh, all 28 pairs.
+# Usage: scripts/studies/refine_evidence_sweep.sh [OUT] [X ...]   (default: none 0 0.5 1 2 4)
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=${1:-out/refine_study}
 shift || true
 THRESHOLDS=${*:-none 0 0.5 1 2 4}
@@ -38,7 +38,7 @@ sweep() {
 
 TEMPLE=$SHARED/multiview/middlebury_templeSparseRing
 # The study's network run (and its unrefined variant) when OUT does not hold it yet.
-[ -f "$OUT/raw_matches.txt" ] || CGMATCH=$CGMATCH THREADS=$THREADS SCENES=temple bash scripts/refine_keypoints_study.sh "$OUT" hloc
+[ -f "$OUT/raw_matches.txt" ] || CGMATCH=$CGMATCH THREADS=$THREADS SCENES=temple bash scripts/benchmarks/refine_keypoints_study.sh "$OUT" hloc
 sweep "$OUT" "$TEMPLE" "$TEMPLE/colmap_gt_model"
 
 FOUNTAIN=$SHARED/multiview/strecha_fountain-P11

@@ -6,9 +6,9 @@
 #     kept, camera errors against the ground truth (cgmatch evaluate model);
 #   - fountain-P11 triangulation with the ground-truth poses: exhaustive network matches, each
 #     COLMAP's verification and point_triangulator, model_analyzer's figures.
-# Usage: scripts/colmap_versions_sfm.sh [OUT]   (needs scripts/install_colmap4.sh's root)
+# Usage: scripts/benchmarks/colmap_versions_sfm.sh [OUT]   (needs scripts/install_colmap4.sh's root)
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=${1:-out/colmap_versions}
 DATA=${CGMATCH_SHARED_DATA:-../shared/data}
 CGMATCH=${CGMATCH:-build/plugin/cgmatch}

@@ -14,7 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "build" / "python"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "build" / "python"))
 import cgmatch  # noqa: E402
 
 

@@ -4,10 +4,10 @@
 # observe in COLMAP's SIFT triangulated with the GT poses (as MegaDepth's overlap and hloc's
 # pairs_from_covisibility count them; a track joins views SIFT cannot match directly).
 # Then every pair's score (`cgmatch pairs prune --scores_output`) and
-# scripts/covisibility_eval.py's precision/recall of each candidate statistic.
-# Usage: [SCENES="temple fountain"] [PRUNE_FLAGS="--rotations 0,180"] scripts/covisibility_study.sh [OUT]
+# scripts/benchmarks/covisibility_eval.py's precision/recall of each candidate statistic.
+# Usage: [SCENES="temple fountain"] [PRUNE_FLAGS="--rotations 0,180"] scripts/benchmarks/covisibility_study.sh [OUT]
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=${1:-out/covisibility_study}
 SCENES=${SCENES:-temple fountain}
 CGMATCH=${CGMATCH:-build/plugin/cgmatch}
@@ -42,5 +42,5 @@ for scene in $SCENES; do
   fi
   /usr/bin/time -v $CGMATCH pairs prune --image_path "$IMAGES" --pairs "$dir/pairs.txt" --output_path "$dir/kept.txt" \
     --scores_output "$dir/scores.txt" --num_threads "$THREADS" ${PRUNE_FLAGS:-} > "$dir/prune.txt" 2> "$dir/prune_time.txt"
-  /usr/bin/python3 scripts/covisibility_eval.py "$dir/gt_model" "$dir/scores.txt" | tee "$dir/eval.txt"
+  /usr/bin/python3 scripts/benchmarks/covisibility_eval.py "$dir/gt_model" "$dir/scores.txt" | tee "$dir/eval.txt"
 done

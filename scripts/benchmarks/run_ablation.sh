@@ -2,9 +2,9 @@
 # The ablation of README "Training" (the paper's Table 3 at our scale): cgmatch_tiny trained
 # three ways from the same seed, data and steps -- plain ELoFTR attention, CGA without the
 # co-visibility loss L_m, CGA with it -- then each evaluated on graf. Resumable: rerunning
-# continues each run from its checkpoint. Usage: scripts/run_ablation.sh [RUNS_DIR]
+# continues each run from its checkpoint. Usage: scripts/benchmarks/run_ablation.sh [RUNS_DIR]
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 RUNS=${1:-runs/ablation}
 CGMATCH=${CGMATCH:-build/plugin/cgmatch}
 GRAF=${CGMATCH_SHARED_DATA:-../shared/data}/homography/oxford_graf

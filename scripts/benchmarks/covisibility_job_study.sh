@@ -2,14 +2,14 @@
 # The temple ring (all 120 pairs) matched and mapped three ways, each timed:
 #   tuned:     the scene-specific settings that keep chance pairs out without pruning
 #              (--match_threshold 0.5, verify --min_num_inliers 30, map --abs_pose_min_num_inliers 15),
-#              as scripts/refine_keypoints_study.sh;
+#              as scripts/benchmarks/refine_keypoints_study.sh;
 #   pruned:    `match --min_covisibility T` (T=0.05 by default), COLMAP's default verification and mapping;
 #   top_k:     `match --keep_top_k K` (K=4 by default: each image's 4 best-scored pairs), COLMAP's defaults;
 #   defaults:  neither: the default threshold, COLMAP's default verification and mapping.
 # Each model is compared with the GT (`cgmatch evaluate model`).
-# Usage: [T=0.05] [K=4] scripts/covisibility_job_study.sh [OUT] [VARIANTS]
+# Usage: [T=0.05] [K=4] scripts/benchmarks/covisibility_job_study.sh [OUT] [VARIANTS]
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=${1:-out/covisibility_job}
 VARIANTS=${2:-tuned pruned defaults}
 T=${T:-0.05}

@@ -2,9 +2,9 @@
 # Per-pair wall time of an exhaustive matching job with and without the per-image feature
 # cache (`--cache_mb 0`), for cgmatch_tiny (shipped weights) and eloftr_full (the parity
 # weights): the first N images of fountain-P11, every pair, --resize_max 640, 2 threads.
-# Usage: scripts/bench_cache_job.sh [OUT] [N] [ROUNDS]   (ONEDNN_MAX_CPU_ISA=AVX2 to cap the ISA)
+# Usage: scripts/benchmarks/bench_cache_job.sh [OUT] [N] [ROUNDS]   (ONEDNN_MAX_CPU_ISA=AVX2 to cap the ISA)
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=${1:-out/cache_job}
 N=${2:-8}
 ROUNDS=${3:-2}

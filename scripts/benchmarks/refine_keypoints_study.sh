@@ -2,22 +2,22 @@
 # What --refine_keypoints buys (docs/quantization.md "Sub-pixel keypoints"), on the scenes of
 # ../shared/data with ground truth, against the unrefined keypoints and against COLMAP's SIFT:
 #  - templeSparseRing (16 views): the network runs once (`match --shard 1/1`, the temple flags of
-#    scripts/temple_sfm.sh); each variant's database is made from those raw matches by
+#    scripts/benchmarks/temple_sfm.sh); each variant's database is made from those raw matches by
 #    `database merge-shards`, then (a) triangulated with the GT poses (known-pose verification,
 #    COLMAP's point triangulator) and (b) reconstructed from scratch (COLMAP verification with
 #    30 inliers, the incremental mapper, similarity alignment to the GT);
 #  - the same steps with COLMAP's own SIFT (`colmap feature_extractor` + `exhaustive_matcher`);
 #  - fountain-P11 (held out when the defaults were chosen; SCENES=temple skips it):
-#    scripts/fountain_localization.sh without and with --refine_keypoints (map triangulated from
+#    scripts/benchmarks/fountain_localization.sh without and with --refine_keypoints (map triangulated from
 #    8 views with their GT poses, 3 held-out views localized), and COLMAP's SIFT triangulated
 #    from the same 8 views.
 # Every database starts from `database create --reference_path GT`, so ids and intrinsics are
 # the GT's (only the intrinsics are used by the mapper; no pose is).
-# Usage: scripts/refine_keypoints_study.sh [OUT] [variant ...]; variants: hloc, hloc_refined,
+# Usage: scripts/benchmarks/refine_keypoints_study.sh [OUT] [variant ...]; variants: hloc, hloc_refined,
 # hloc_mean (refinement with 0 iterations), hloc_refined_all (every raw match as evidence,
 # --refine_epipolar_px 0), centroid, centroid_refined, sift (default: all).
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=${1:-out/refine_study}
 shift || true
 VARIANTS=${*:-hloc hloc_mean hloc_refined hloc_refined_all centroid centroid_refined sift}
@@ -89,9 +89,9 @@ done
 
 if [[ " $SCENES " == *" fountain "* ]]; then
   FOUNTAIN=${CGMATCH_SHARED_DATA:-../shared/data}/multiview/strecha_fountain-P11
-  REFINE=0 bash scripts/fountain_localization.sh "$OUT/fountain_hloc" > "$OUT/fountain_hloc.log" 2>&1
-  REFINE=1 bash scripts/fountain_localization.sh "$OUT/fountain_hloc_refined" > "$OUT/fountain_hloc_refined.log" 2>&1
-  REFINE=1 REFINE_EPIPOLAR_PX=0 bash scripts/fountain_localization.sh "$OUT/fountain_hloc_refined_all" \
+  REFINE=0 bash scripts/benchmarks/fountain_localization.sh "$OUT/fountain_hloc" > "$OUT/fountain_hloc.log" 2>&1
+  REFINE=1 bash scripts/benchmarks/fountain_localization.sh "$OUT/fountain_hloc_refined" > "$OUT/fountain_hloc_refined.log" 2>&1
+  REFINE=1 REFINE_EPIPOLAR_PX=0 bash scripts/benchmarks/fountain_localization.sh "$OUT/fountain_hloc_refined_all" \
     > "$OUT/fountain_hloc_refined_all.log" 2>&1
   dir=$OUT/fountain_sift
   rm -rf "$dir" && mkdir -p "$dir"

@@ -2,11 +2,11 @@
 # SfM from scratch on middlebury templeSparseRing (README "Localization and SfM"): network
 # matches of all pairs -> quantized database -> COLMAP two-view verification -> COLMAP's
 # incremental mapper -> similarity alignment to the ground truth and camera errors.
-# Usage: scripts/temple_sfm.sh [OUT] [matcher flags]
+# Usage: scripts/benchmarks/temple_sfm.sh [OUT] [matcher flags]
 # Default matcher flags: --rotations 0,180 (the ring's second half is upside down) and
 # --match_threshold 0.5 (README "Localization": why, and how the settings were chosen).
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=${1:-out/temple_sfm}
 shift || true
 if [ $# -eq 0 ]; then set -- --rotations 0,180 --match_threshold 0.5; fi

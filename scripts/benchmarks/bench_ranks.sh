@@ -3,9 +3,9 @@
 # MPI ranks with --num_threads 1 each, and one process with 2 threads and no feature cache
 # (`--cache_mb 0`), for cgmatch_tiny (shipped weights) and eloftr_full (the parity weights).
 # The job: every pair of the first N temple views (640x480), so each image is in N-1 pairs.
-# Usage: scripts/bench_ranks.sh [OUT] [ROUNDS] [TINY_N] [FULL_N]   (rounds alternate the modes)
+# Usage: scripts/benchmarks/bench_ranks.sh [OUT] [ROUNDS] [TINY_N] [FULL_N]   (rounds alternate the modes)
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=${1:-out/ranks}
 ROUNDS=${2:-1}
 TINY_N=${3:-16}

@@ -3,14 +3,14 @@
 # views become queries; the map is triangulated from the other 8 with their GT poses
 # (network matches -> quantized database -> known-pose verification -> COLMAP point
 # triangulator); the 3 queries are localized against it and evaluated Aachen-style.
-# Usage: scripts/fountain_localization.sh [OUT] [extra matcher flags, e.g. --weights W]
+# Usage: scripts/benchmarks/fountain_localization.sh [OUT] [extra matcher flags, e.g. --weights W]
 # FOUNTAIN_QUICK=1 (the test suite's setting) matches each map image with its next two
 # only and each query with its three nearest map images: 22 pairs instead of 52.
 # QUANTIZATION=centroid quantizes with cgmatch's centroid rule instead of hloc's; REFINE=1 adds
 # --refine_keypoints (sub-pixel keypoints for the map's tracks), REFINE_EPIPOLAR_PX=X its
 # --refine_epipolar_px X.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=${1:-out/fountain}
 shift || true
 DATA=${CGMATCH_SHARED_DATA:-../shared/data}/multiview/strecha_fountain-P11

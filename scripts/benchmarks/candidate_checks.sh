@@ -5,9 +5,9 @@
 # RANSAC orders, the sub-pixel warps, `cgmatch demo`, fountain held-out-view localization and
 # temple SfM. The generated sets are made first when missing (seed 0, from the fountain
 # images, which no training run uses).
-#   scripts/candidate_checks.sh WEIGHTS OUT
+#   scripts/benchmarks/candidate_checks.sh WEIGHTS OUT
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 W=$1; OUT=$2
 CGMATCH=${CGMATCH:-build/plugin/cgmatch}
 DATA=${CGMATCH_SHARED_DATA:-../shared/data}
@@ -27,5 +27,5 @@ run warps $CGMATCH evaluate warps --image "$DATA/homography/oxford_graf/img1.png
 run fountain_pairs $CGMATCH evaluate pairs --model_path "$FOUNTAIN/colmap_gt_model" --image_path "$FOUNTAIN/images" --ransac_repeats 10 --weights "$W"
 run temple_pairs $CGMATCH evaluate pairs --model_path "$TEMPLE/colmap_gt_model" --image_path "$TEMPLE" --ransac_repeats 10 --rotations 0,180 --weights "$W"
 run demo $CGMATCH demo --output_path "$OUT/demo_run" --weights "$W"
-run fountain_localization bash scripts/fountain_localization.sh "$OUT/fountain_run" --weights "$W"
-run temple_sfm bash scripts/temple_sfm.sh "$OUT/temple_run" --num_threads 1 --rotations 0,180 --match_threshold 0.5 --weights "$W"
+run fountain_localization bash scripts/benchmarks/fountain_localization.sh "$OUT/fountain_run" --weights "$W"
+run temple_sfm bash scripts/benchmarks/temple_sfm.sh "$OUT/temple_run" --num_threads 1 --rotations 0,180 --match_threshold 0.5 --weights "$W"

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A generated collection for cost measurements (scripts/retrieval_scale_benchmark.sh): N small
+"""A generated collection for cost measurements (scripts/benchmarks/retrieval_scale_benchmark.sh): N small
 images, each a random perspective view (a warped crop) of one of the training photos, written
 as JPEG into folders of 1000 (scene_SSS/view_NNNNN.jpg; the photo is the scene). Deterministic
 for a seed; an existing image is kept, so a larger N extends a smaller collection.

@@ -3,10 +3,10 @@
 # image in 20 pairs, 2,000 raw matches per pair, shuffled pairs file, a stand-in for the
 # network) at each size, in one process and on 2 MPI ranks: time, peak RSS of the writer,
 # database size and the most pairs held staged.
-# Usage: scripts/bench_large_job.sh [OUT] [IMAGES...]   (default: 200 2000 20000 images,
+# Usage: scripts/benchmarks/bench_large_job.sh [OUT] [IMAGES...]   (default: 200 2000 20000 images,
 # about 2k, 20k and 200k pairs); BENCH_FLAGS adds bench-job flags (e.g. --refine_keypoints).
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=${1:-out/large_job}
 shift || true
 SIZES=("$@")

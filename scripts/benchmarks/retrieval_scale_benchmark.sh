@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # The cost of `pairs retrieval` at collection sizes (default 1000, 3000, 10000 images): a
-# generated collection (scripts/generate_collection.py: 320x240 views of the training photos),
+# generated collection (scripts/benchmarks/generate_collection.py: 320x240 views of the training photos),
 # every image both a database image and a query (SfM's case: N x N similarities). Each size runs
 # twice: from an empty store (descriptors, codebook, index, search) and again with the stored
 # descriptors (index load and search alone). Prints the figures of each run: ms per descriptor,
 # codebook, search per query, wall time, peak RSS, store size.
-# Usage: [SIZES="1000 3000 10000"] [DESCRIPTOR=vlad] scripts/retrieval_scale_benchmark.sh [OUT]
+# Usage: [SIZES="1000 3000 10000"] [DESCRIPTOR=vlad] scripts/benchmarks/retrieval_scale_benchmark.sh [OUT]
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=$(mkdir -p "${1:-out/retrieval_scale}" && cd "${1:-out/retrieval_scale}" && pwd)
 CGMATCH=$(realpath "${CGMATCH:-build/plugin/cgmatch}")
 SIZES=${SIZES:-1000 3000 10000}
@@ -15,7 +15,7 @@ DESCRIPTOR=${DESCRIPTOR:-vlad}
 THREADS=${THREADS:-2}
 SHARED=$(realpath "${CGMATCH_SHARED_DATA:-../shared/data}")
 largest=$(printf '%s\n' $SIZES | sort -n | tail -1)
-/usr/bin/python3 scripts/generate_collection.py --photos "$SHARED/train_photos" --output_path "$OUT/images" \
+/usr/bin/python3 scripts/benchmarks/generate_collection.py --photos "$SHARED/train_photos" --output_path "$OUT/images" \
   --num_images "$largest"
 (cd "$OUT/images" && find . -name '*.jpg' ! -name '*.tmp.jpg' | sed 's|^\./||' | sort) > "$OUT/all.txt"
 grep -q . "$OUT/all.txt"

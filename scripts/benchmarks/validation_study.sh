@@ -3,7 +3,7 @@
 # run folder (step_N.safetensors) and the initial weights, each on the held-out validation set
 # (strong homographies from photos the run did not train on) and on the benchmarks, all with
 # --refinement none --scale_search 1 (the checkpoints' own setting: the network alone). Prints one CSV row per checkpoint.
-#   [STEPS="125 250"] scripts/validation_study.sh RUN INIT_WEIGHTS VALIDATION_SET [BENCHMARK_SET...]
+#   [STEPS="125 250"] scripts/benchmarks/validation_study.sh RUN INIT_WEIGHTS VALIDATION_SET [BENCHMARK_SET...]
 # STEPS: only these checkpoints (default: every step_N.safetensors of the run).
 set -euo pipefail
 run=$1; init=$2; validation=$3; shift 3

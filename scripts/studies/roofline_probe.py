@@ -4,7 +4,7 @@
 OpenBLAS's sgemm (4096^3) and one oneDNN 3x3 convolution in its blocked layout (256 -> 256
 channels at 60x80: a backbone layer of the full model at 640x480), 2 threads. Set
 ONEDNN_MAX_CPU_ISA and DNNL_MAX_CPU_ISA to AVX2 or AVX512_CORE to pick oneDNN's kernels.
-Usage: /usr/bin/python3 scripts/roofline_probe.py
+Usage: /usr/bin/python3 scripts/studies/roofline_probe.py
 """
 import time
 

@@ -4,11 +4,11 @@
 # 0005, 0008 of 11) and the temple ring (templeSR0003, 0007, 0011, 0015 of 16). Each scene's
 # map is triangulated from the other views with their GT poses; each query is paired with its
 # K best database images both ways (K=3 by default), localized and evaluated Aachen-style.
-# Recall of the GT neighbours: scripts/covisibility_eval.py --retrieval against the shared
-# SIFT points of scripts/covisibility_study.sh's reference model (run it first, same OUT root).
-# Usage: [K=3] [SCENES="fountain temple"] scripts/covisibility_retrieval_study.sh [STUDY_OUT]
+# Recall of the GT neighbours: scripts/benchmarks/covisibility_eval.py --retrieval against the shared
+# SIFT points of scripts/benchmarks/covisibility_study.sh's reference model (run it first, same OUT root).
+# Usage: [K=3] [SCENES="fountain temple"] scripts/studies/covisibility_retrieval_study.sh [STUDY_OUT]
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 STUDY=${1:-out/covisibility_study}
 K=${K:-3}
 SCENES=${SCENES:-fountain temple}
@@ -42,7 +42,7 @@ for scene in $SCENES; do
     $CGMATCH evaluate localization --poses "$dir/poses_$pairs.txt" --gt "$DATA/colmap_gt_model" \
       --queries "$dir/queries_with_intrinsics.txt" > "$dir/evaluate_$pairs.txt"
     echo "== $scene, pairs by $pairs (K=$K)"
-    /usr/bin/python3 scripts/covisibility_eval.py "$STUDY/$scene/gt_model" --retrieval "$dir/pairs_$pairs.txt" --k "$K"
+    /usr/bin/python3 scripts/benchmarks/covisibility_eval.py "$STUDY/$scene/gt_model" --retrieval "$dir/pairs_$pairs.txt" --k "$K"
     cat "$dir/evaluate_$pairs.txt"
   done
 done
