@@ -23,6 +23,7 @@
 #include "localization/image_files.h"
 #include "matcher/matcher.h"
 #include "plugin/reconstruct.h"
+#include "plugin/retrieval_step.h"
 #include "plugin/refinement_evidence.h"
 #include "plugin/weights_search.h"
 
@@ -225,6 +226,40 @@ py::dict ExportHlocFiles(const std::string& database_path, const std::string& ou
   return out;
 }
 
+// hloc's pairs_from_retrieval with cgmatch's descriptors (RetrieveImagePairs): the pairs as
+// (query, database image) tuples, best first, and the step's figures.
+py::dict RetrievePairs(const std::string& image_path, const std::vector<std::string>& database_images,
+                       const std::vector<std::string>& query_images, int num_matched, const std::string& descriptor,
+                       const std::string& descriptors_path, const std::string& global_features,
+                       const std::string& export_global_features, const std::string& weights) {
+  RetrievalOptions options;  // The CLI's defaults unless given.
+  options.image_path = image_path;
+  options.database_images = database_images;
+  options.query_images = query_images.empty() ? database_images : query_images;
+  options.num_matched = num_matched;
+  options.descriptor = GlobalDescriptorKindFromString(descriptor);
+  options.descriptors_path = descriptors_path;
+  options.global_features = global_features;
+  options.export_global_features = export_global_features;
+  options.matcher.weights = weights.empty() ? ShippedWeights() : weights;
+  RetrievalResult r;
+  {
+    py::gil_scoped_release release;
+    r = RetrieveImagePairs(options);
+  }
+  py::list pairs;
+  for (const auto& p : r.pairs) pairs.append(py::make_tuple(p.name0, p.name1));
+  py::dict out;
+  out["pairs"] = pairs;
+  out["extractor"] = r.extractor;
+  out["dimension"] = r.dimension;
+  out["num_computed"] = r.num_computed;
+  out["num_reused"] = r.num_reused;
+  out["descriptor_ms"] = r.descriptor_ms;
+  out["search_ms"] = r.search_ms;
+  return out;
+}
+
 py::dict ReconstructFolder(const std::string& image_path, const std::string& output_path, const std::string& pairs,
                            int keep_top_k, bool resume, const std::string& camera_model, const std::string& weights,
                            int min_num_inliers, bool refine_intrinsics, int num_threads) {
@@ -340,6 +375,14 @@ PYBIND11_MODULE(cgmatch, m) {
         "SfM from a folder of images, as `cgmatch reconstruct` (the same defaults): database, pairs, match, verify, "
         "map into output_path; resume=True continues an interrupted run. Returns the models (largest first) and "
         "the stages' times.");
+  m.def("retrieve_pairs", &RetrievePairs, py::arg("image_path"), py::arg("database_images"),
+        py::arg("query_images") = std::vector<std::string>{}, py::arg("num_matched") = RetrievalOptions{}.num_matched,
+        py::arg("descriptor") = "vlad", py::arg("descriptors_path") = "", py::arg("global_features") = "",
+        py::arg("export_global_features") = "", py::arg("weights") = "",
+        "hloc's pairs_from_retrieval with cgmatch's global descriptors, as `cgmatch pairs retrieval`: each query's "
+        "num_matched most similar database images (itself excluded), best first. Queries default to the database "
+        "images. descriptors_path keeps the descriptors (SQLite) for the next call; global_features reads hloc's "
+        "global-feats.h5 instead; export_global_features writes one.");
   m.def("export_hloc", &ExportHlocFiles, py::arg("database_path"), py::arg("output_path"),
         "Write output_path/features.h5 and matches.h5 from a database, as `cgmatch export-hloc` does.");
 }

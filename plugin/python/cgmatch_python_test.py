@@ -226,3 +226,32 @@ def test_reconstruct_gives_the_clis_database_and_model(tmp_path):
         cgmatch.reconstruct(str(images), str(tmp_path / "py"))
     again = cgmatch.reconstruct(str(images), str(tmp_path / "py"), resume=True)
     assert all(s["resumed"] for s in again["stages"]) and again["models"][0]["num_registered"] == 3
+
+
+def test_retrieve_pairs_equals_the_cli(tmp_path):
+    """cgmatch.retrieve_pairs and `cgmatch pairs retrieval` (same defaults): the same pairs; a
+    second call reuses the stored descriptors."""
+    shared = Path(os.environ.get("CGMATCH_SHARED_DATA", Path(__file__).resolve().parents[3] / "shared" / "data"))
+    images = tmp_path / "images"
+    names = []
+    for scene, folder in (("temple", "multiview/middlebury_templeSparseRing"), ("graf", "homography/oxford_graf")):
+        source = shared / folder
+        if not source.is_dir():
+            pytest.fail(f"{source} is missing (set CGMATCH_SHARED_DATA)", pytrace=False)
+        (images / scene).mkdir(parents=True)
+        for f in sorted(source.glob("*.png"))[:6]:
+            (images / scene / f.name).symlink_to(f)
+            names.append(f"{scene}/{f.name}")
+    names.sort()
+    out = tmp_path / "cli_pairs.txt"
+    subprocess.run([CLI, "pairs", "retrieval", "--image_path", str(images), "--num_matched", "3",
+                    "--output_path", str(out)], check=True, capture_output=True)
+    cli = [tuple(line.split()) for line in out.read_text().splitlines() if line.strip()]
+    store = str(tmp_path / "descriptors.db")
+    first = cgmatch.retrieve_pairs(str(images), names, num_matched=3, descriptors_path=store)
+    assert first["pairs"] == cli
+    assert first["num_computed"] == len(names) and first["dimension"] == 64 * 128
+    again = cgmatch.retrieve_pairs(str(images), names, num_matched=3, descriptors_path=store)
+    assert again["pairs"] == cli and again["num_computed"] == 0 and again["num_reused"] == len(names)
+    with pytest.raises(RuntimeError, match="missing.png"):
+        cgmatch.retrieve_pairs(str(images), names + ["temple/missing.png"], num_matched=3)
