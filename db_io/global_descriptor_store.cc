@@ -23,9 +23,11 @@ GlobalDescriptorStore::GlobalDescriptorStore(const std::string& path, const std:
   SqliteTransaction transaction(*db_);
   db_->Execute(
       "CREATE TABLE IF NOT EXISTS cgmatch_global_descriptors (name TEXT PRIMARY KEY NOT NULL, descriptor BLOB NOT NULL);"
-      "CREATE TABLE IF NOT EXISTS cgmatch_global_descriptor_model (extractor TEXT NOT NULL, codebook BLOB);");
+      "CREATE TABLE IF NOT EXISTS cgmatch_global_descriptor_model (extractor TEXT NOT NULL, codebook BLOB);"
+      "CREATE TABLE IF NOT EXISTS cgmatch_local_descriptors (name TEXT PRIMARY KEY NOT NULL, descriptors BLOB NOT NULL);");
   if (stored == Stored::kReplace) {
-    db_->Execute("DELETE FROM cgmatch_global_descriptors; DELETE FROM cgmatch_global_descriptor_model;");
+    db_->Execute("DELETE FROM cgmatch_global_descriptors; DELETE FROM cgmatch_global_descriptor_model;"
+                 "DELETE FROM cgmatch_local_descriptors;");
   }
   SqliteStatement read(*db_, "SELECT extractor FROM cgmatch_global_descriptor_model;");
   if (read.Step()) {
@@ -82,6 +84,34 @@ void GlobalDescriptorStore::Write(const std::vector<std::pair<std::string, std::
       insert.Reset();
       insert.BindText(1, name);
       insert.BindBlob(2, d.data(), d.size() * sizeof(float));
+      insert.Step();
+    }
+  }
+  transaction.Commit();
+}
+
+std::set<std::string> GlobalDescriptorStore::LocalNames() const {
+  std::set<std::string> names;
+  SqliteStatement read(*db_, "SELECT name FROM cgmatch_local_descriptors;");
+  while (read.Step()) names.insert(read.ColumnText(0));
+  return names;
+}
+
+std::vector<uint8_t> GlobalDescriptorStore::ReadLocal(const std::string& name) const {
+  SqliteStatement read(*db_, "SELECT descriptors FROM cgmatch_local_descriptors WHERE name = ?1;");
+  read.BindText(1, name);
+  if (!read.Step()) throw std::runtime_error(path_ + ": no local descriptors for image '" + name + "'");
+  return read.ColumnBlob(0);
+}
+
+void GlobalDescriptorStore::WriteLocal(const std::vector<std::pair<std::string, std::vector<uint8_t>>>& blobs) {
+  SqliteTransaction transaction(*db_);
+  {
+    SqliteStatement insert(*db_, "INSERT OR REPLACE INTO cgmatch_local_descriptors (name, descriptors) VALUES (?1, ?2);");
+    for (const auto& [name, blob] : blobs) {
+      insert.Reset();
+      insert.BindText(1, name);
+      insert.BindBlob(2, blob.data(), blob.size());
       insert.Step();
     }
   }

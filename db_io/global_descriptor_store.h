@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,12 @@ class GlobalDescriptorStore {
   // One transaction: all of them or none. Every descriptor has the store's dimension (the
   // first one written sets it).
   void Write(const std::vector<std::pair<std::string, std::vector<float>>>& descriptors);
+
+  // Per image a blob of local descriptors (COLMAP's SIFT for the vocabulary tree: rows of 128
+  // bytes), in table cgmatch_local_descriptors; one transaction per Write.
+  std::set<std::string> LocalNames() const;
+  std::vector<uint8_t> ReadLocal(const std::string& name) const;  // Throws when missing.
+  void WriteLocal(const std::vector<std::pair<std::string, std::vector<uint8_t>>>& blobs);
 
   // The extractor's codebook (float32 words), when one was stored.
   std::optional<std::vector<float>> ReadCodebook() const;

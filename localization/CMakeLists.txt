@@ -31,6 +31,7 @@ add_library(cgmatch_localization STATIC
   sift_baseline.cc
   synthetic_job.cc
   synthetic_scene.cc
+  vocab_tree_retrieval.cc
 )
 # The generated homography benchmark renders with the training's anti-aliased warp.
 # The SIFT baseline reuses the network's patch refinement (torch-free) as a control.

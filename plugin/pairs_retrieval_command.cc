@@ -26,7 +26,7 @@ struct RetrievalFlags {
 
 void RunRetrieval(RetrievalFlags flags) {
   RetrievalOptions& options = flags.options;
-  options.descriptor = GlobalDescriptorKindFromString(flags.descriptor);
+  options.method = RetrievalMethodFromString(flags.descriptor);
   // hloc's names_all: every image under --image_path, else every image of --global_features.
   const std::vector<std::string> all =
       !options.image_path.empty()
@@ -58,7 +58,7 @@ void RunRetrieval(RetrievalFlags flags) {
   progress.Finish();
   WritePairsFile(flags.output_path, result.pairs);
   std::FILE* out = SummaryStream(flags.output_path);
-  std::fprintf(out, "descriptors: %s (%d dimensions)\n", result.extractor.c_str(), result.dimension);
+  std::fprintf(out, "descriptors: %s (%d dimensions)\n", result.extractor.c_str(), result.dimension);  // 0: the tree
   const auto per = [](double ms, size_t n) { return n ? ms / static_cast<double>(n) : 0.0; };
   std::fprintf(out, "computed %zu (%.1f ms per image), reused %zu; codebook %.0f ms; search %.1f ms per query\n",
                result.num_computed, per(result.descriptor_ms, result.num_computed), result.num_reused,
@@ -89,7 +89,12 @@ void RegisterPairsRetrievalCommand(CLI::App* pairs) {
       cmd->add_option("--query_prefix", flags->query_prefix, "The queries: the names with these prefixes");
   query_list->excludes(query_prefix);
   cmd->add_option("--descriptor", flags->descriptor, "vlad (the coarse features over a codebook learned from "
-                  "the database images) or gem")->check(CLI::IsMember({"vlad", "gem"}))->capture_default_str();
+                  "the database images), gem, or vocab_tree (COLMAP's vocabulary tree over COLMAP's SIFT)")
+      ->check(CLI::IsMember({"vlad", "gem", "vocab_tree"}))->capture_default_str();
+  cmd->add_option("--vocab_tree_path", o.vocab_tree.tree_path, "vocab_tree: COLMAP tree file to use, or to write the "
+                  "built one to (default: beside the descriptors, reused)");
+  cmd->add_option("--num_visual_words", o.vocab_tree.num_visual_words, "vocab_tree: words of a tree built from the "
+                  "database images")->check(CLI::Range(2, 1 << 24))->capture_default_str();
   cmd->add_option("--num_words", o.num_words, "VLAD codebook size")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--descriptor_resize_max", o.resize_max, "Longest side the network sees for a descriptor")
       ->check(CLI::Range(32, 8192))->capture_default_str();

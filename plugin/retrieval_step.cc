@@ -48,8 +48,8 @@ class DescriptorExtractor {
     matcher.rotations = {0};
     matcher.scale_search = std::vector<double>{};
     matcher_ = std::make_unique<Matcher>(matcher);
-    name_ = "cgmatch " + ToString(options.descriptor) +
-            (options.descriptor == GlobalDescriptorKind::kVlad ? "-" + std::to_string(options.num_words) : "") +
+    name_ = "cgmatch " + ToString(options.method) +
+            (options.method == RetrievalMethod::kVlad ? "-" + std::to_string(options.num_words) : "") +
             " of " + CovisibilityScorerName(*matcher_, matcher);
   }
   const std::string& name() const { return name_; }
@@ -60,11 +60,10 @@ class DescriptorExtractor {
   }
 
   std::vector<float> Describe(const FeatureMap& map) const {
-    if (options_.descriptor == GlobalDescriptorKind::kGem) return GemDescriptor(map);
+    if (options_.method == RetrievalMethod::kGem) return GemDescriptor(map);
     return VladDescriptor(map, *codebook_);
   }
 
-  bool NeedsCodebook() const { return options_.descriptor == GlobalDescriptorKind::kVlad && !codebook_; }
   void SetCodebook(VladCodebook codebook) { codebook_ = std::move(codebook); }
   const VladCodebook& codebook() const { return *codebook_; }
   int channels() const { return matcher_->config().d_model(); }
@@ -113,7 +112,7 @@ std::map<std::string, std::vector<float>> ComputeDescriptors(const RetrievalOpti
   if (callbacks.progress) callbacks.progress(PipelineStage::kDescribingImages, done, names.size());
 
   std::set<std::string> finished;
-  if (options.descriptor == GlobalDescriptorKind::kVlad) {
+  if (options.method == RetrievalMethod::kVlad) {
     std::optional<std::vector<float>> words = store ? store->ReadCodebook() : std::nullopt;
     if (words) {
       VladCodebook codebook;
@@ -195,7 +194,79 @@ std::map<std::string, std::vector<float>> ReadUserDescriptors(const std::string&
   return descriptors;
 }
 
+// COLMAP's SIFT of every image the store lacks (batch by batch), then the tree's pairs.
+std::vector<ImagePair> VocabTreeRetrieval(const RetrievalOptions& options, const std::vector<std::string>& names,
+                                          const StepCallbacks& callbacks, RetrievalResult* result) {
+  const VocabTreeOptions& vt = options.vocab_tree;
+  result->extractor = "colmap vocab tree over COLMAP SIFT (max_num_features " + std::to_string(vt.max_num_features) +
+                      ", max_image_size " + std::to_string(vt.max_image_size) + ")";
+  std::unique_ptr<GlobalDescriptorStore> store;
+  std::map<std::string, std::vector<uint8_t>> in_memory;
+  if (!options.descriptors_path.empty()) {
+    store = std::make_unique<GlobalDescriptorStore>(
+        options.descriptors_path, result->extractor,
+        options.overwrite ? GlobalDescriptorStore::Stored::kReplace : GlobalDescriptorStore::Stored::kKeep);
+  }
+  const std::set<std::string> stored = store ? store->LocalNames() : std::set<std::string>{};
+  size_t done = 0;
+  std::vector<std::pair<std::string, std::vector<uint8_t>>> pending;
+  const auto flush = [&] {
+    if (store) {
+      store->WriteLocal(pending);
+    } else {
+      for (auto& [n, b] : pending) in_memory[n] = std::move(b);
+    }
+    pending.clear();
+  };
+  for (const auto& name : names) {
+    if (stored.count(name)) {
+      ++done;
+      ++result->num_reused;
+      continue;
+    }
+    const auto start = Clock::now();
+    SiftDescriptors d = ExtractColmapSift((std::filesystem::path(options.image_path) / name).string(), vt);
+    result->descriptor_ms += MsSince(start);
+    pending.emplace_back(name, std::move(d.bytes));
+    ++result->num_computed;
+    ++done;
+    if (pending.size() >= options.batch) flush();
+    if (callbacks.progress) callbacks.progress(PipelineStage::kDescribingImages, done, names.size());
+  }
+  flush();
+  const SiftDescriptorsOf descriptors_of = [&](const std::string& name) {
+    SiftDescriptors d;
+    d.bytes = store ? store->ReadLocal(name) : in_memory.at(name);
+    d.num_features = static_cast<int>(d.bytes.size() / 128);
+    return d;
+  };
+  VocabTreeOptions with_tree = vt;
+  if (with_tree.tree_path.empty() && store) with_tree.tree_path = options.descriptors_path + ".vocab_tree.bin";
+  VocabTreeTimes times;
+  std::vector<ImagePair> pairs =
+      VocabTreePairs(options.database_images, options.query_images, options.num_matched, with_tree, descriptors_of, &times);
+  result->codebook_ms = times.build_ms;
+  result->search_ms = times.index_ms + times.search_ms;
+  return pairs;
+}
+
 }  // namespace
+
+std::string ToString(RetrievalMethod method) {
+  switch (method) {
+    case RetrievalMethod::kVlad: return "vlad";
+    case RetrievalMethod::kGem: return "gem";
+    case RetrievalMethod::kVocabTree: return "vocab_tree";
+  }
+  return "?";
+}
+
+RetrievalMethod RetrievalMethodFromString(const std::string& name) {
+  if (name == "vlad") return RetrievalMethod::kVlad;
+  if (name == "gem") return RetrievalMethod::kGem;
+  if (name == "vocab_tree") return RetrievalMethod::kVocabTree;
+  throw std::invalid_argument("unknown retrieval descriptor '" + name + "' (vlad, gem or vocab_tree)");
+}
 
 void RetrievalOptions::Check() const {
   if (num_matched < 1) throw std::invalid_argument("retrieval: --num_matched must be at least 1");
@@ -206,6 +277,12 @@ void RetrievalOptions::Check() const {
   if (codebook_images < 1 || codebook_samples < 1 || codebook_iterations < 0 || batch < 1) {
     throw std::invalid_argument("retrieval: codebook sizes must be positive");
   }
+  if (method == RetrievalMethod::kVocabTree) {
+    vocab_tree.Check();
+    if (!global_features.empty() || !export_global_features.empty()) {
+      throw std::invalid_argument("retrieval: the vocabulary tree has no global descriptors to read or export");
+    }
+  }
   if (global_features.empty() && image_path.empty()) {
     throw std::invalid_argument("retrieval: give the images (--image_path) or their descriptors (--global_features)");
   }
@@ -215,6 +292,10 @@ RetrievalResult RetrieveImagePairs(const RetrievalOptions& options, const StepCa
   options.Check();
   RetrievalResult result;
   const std::vector<std::string> names = AllNames(options);
+  if (options.method == RetrievalMethod::kVocabTree) {
+    result.pairs = VocabTreeRetrieval(options, names, callbacks, &result);
+    return result;
+  }
   std::map<std::string, std::vector<float>> descriptors =
       options.global_features.empty() ? ComputeDescriptors(options, names, callbacks, &result)
                                       : ReadUserDescriptors(options.global_features, names, &result);

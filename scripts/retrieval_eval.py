@@ -64,6 +64,14 @@ def main():
         for a in names:
             truth[a] |= set(names) - {a}
     ks = [int(k) for k in args.k.split(",")]
+    per_scene = []
+
+    def by_scene(queries):
+        groups = collections.defaultdict(list)
+        for q in queries:
+            groups[q.split("/", 1)[0]].append(q)
+        return groups
+
     print("| pairs | images | " + " | ".join(f"recall@{k} | hit@{k} | wrong@{k}" for k in ks) + " |")
     for path in args.pairs:
         retrieved = collections.defaultdict(list)
@@ -82,6 +90,14 @@ def main():
             row.append(f"{sum(recall) / len(recall):.3f} | {sum(hit) / len(hit):.3f} | "
                        f"{sum(wrong) / max(1, len(wrong)):.3f}")
         print(f"| {os.path.basename(path)} | {len(queries)} | " + " | ".join(row) + " |")
+        per_scene.append((os.path.basename(path), {
+            s: sum(len(set(retrieved[q][:10]) & truth[q]) / min(10, len(truth[q])) for q in qs) / len(qs)
+            for s, qs in sorted(by_scene(queries).items())}))
+    print()
+    scenes = sorted(per_scene[0][1]) if per_scene else []
+    print("| recall@10 by scene | " + " | ".join(scenes) + " |")
+    for name, values in per_scene:
+        print(f"| {name} | " + " | ".join(f"{values[s]:.3f}" for s in scenes) + " |")
 
 
 if __name__ == "__main__":

@@ -80,18 +80,18 @@ class Retrieval : public ::testing::Test {
 };
 
 TEST_F(Retrieval, RanksEachScenesOwnImagesFirst) {
-  for (const auto descriptor : {GlobalDescriptorKind::kVlad, GlobalDescriptorKind::kGem}) {
+  for (const auto descriptor : {RetrievalMethod::kVlad, RetrievalMethod::kGem}) {
     SCOPED_TRACE(ToString(descriptor));
     RetrievalOptions options;
     options.image_path = images_;
     options.database_images = names_;
     options.query_images = names_;
     options.num_matched = 5;
-    options.descriptor = descriptor;
+    options.method = descriptor;
     options.descriptors_path = dir_.File(ToString(descriptor) + ".db");
     const RetrievalResult result = RetrieveImagePairs(options);
     EXPECT_EQ(result.num_computed, names_.size());
-    EXPECT_EQ(result.dimension, descriptor == GlobalDescriptorKind::kVlad ? 64 * 128 : 128);
+    EXPECT_EQ(result.dimension, descriptor == RetrievalMethod::kVlad ? 64 * 128 : 128);
     const auto ranked = ByQuery(result.pairs);
     ASSERT_EQ(ranked.size(), names_.size());
     for (const auto& [query, found] : ranked) {
@@ -99,7 +99,7 @@ TEST_F(Retrieval, RanksEachScenesOwnImagesFirst) {
       EXPECT_EQ(std::count(found.begin(), found.end(), query), 0) << query << " retrieved itself";
       if (SceneOf(query) == "train") continue;  // Distractors have no partners.
       // The two best are of the query's own scene (the default, VLAD: the three best).
-      const size_t own = descriptor == GlobalDescriptorKind::kVlad ? 3 : 2;
+      const size_t own = descriptor == RetrievalMethod::kVlad ? 3 : 2;
       for (size_t k = 0; k < own; ++k) EXPECT_EQ(SceneOf(found[k]), SceneOf(query)) << query << " rank " << k;
     }
     // A second run finds every descriptor stored and computes none: the same pairs.
@@ -108,6 +108,40 @@ TEST_F(Retrieval, RanksEachScenesOwnImagesFirst) {
     EXPECT_EQ(again.num_reused, names_.size());
     EXPECT_EQ(again.pairs, result.pairs);
   }
+}
+
+TEST_F(Retrieval, ColmapsVocabularyTreeThroughTheLinkedLibrary) {
+  RetrievalOptions options;
+  options.image_path = images_;
+  options.database_images = names_;
+  options.query_images = names_;
+  options.num_matched = 5;
+  options.method = RetrievalMethod::kVocabTree;
+  // Small: the test checks the library's route (docs/retrieval.md measures COLMAP's defaults).
+  options.vocab_tree.num_visual_words = 256;
+  options.vocab_tree.max_num_features = 2048;
+  options.vocab_tree.max_image_size = 1024;
+  options.vocab_tree.num_threads = 2;
+  options.descriptors_path = dir_.File("sift.db");
+  const RetrievalResult result = RetrieveImagePairs(options);
+  EXPECT_EQ(result.num_computed, names_.size());
+  EXPECT_GT(result.codebook_ms, 0);
+  EXPECT_TRUE(fs::is_regular_file(dir_.File("sift.db.vocab_tree.bin")));
+  const auto ranked = ByQuery(result.pairs);
+  ASSERT_EQ(ranked.size(), names_.size());
+  for (const auto& [query, found] : ranked) {
+    ASSERT_EQ(found.size(), 5u) << query;
+    EXPECT_EQ(std::count(found.begin(), found.end(), query), 0) << query << " retrieved itself";
+    // Textured scenes: one of the two best is of the query's scene (the temple's few
+    // features need the full tree; docs/retrieval.md).
+    if (SceneOf(query) != "graf" && SceneOf(query) != "fountain") continue;
+    EXPECT_TRUE(SceneOf(found[0]) == SceneOf(query) || SceneOf(found[1]) == SceneOf(query)) << query;
+  }
+  // Again: the stored SIFT and the kept tree, nothing extracted or learned, the same pairs.
+  const RetrievalResult again = RetrieveImagePairs(options);
+  EXPECT_EQ(again.num_computed, 0u);
+  EXPECT_EQ(again.codebook_ms, 0);
+  EXPECT_EQ(again.pairs, result.pairs);
 }
 
 TEST_F(Retrieval, DescriptorsRoundTripThroughHlocsLayout) {

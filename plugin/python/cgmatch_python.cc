@@ -237,7 +237,7 @@ py::dict RetrievePairs(const std::string& image_path, const std::vector<std::str
   options.database_images = database_images;
   options.query_images = query_images.empty() ? database_images : query_images;
   options.num_matched = num_matched;
-  options.descriptor = GlobalDescriptorKindFromString(descriptor);
+  options.method = RetrievalMethodFromString(descriptor);
   options.descriptors_path = descriptors_path;
   options.global_features = global_features;
   options.export_global_features = export_global_features;
