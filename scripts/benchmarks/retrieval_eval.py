@@ -3,7 +3,7 @@
 
 A collection image's GT partners are the images of its own scene sharing at least
 --min_shared points of the scene's reference model (COLMAP's SIFT triangulated with the GT
-poses, scripts/retrieval_benchmark.sh); a scene given with --all_pairs (a planar homography
+poses, scripts/benchmarks/retrieval_benchmark.sh); a scene given with --all_pairs (a planar homography
 sequence) has every other image of the scene as partner. Images of other scenes and the
 distractors are never partners. For each K: recall@K = the mean over images with partners of
 |top-K retrieved & partners| / min(K, |partners|) (1.0 is reachable at every K), hit@K = the

@@ -9,10 +9,10 @@
 #   - COLMAP 3.8's vocabulary tree: SIFT feature_extractor, a tree built from the collection by
 #     vocab_tree_builder (none can be downloaded here), vocab_tree_retriever;
 #   - exhaustive co-visibility scoring (`pairs prune --scores_output` over every pair, ranked).
-# Then scripts/retrieval_eval.py's recall@5/10/20 for each. docs/retrieval.md holds the figures.
-# Usage: [THREADS=2] [SKIP_COVISIBILITY=1] scripts/retrieval_benchmark.sh [OUT]
+# Then scripts/benchmarks/retrieval_eval.py's recall@5/10/20 for each. docs/retrieval.md holds the figures.
+# Usage: [THREADS=2] [SKIP_COVISIBILITY=1] scripts/benchmarks/retrieval_benchmark.sh [OUT]
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OUT=$(mkdir -p "${1:-out/retrieval_benchmark}" && cd "${1:-out/retrieval_benchmark}" && pwd)
 CGMATCH=$(realpath "${CGMATCH:-build/plugin/cgmatch}")
 THREADS=${THREADS:-2}
@@ -94,7 +94,7 @@ if [ -z "${SKIP_COVISIBILITY:-}" ] && [ ! -f "$OUT/pairs_covisibility.txt" ]; th
     sort -k1,1 -k3,3gr -k2,2 | awk -v k=$K '{ if (++n[$1] <= k) print $1, $2 }' > "$OUT/pairs_covisibility.txt"
 fi
 
-/usr/bin/python3 scripts/retrieval_eval.py "${SCENE_ARGS[@]}" --all_pairs "graf=$GRAF" "$OUT"/pairs_*.txt | tee "$OUT/recall.md"
+/usr/bin/python3 scripts/benchmarks/retrieval_eval.py "${SCENE_ARGS[@]}" --all_pairs "graf=$GRAF" "$OUT"/pairs_*.txt | tee "$OUT/recall.md"
 for log in "$OUT"/cgmatch_*_run*.log; do echo "== $(basename "$log"): $(tail -3 "$log" | head -2 | tr '\n' ' ') $(cat "$log.time")"; done
 for log in "$vt"/*.log "$OUT"/covisibility.log; do [ -f "$log.time" ] && echo "== $(basename "$log"): $(cat "$log.time")"; done
 exit 0
