@@ -25,6 +25,7 @@ add_library(cgmatch_db_io STATIC
   query_list.cc
   raw_matches_text.cc
   scipy_kdtree.cc
+  side_tables.cc
   sqlite_handle.cc
 )
 # hloc's float32 steps must round after every operation, as NumPy does: no fused multiply-add

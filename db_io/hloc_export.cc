@@ -8,6 +8,7 @@
 #include "db_io/colmap_database.h"
 #include "db_io/hloc_files.h"
 #include "db_io/match_import_job.h"
+#include "db_io/side_tables.h"
 
 namespace cgmatch {
 

@@ -114,24 +114,4 @@ class MatchImportJob {
   MatchImportStats stats_;
 };
 
-// cgmatch's tables beside COLMAP's: keypoint and match scores, the keypoints in hloc's
-// convention bit for bit, and each pair's orientation in the pair list (for hloc export).
-void CreateSideTables(ColmapDatabase& database);
-// An image's keypoints (hloc's convention) into COLMAP's table and cgmatch's, in the
-// caller's transaction.
-void WriteImageKeypoints(ColmapDatabase& database, image_t image_id, const std::vector<ScoredKeypoint>& keypoints);
-// A pair's matches, image_id0's keypoints first as in the pair list, in the caller's
-// transaction.
-void WritePairMatches(ColmapDatabase& database, image_t image_id0, image_t image_id1, AssignedMatches matches);
-
-// Scores cgmatch recorded next to the COLMAP tables (for hloc export); empty when the
-// keypoints or matches came from elsewhere.
-std::vector<float> ReadKeypointScores(const ColmapDatabase& database, image_t image_id);
-std::vector<float> ReadMatchScores(const ColmapDatabase& database, image_t image_id1, image_t image_id2);
-// The quantizer's keypoints in hloc's convention and their float64 scores, bit for bit
-// (empty when the keypoints are not cgmatch's).
-std::vector<ScoredKeypoint> ReadHlocKeypoints(const ColmapDatabase& database, image_t image_id);
-// Which image of a pair was image0 in the pair list (hloc's matches0 orientation).
-std::optional<image_t> ReadPairImage0(const ColmapDatabase& database, image_t image_id1, image_t image_id2);
-
 }  // namespace cgmatch

@@ -11,6 +11,7 @@
 
 #include "db_io/colmap_database.h"
 #include "db_io/match_import_job.h"
+#include "db_io/side_tables.h"
 
 namespace cgmatch::testing {
 

@@ -8,7 +8,7 @@
 #include <util/bitmap.h>
 
 #include "db_io/testing.h"
-#include "localization/synthetic_scene.h"
+#include "localization/synthetic/synthetic_scene.h"
 
 namespace cgmatch {
 namespace {

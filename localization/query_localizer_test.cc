@@ -8,8 +8,8 @@
 #include <random>
 
 #include "db_io/testing.h"
-#include "localization/localization_evaluation.h"
-#include "localization/synthetic_scene.h"
+#include "localization/evaluation/localization_evaluation.h"
+#include "localization/synthetic/synthetic_scene.h"
 
 namespace cgmatch {
 namespace {

@@ -8,7 +8,7 @@
 
 #include "db_io/query_list.h"
 #include "db_io/testing.h"
-#include "localization/synthetic_scene.h"
+#include "localization/synthetic/synthetic_scene.h"
 
 namespace cgmatch {
 namespace {

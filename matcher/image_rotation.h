@@ -6,7 +6,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "matcher/matcher.h"
+#include <cstddef>
+
+#include "matcher/confidence_map.h"
+#include "matcher/image_types.h"
 
 namespace cgmatch {
 

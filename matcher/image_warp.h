@@ -1,6 +1,6 @@
 // A perspective warp that does not alias: the output is rendered at k x k samples per pixel
 // and area-averaged, as a camera's pixels integrate light. Used for the training pairs and the
-// generated homography benchmark (localization/generated_homographies.h). OpenCV only, no torch.
+// generated homography benchmark (localization/evaluation/generated_homographies.h). OpenCV only, no torch.
 #pragma once
 
 #include <opencv2/core.hpp>

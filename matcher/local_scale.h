@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "matcher/matcher.h"
+#include "matcher/image_types.h"
 
 namespace cgmatch {
 

@@ -14,19 +14,9 @@
 #include "matcher/confidence_map.h"
 #include "matcher/covisibility.h"
 #include "matcher/global_descriptor.h"
+#include "matcher/image_types.h"
 
 namespace cgmatch {
-
-struct GrayImage {
-  int width = 0;
-  int height = 0;
-  std::vector<uint8_t> pixels;  // Row-major, width * height.
-};
-
-struct Point2f {
-  float x = 0;
-  float y = 0;
-};
 
 struct MatcherOptions {
   // See MatcherConfigNames(). Empty: the config named in the weights' metadata (weights

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "matcher/matcher.h"
+#include "matcher/image_types.h"
 
 namespace cgmatch {
 

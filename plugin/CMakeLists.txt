@@ -11,11 +11,12 @@ add_library(cgmatch_plugin STATIC
   reconstruct.cc
   refinement_evidence.cc
   retrieval_step.cc
+  step.cc
   weights_search.cc
 )
 target_include_directories(cgmatch_plugin PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 find_package(Eigen3 REQUIRED NO_MODULE)
-target_link_libraries(cgmatch_plugin PUBLIC cgmatch_localization cgmatch_matcher PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS} Eigen3::Eigen)
+target_link_libraries(cgmatch_plugin PUBLIC cgmatch_localization cgmatch_evaluation cgmatch_synthetic cgmatch_matcher PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS} Eigen3::Eigen)
 
 add_executable(plugin_tests covisibility_step_test.cc evaluation_test.cc indoor_benchmark_test.cc
   network_match_source_test.cc indoor_benchmark.cc)
@@ -31,40 +32,8 @@ if(CGMATCH_WITH_MPI)
   target_compile_definitions(cgmatch_mpi PRIVATE CGMATCH_WITH_MPI OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
 endif()
 
-# The command line as a library (RunCommandLine, plugin/cli_main.h): `cgmatch` is its main,
-# and so is the crash tests' executable (tests/killable_main.cc).
-add_library(cgmatch_cli STATIC
-  bench_command.cc
-  bench_job_command.cc
-  cpu_kernels.cc
-  cli_main.cc
-  curve_plot.cc
-  image_output.cc
-  database_commands.cc
-  demo_command.cc
-  evaluate_command.cc
-  example_command.cc
-  finite_numbers.cc
-  indoor_benchmark.cc
-  export_hloc_command.cc
-  import_matches_command.cc
-  localize_command.cc
-  match_commands.cc
-  pairs_command.cc
-  pairs_retrieval_command.cc
-  reconstruct_command.cc
-  progress_bar.cc
-  sfm_commands.cc
-  train_command.cc
-  training_plot.cc
-  version_command.cc
-  visualization.cc
-)
-target_compile_definitions(cgmatch_cli PRIVATE CGMATCH_VERSION="${PROJECT_VERSION}")
-target_link_libraries(cgmatch_cli PUBLIC cgmatch_plugin cgmatch_training PRIVATE cgmatch_mpi ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
-
-add_executable(cgmatch main.cc)
-target_link_libraries(cgmatch PRIVATE cgmatch_cli)
+# The cgmatch command line (cli/): flags -> Options -> the library calls above -> printed results.
+add_subdirectory(cli)
 
 # The Python module `cgmatch` (pybind11 from Debian's pybind11-dev), built into
 # build/python/ and tested with Debian's python3 (NumPy, PyTorch and h5py are Debian's).
@@ -76,7 +45,7 @@ target_link_libraries(cgmatch_python PRIVATE cgmatch_plugin)
 foreach(test cgmatch_python cgmatch_hloc hloc_quantization)
   add_test(NAME python.${test}
     COMMAND ${Python3_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/${test}_test.py)
-  set_tests_properties(python.${test} PROPERTIES LABELS "integration"
+  set_tests_properties(python.${test} PROPERTIES LABELS "integration_slow"
     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}/python;CGMATCH_BIN=$<TARGET_FILE:cgmatch>")
 endforeach()
 # hloc itself is the user's (CGMATCH_HLOC_DIR or an installed hloc): without it the test

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "db_io/fnv1a.h"
+#include "localization/image_files.h"
 
 namespace cgmatch {
 namespace {

@@ -14,7 +14,7 @@
 #include "db_io/pairs.h"
 #include "matcher/matcher.h"
 #include "plugin/network_match_source.h"
-#include "plugin/pipeline.h"
+#include "plugin/step.h"
 
 namespace cgmatch {
 

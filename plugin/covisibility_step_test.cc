@@ -1,4 +1,5 @@
 #include "plugin/covisibility_step.h"
+#include "plugin/pipeline.h"
 
 #include <gtest/gtest.h>
 

@@ -8,7 +8,7 @@
 #include <utility>
 #include <stdexcept>
 
-#include "localization/sift_baseline.h"
+#include "localization/evaluation/sift_baseline.h"
 
 namespace cgmatch {
 

@@ -1,5 +1,5 @@
 // The matchers that `cgmatch evaluate` and training's real-image validation compare, as the
-// ImagePairMatcher the benchmarks take (localization/benchmarks.h, which holds the protocols
+// ImagePairMatcher the benchmarks take (localization/evaluation/benchmarks.h, which holds the protocols
 // and their result structs): the network, or the OpenCV SIFT baseline.
 #pragma once
 
@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "localization/benchmarks.h"
+#include "localization/evaluation/benchmarks.h"
 #include "matcher/matcher.h"
 #include "plugin/network_match_source.h"
 

@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "matcher/matcher.h"
+#include "matcher/image_types.h"
 
 namespace cgmatch {
 

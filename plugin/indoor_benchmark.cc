@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "db_io/points.h"
-#include "localization/synthetic_scene.h"
+#include "localization/synthetic/synthetic_scene.h"
 #include "matcher/gray_images.h"
 #include "matcher/training/indoor_scenes.h"
 #include "plugin/rendered_poses.h"

@@ -20,14 +20,6 @@
 
 namespace cgmatch {
 
-std::string ToString(PipelineStage stage) {
-  static constexpr NameTable<PipelineStage> kStages = {{PipelineStage::kReadingImages, "reading images"},
-                                                       {PipelineStage::kScoringPairs, "scoring pairs"},
-                                                       {PipelineStage::kMatching, "matching"},
-                                                       {PipelineStage::kLocalizing, "localizing"},
-                                                       {PipelineStage::kDescribingImages, "global descriptors"}};
-  return EnumName(stage, kStages);
-}
 
 namespace {
 
@@ -92,16 +84,6 @@ std::vector<ImagePair> CovisiblePairs(ColmapDatabase* db, const std::vector<Imag
 
 }  // namespace
 
-MatcherOptions WithShippedWeights(MatcherOptions options, const StepCallbacks& callbacks) {
-  if (options.weights.empty() && (options.config.empty() || options.config == "cgmatch_tiny")) {
-    options.weights = FindShippedWeights("cgmatch_tiny.safetensors");
-  }
-  if (options.weights.empty()) {
-    Warn(callbacks, "no weights: " + (options.config.empty() ? std::string("cgmatch_tiny") : options.config) +
-                        " runs with random weights (matches are meaningless)");
-  }
-  return options;
-}
 
 MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, const StepCallbacks& callbacks) {
   options.job.Check();

@@ -19,22 +19,9 @@
 #include "localization/query_localizer.h"
 #include "matcher/matcher.h"
 #include "plugin/network_match_source.h"
+#include "plugin/step.h"
 
 namespace cgmatch {
-
-// What a step is doing when it reports progress.
-enum class PipelineStage { kReadingImages, kScoringPairs, kMatching, kLocalizing, kDescribingImages };
-// "reading images", "scoring pairs", "matching", "localizing", "global descriptors"
-std::string ToString(PipelineStage stage);
-
-struct StepCallbacks {
-  std::function<void(PipelineStage stage, size_t done, size_t total)> progress;
-  std::function<void(const std::string& warning)> warn;
-};
-
-// The matcher options with the shipped weights filled in where none are given (the weights
-// search path, plugin/weights_search.h); warns when the network would run with random weights.
-MatcherOptions WithShippedWeights(MatcherOptions options, const StepCallbacks& callbacks = {});
 
 struct MatchImagesOptions {
   std::string database_path;  // Created if missing (and removed if the run fails before its first pair).

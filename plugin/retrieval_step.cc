@@ -171,8 +171,8 @@ std::map<std::string, std::vector<float>> ComputeDescriptors(const RetrievalOpti
     for (const auto& n : names) {
       if (stored.count(n)) reused.push_back(n);
     }
-    const auto read = store->Read(reused);
-    for (size_t i = 0; i < reused.size(); ++i) descriptors[reused[i]] = read[i];
+    auto read = store->Read(reused);
+    for (size_t i = 0; i < reused.size(); ++i) descriptors[reused[i]] = std::move(read[i]);
     result->num_reused = reused.size();
   }
   return descriptors;

@@ -16,7 +16,7 @@
 #include "localization/vocab_tree_retrieval.h"
 #include "matcher/global_descriptor.h"
 #include "matcher/matcher.h"
-#include "plugin/pipeline.h"
+#include "plugin/step.h"
 
 namespace cgmatch {
 

@@ -12,7 +12,7 @@
 #include "db_io/match_import_job.h"
 #include "db_io/raw_matches_text.h"
 #include "db_io/testing.h"
-#include "localization/synthetic_scene.h"
+#include "localization/synthetic/synthetic_scene.h"
 #include "tests/integration_util.h"
 #include "tests/temple_database.h"
 

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "db_io/testing.h"
-#include "localization/benchmarks.h"
+#include "localization/evaluation/benchmarks.h"
 #include "localization/localization_log.h"
 #include "tests/integration_util.h"
 

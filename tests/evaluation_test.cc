@@ -1,5 +1,5 @@
 // The benchmarks of `cgmatch evaluate` on real data through the library (plugin/evaluation.h,
-// localization/benchmarks.h), asserted on their result structs: the network with the shipped
+// localization/evaluation/benchmarks.h), asserted on their result structs: the network with the shipped
 // and lite weights and the SIFT baseline on graf and fountain-P11.
 #include <gtest/gtest.h>
 

@@ -6,8 +6,8 @@
 
 #include <cstdlib>
 
-#include "plugin/cli_main.h"
-#include "plugin/cli_progress.h"
+#include "plugin/cli/cli_main.h"
+#include "plugin/cli/cli_progress.h"
 #include "plugin/mpi_match.h"
 
 int main(int argc, char** argv) {

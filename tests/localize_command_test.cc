@@ -14,9 +14,9 @@
 #include "db_io/query_list.h"
 #include "db_io/raw_matches_text.h"
 #include "db_io/testing.h"
-#include "localization/localization_evaluation.h"
+#include "localization/evaluation/localization_evaluation.h"
 #include "localization/localization_log.h"
-#include "localization/synthetic_scene.h"
+#include "localization/synthetic/synthetic_scene.h"
 #include "tests/integration_util.h"
 
 namespace cgmatch {

@@ -8,7 +8,7 @@
 #include "db_io/pairs.h"
 #include "db_io/raw_matches_text.h"
 #include "db_io/testing.h"
-#include "localization/synthetic_scene.h"
+#include "localization/synthetic/synthetic_scene.h"
 #include "tests/integration_util.h"
 
 namespace cgmatch::testing {

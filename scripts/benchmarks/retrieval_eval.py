@@ -15,27 +15,11 @@ Names in the pairs are "scene/image"; the model's image names are the image's ow
 """
 import argparse
 import collections
-import itertools
 import os
+import sys
 
-
-def shared_points(model):
-    names = {}
-    with open(os.path.join(model, "images.txt")) as f:
-        lines = [l for l in f if not l.startswith("#")]
-    for line in lines[0::2]:
-        fields = line.split()
-        if fields:
-            names[int(fields[0])] = fields[9]
-    shared = collections.Counter()
-    with open(os.path.join(model, "points3D.txt")) as f:
-        for line in f:
-            if line.startswith("#") or not line.strip():
-                continue
-            track = line.split()[8:]
-            for a, b in itertools.combinations(sorted({names[int(i)] for i in track[0::2]}), 2):
-                shared[(a, b)] += 1
-    return shared
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from covisibility_eval import read_model as shared_points  # noqa: E402  (pairs -> shared SIFT points)
 
 
 def partners(args):

@@ -1,4 +1,0 @@
-// The `cgmatch` executable (plugin/cli_main.h).
-#include "plugin/cli_main.h"
-
-int main(int argc, char** argv) { return cgmatch::RunCommandLine(argc, argv); }
