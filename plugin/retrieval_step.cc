@@ -39,6 +39,34 @@ std::vector<std::string> AllNames(const RetrievalOptions& options) {
   return names;
 }
 
+// Every image's descriptor as a row of one matrix, in the order of AllNames (the database
+// images first, so that rows [0, database) are the index the search multiplies by), allocated
+// when the first descriptor gives the dimension: one copy of the descriptors at any size.
+class DescriptorTable {
+ public:
+  explicit DescriptorTable(const std::vector<std::string>& names) {
+    for (size_t i = 0; i < names.size(); ++i) row_.emplace(names[i], static_cast<Eigen::Index>(i));
+  }
+  void Set(const std::string& name, const std::vector<float>& d) {
+    if (matrix_.size() == 0) matrix_.resize(static_cast<Eigen::Index>(row_.size()), static_cast<Eigen::Index>(d.size()));
+    if (d.empty() || static_cast<Eigen::Index>(d.size()) != matrix_.cols()) {
+      throw std::runtime_error("retrieval: the descriptor of '" + name + "' has " + std::to_string(d.size()) +
+                               " dimensions, others have " + std::to_string(matrix_.cols()));
+    }
+    matrix_.row(Row(name)) = Eigen::Map<const Eigen::RowVectorXf>(d.data(), matrix_.cols());
+  }
+  Eigen::Index Row(const std::string& name) const { return row_.at(name); }
+  std::vector<float> Get(const std::string& name) const {
+    const auto r = matrix_.row(Row(name));
+    return std::vector<float>(r.data(), r.data() + r.size());
+  }
+  const RowMatrix& matrix() const { return matrix_; }
+
+ private:
+  std::map<std::string, Eigen::Index> row_;
+  RowMatrix matrix_;
+};
+
 // The network's side of the step: the feature maps and their aggregation.
 class DescriptorExtractor {
  public:
@@ -75,10 +103,9 @@ class DescriptorExtractor {
   std::optional<VladCodebook> codebook_;
 };
 
-// Computes the descriptors `store` lacks, batch by batch; returns every name's descriptor.
-std::map<std::string, std::vector<float>> ComputeDescriptors(const RetrievalOptions& options,
-                                                             const std::vector<std::string>& names,
-                                                             const StepCallbacks& callbacks, RetrievalResult* result) {
+// Computes the descriptors `store` lacks, batch by batch, and fills every name's row.
+void ComputeDescriptors(const RetrievalOptions& options, const std::vector<std::string>& names,
+                        const StepCallbacks& callbacks, DescriptorTable* table, RetrievalResult* result) {
   DescriptorExtractor extractor(options, callbacks);
   result->extractor = extractor.name();
   std::unique_ptr<GlobalDescriptorStore> store;
@@ -88,7 +115,6 @@ std::map<std::string, std::vector<float>> ComputeDescriptors(const RetrievalOpti
         options.overwrite ? GlobalDescriptorStore::Stored::kReplace : GlobalDescriptorStore::Stored::kKeep);
   }
   const std::set<std::string> stored = store ? store->Names() : std::set<std::string>{};
-  std::map<std::string, std::vector<float>> descriptors;
   std::vector<std::string> missing;
   for (const auto& n : names) {
     if (!stored.count(n)) missing.push_back(n);
@@ -99,7 +125,7 @@ std::map<std::string, std::vector<float>> ComputeDescriptors(const RetrievalOpti
   size_t done = names.size() - missing.size();
   const auto flush = [&] {
     if (store && !pending.empty()) store->Write(pending);
-    for (auto& [n, d] : pending) descriptors[n] = std::move(d);
+    for (const auto& [n, d] : pending) table->Set(n, d);
     pending.clear();
   };
   const auto add = [&](const std::string& name, std::vector<float> d) {
@@ -171,27 +197,31 @@ std::map<std::string, std::vector<float>> ComputeDescriptors(const RetrievalOpti
     for (const auto& n : names) {
       if (stored.count(n)) reused.push_back(n);
     }
-    auto read = store->Read(reused);
-    for (size_t i = 0; i < reused.size(); ++i) descriptors[reused[i]] = std::move(read[i]);
+    // Read in chunks straight into their rows: never a second copy of the store.
+    constexpr size_t kChunk = 256;
+    for (size_t i = 0; i < reused.size(); i += kChunk) {
+      const std::vector<std::string> chunk(reused.begin() + static_cast<std::ptrdiff_t>(i),
+                                           reused.begin() + static_cast<std::ptrdiff_t>(std::min(reused.size(), i + kChunk)));
+      const auto read = store->Read(chunk);
+      for (size_t k = 0; k < chunk.size(); ++k) table->Set(chunk[k], read[k]);
+    }
     result->num_reused = reused.size();
   }
-  return descriptors;
 }
 
-std::map<std::string, std::vector<float>> ReadUserDescriptors(const std::string& path,
-                                                              const std::vector<std::string>& names,
-                                                              RetrievalResult* result) {
+void ReadUserDescriptors(const std::string& path, const std::vector<std::string>& names, DescriptorTable* table,
+                         RetrievalResult* result) {
   const HlocGlobalFeaturesFile file(path, HlocGlobalFeaturesFile::Mode::kRead);
   const auto available = file.Names();
   const std::set<std::string> have(available.begin(), available.end());
-  std::map<std::string, std::vector<float>> descriptors;
-  for (const auto& n : names) {
+  for (const auto& n : names) {  // Every name first: a missing image is named before any is read.
     if (!have.count(n)) throw std::runtime_error(path + ": no global descriptor for image '" + n + "'");
-    descriptors[n] = file.Read(n);
+  }
+  for (const auto& n : names) {
+    table->Set(n, file.Read(n));
     ++result->num_reused;
   }
   result->extractor = file.Extractor().value_or("global descriptors of " + path);
-  return descriptors;
 }
 
 // COLMAP's SIFT of every image the store lacks (batch by batch), then the tree's pairs.
@@ -272,6 +302,12 @@ void RetrievalOptions::Check() const {
   if (num_matched < 1) throw std::invalid_argument("retrieval: --num_matched must be at least 1");
   if (database_images.empty()) throw std::invalid_argument("retrieval: no database images");
   if (query_images.empty()) throw std::invalid_argument("retrieval: no query images");
+  {
+    std::set<std::string> seen;
+    for (const auto& n : database_images) {
+      if (!seen.insert(n).second) throw std::invalid_argument("retrieval: the database list names '" + n + "' twice");
+    }
+  }
   if (num_words < 1) throw std::invalid_argument("retrieval: --num_words must be at least 1");
   if (resize_max < 32) throw std::invalid_argument("retrieval: --descriptor_resize_max must be at least 32");
   if (codebook_images < 1 || codebook_samples < 1 || codebook_iterations < 0 || batch < 1) {
@@ -296,51 +332,30 @@ RetrievalResult RetrieveImagePairs(const RetrievalOptions& options, const StepCa
     result.pairs = VocabTreeRetrieval(options, names, callbacks, &result);
     return result;
   }
-  std::map<std::string, std::vector<float>> descriptors =
-      options.global_features.empty() ? ComputeDescriptors(options, names, callbacks, &result)
-                                      : ReadUserDescriptors(options.global_features, names, &result);
-  result.dimension = static_cast<int>(descriptors.at(names.front()).size());
-  for (const auto& [name, d] : descriptors) {
-    if (static_cast<int>(d.size()) != result.dimension) {
-      throw std::runtime_error("retrieval: the descriptor of '" + name + "' has " + std::to_string(d.size()) +
-                               " dimensions, others have " + std::to_string(result.dimension));
-    }
+  DescriptorTable table(names);
+  if (options.global_features.empty()) {
+    ComputeDescriptors(options, names, callbacks, &table, &result);
+  } else {
+    ReadUserDescriptors(options.global_features, names, &table, &result);
   }
+  result.dimension = static_cast<int>(table.matrix().cols());
   if (!options.export_global_features.empty()) {
     HlocGlobalFeaturesFile out(options.export_global_features, HlocGlobalFeaturesFile::Mode::kWrite);
-    for (const auto& n : names) out.Write(n, descriptors.at(n));
+    for (const auto& n : names) out.Write(n, table.Get(n));
     out.SetExtractor(result.extractor);
     out.Commit();
   }
 
-  // The database's descriptors move into one matrix (the index: what the search holds), and
-  // a query that is a database image uses its row, so memory stays at one copy of them.
+  // The database images are the table's first rows (AllNames), so the index is a view of it.
   const auto start = Clock::now();
-  const auto dim = static_cast<Eigen::Index>(result.dimension);
-  RowMatrix database(static_cast<Eigen::Index>(options.database_images.size()), dim);
-  std::map<std::string, Eigen::Index> row_of;
-  for (size_t i = 0; i < options.database_images.size(); ++i) {
-    const std::string& name = options.database_images[i];
-    const auto row = static_cast<Eigen::Index>(i);
-    if (row_of.count(name)) {
-      database.row(row) = database.row(row_of.at(name));
-      continue;
-    }
-    auto it = descriptors.find(name);
-    database.row(row) = Eigen::Map<const Eigen::RowVectorXf>(it->second.data(), dim);
-    descriptors.erase(it);
-    row_of[name] = row;
-  }
+  const auto dim = table.matrix().cols();
+  const auto database = table.matrix().topRows(static_cast<Eigen::Index>(options.database_images.size()));
   constexpr size_t kBlock = 256;
   for (size_t q0 = 0; q0 < options.query_images.size(); q0 += kBlock) {
     const size_t q1 = std::min(options.query_images.size(), q0 + kBlock);
     RowMatrix queries(static_cast<Eigen::Index>(q1 - q0), dim);
     for (size_t q = q0; q < q1; ++q) {
-      const std::string& name = options.query_images[q];
-      const auto row = row_of.find(name);
-      queries.row(static_cast<Eigen::Index>(q - q0)) =
-          row != row_of.end() ? RowMatrix(database.row(row->second))
-                              : RowMatrix(Eigen::Map<const Eigen::RowVectorXf>(descriptors.at(name).data(), dim));
+      queries.row(static_cast<Eigen::Index>(q - q0)) = table.matrix().row(table.Row(options.query_images[q]));
     }
     const RowMatrix scores = queries * database.transpose();
     const std::vector<std::string> block(options.query_images.begin() + static_cast<std::ptrdiff_t>(q0),

@@ -7,7 +7,6 @@ add_executable(integration_tests
   cli_failure_test.cc
   colmap4_interop_test.cc
   colmap_interop_test.cc
-  evaluate_commands_test.cc
   hostile_input_test.cc
   localize_command_test.cc
   output_targets_test.cc
@@ -15,6 +14,7 @@ add_executable(integration_tests
 )
 add_executable(slow_integration_tests
   crash_soak_test.cc
+  evaluate_commands_test.cc
   match_command_test.cc
   reconstruct_command_test.cc
 )
@@ -47,7 +47,7 @@ target_compile_definitions(evaluation_tests PRIVATE
   CGMATCH_BIN="$<TARGET_FILE:cgmatch>"
   CGMATCH_DEFAULT_SHARED_DATA="${CGMATCH_DEFAULT_SHARED_DATA}"
   CGMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(evaluation_tests PROPERTIES LABELS "integration" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(evaluation_tests PROPERTIES LABELS "integration_slow" DISCOVERY_TIMEOUT 60)
 
 # Retrieval on real images: the library's result structs and the real binary (store, hloc file, kills).
 add_executable(retrieval_tests retrieval_test.cc)
