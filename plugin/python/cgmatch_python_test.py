@@ -255,3 +255,16 @@ def test_retrieve_pairs_equals_the_cli(tmp_path):
     assert again["pairs"] == cli and again["num_computed"] == 0 and again["num_reused"] == len(names)
     with pytest.raises(RuntimeError, match="missing.png"):
         cgmatch.retrieve_pairs(str(images), names + ["temple/missing.png"], num_matched=3)
+
+
+def test_hlocs_float16_global_descriptors_are_read(tmp_path):
+    """hloc's extract_features writes global descriptors as float16 (as_half): they are read."""
+    h5 = tmp_path / "global-feats.h5"
+    with h5py.File(h5, "w") as f:
+        for name, v in (("a.jpg", [1, 0, 0]), ("b.jpg", [0.9, 0.1, 0]), ("c.jpg", [0, 0.2, 1])):
+            f.create_group(name).create_dataset("global_descriptor", data=np.array(v, np.float16))
+    out = tmp_path / "pairs.txt"
+    subprocess.run([CLI, "pairs", "retrieval", "--global_features", str(h5), "--num_matched", "1",
+                    "--output_path", str(out)], check=True, capture_output=True)
+    assert [tuple(l.split()) for l in out.read_text().splitlines()] == [("a.jpg", "b.jpg"), ("b.jpg", "a.jpg"),
+                                                                      ("c.jpg", "b.jpg")]
