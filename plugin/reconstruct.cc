@@ -1,4 +1,5 @@
 #include "plugin/reconstruct.h"
+#include "plugin/retrieval_step.h"
 
 #include <algorithm>
 #include <chrono>
@@ -25,7 +26,8 @@ const char* const kStages[] = {"database", "pairs", "match", "verify", "map"};
 std::string Fingerprint(const ReconstructOptions& o) {
   std::ostringstream s;
   s << "cgmatch reconstruct: image_path=" << fs::absolute(o.image_path).lexically_normal().string()
-    << " pairs=" << o.pairs << " keep_top_k=" << o.keep_top_k << " refine_keypoints=" << o.refine_keypoints << " camera_model=" << o.images.camera_model
+    << " pairs=" << o.pairs << " keep_top_k=" << o.keep_top_k
+    << (o.pairs == "retrieval" ? " retrieval_num_matched=" + std::to_string(o.retrieval_num_matched) : std::string()) << " refine_keypoints=" << o.refine_keypoints << " camera_model=" << o.images.camera_model
     << " camera_mode=" << static_cast<int>(o.images.camera_mode) << " camera_params=" << o.images.camera_params.size()
     << " verify=" << o.verification.max_error << "," << o.verification.min_num_inliers
     << " map=" << o.mapper.min_num_matches << "," << o.mapper.min_model_size << "," << o.mapper.refine_intrinsics
@@ -75,11 +77,12 @@ void ReconstructOptions::Check() const {
   if (image_path.empty()) throw std::invalid_argument("--image_path is required");
   if (!fs::is_directory(image_path)) throw std::invalid_argument(image_path + ": not a folder of images");
   if (output_path.empty()) throw std::invalid_argument("--output_path is required");
-  if (pairs.empty()) throw std::invalid_argument("--pairs: auto, exhaustive or a pairs file");
-  if (pairs != "auto" && pairs != "exhaustive" && !fs::is_regular_file(pairs)) {
-    throw std::invalid_argument("--pairs " + pairs + ": neither auto, exhaustive nor a pairs file");
+  if (pairs.empty()) throw std::invalid_argument("--pairs: auto, exhaustive, retrieval or a pairs file");
+  if (pairs != "auto" && pairs != "exhaustive" && pairs != "retrieval" && !fs::is_regular_file(pairs)) {
+    throw std::invalid_argument("--pairs " + pairs + ": neither auto, exhaustive, retrieval nor a pairs file");
   }
   if (keep_top_k < 1) throw std::invalid_argument("--keep_top_k must be at least 1");
+  if (retrieval_num_matched < 1) throw std::invalid_argument("--retrieval_num_matched must be at least 1");
   images.Check();
   verification.Check();
   mapper.Check();
@@ -121,10 +124,22 @@ ReconstructResult Reconstruct(const ReconstructOptions& options, const StepCallb
   if (names.size() < 2) throw std::invalid_argument(options.image_path + ": fewer than two readable images");
 
   run("pairs", [&] {
-    const std::vector<ImagePair> pairs =
-        options.pairs == "auto" || options.pairs == "exhaustive"
-            ? ExhaustivePairs(names)
-            : ReadPairsFile(options.pairs, std::set<std::string>(names.begin(), names.end()));
+    std::vector<ImagePair> pairs;
+    if (options.pairs == "auto" || options.pairs == "exhaustive") {
+      pairs = ExhaustivePairs(names);
+    } else if (options.pairs == "retrieval") {
+      RetrievalOptions retrieval;
+      retrieval.image_path = options.image_path;
+      retrieval.database_images = names;
+      retrieval.query_images = names;
+      retrieval.num_matched = options.retrieval_num_matched;
+      retrieval.descriptors_path = database_path;
+      retrieval.matcher = options.matcher;
+      // (a, b) and (b, a) are one pair to match.
+      pairs = DeduplicatePairs(RetrieveImagePairs(retrieval, callbacks).pairs);
+    } else {
+      pairs = ReadPairsFile(options.pairs, std::set<std::string>(names.begin(), names.end()));
+    }
     WritePairsFile(pairs_path, pairs);
   });
   const std::vector<ImagePair> pairs = ReadPairsFile(pairs_path, std::set<std::string>(names.begin(), names.end()));

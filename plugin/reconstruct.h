@@ -24,9 +24,12 @@ struct ReconstructOptions {
   std::string output_path;  // Created; holds database.db, pairs.txt, stages.txt, sparse/N.
   // "auto": every pair scored from the confidence maps, then each image's keep_top_k best
   // matched (the co-visibility pre-pass of `match --keep_top_k`); "exhaustive": every pair
-  // matched; any other value: a pairs file.
+  // matched; "retrieval": each image with its retrieval_num_matched most similar images by
+  // `pairs retrieval`'s default descriptor (plugin/retrieval_step.h; kept in the database, so a
+  // resumed run does not compute them again), every pair matched; any other value: a pairs file.
   std::string pairs = "auto";
   int keep_top_k = 5;         // For "auto".
+  int retrieval_num_matched = 10;  // For "retrieval".
   bool resume = false;        // Continue an interrupted run in output_path (same options).
   bool refine_keypoints = false;  // As `match --refine_keypoints` (its default evidence).
   ImageImportOptions images;  // Cameras as COLMAP makes them (size and EXIF focal length).

@@ -8,6 +8,8 @@
 #include <string>
 
 #include "db_io/colmap_database.h"
+#include "db_io/pairs.h"
+#include "db_io/sqlite_handle.h"
 #include "db_io/testing.h"
 #include "localization/sfm.h"
 #include "tests/integration_util.h"
@@ -62,6 +64,26 @@ TEST(ReconstructCommand, AFolderBecomesAModelAndAKilledRunResumes) {
   EXPECT_EQ(AnalyzeModel(out + "/sparse/0").num_registered, 6u);
   // Other options than the interrupted run's are refused.
   ExpectOneLineError(RunCommand(Cgmatch(args + " --resume --keep_top_k 2")), "the earlier run had other options");
+}
+
+TEST(ReconstructCommand, RetrievalPairsEachImageWithItsMostSimilar) {
+  CGMATCH_REQUIRE_SHARED("multiview/strecha_fountain-P11");
+  TempDir dir;
+  const std::string images = FountainViews(dir, shared_dir), out = dir.File("out");
+  const auto r = RunCommand(Cgmatch("reconstruct --image_path " + images + " --output_path " + out +
+                                    " --pairs retrieval --retrieval_num_matched 2"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Each image's two most similar, (a, b) and (b, a) once: fewer than the 15 of every pair.
+  const auto pairs = ReadPairsFile(out + "/pairs.txt", {});
+  EXPECT_GE(pairs.size(), 6u);
+  EXPECT_LE(pairs.size(), 12u);
+  const ModelStats model = AnalyzeModel(out + "/sparse/0");
+  EXPECT_EQ(model.num_registered, 6u);
+  // The descriptors are kept in the run's database.
+  ColmapDatabase db(out + "/database.db", ColmapDatabase::Mode::kOpenExisting);
+  SqliteStatement count(db.connection(), "SELECT count(*) FROM cgmatch_global_descriptors;");
+  ASSERT_TRUE(count.Step());
+  EXPECT_EQ(count.ColumnInt64(0), 6);
 }
 
 TEST(ReconstructCommand, FoldersWithoutUsableImagesAreOneLineErrors) {

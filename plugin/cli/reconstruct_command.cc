@@ -64,9 +64,13 @@ void RegisterReconstructCommand(CLI::App& app) {
   cmd->add_option("--image_path", o.image_path, "Folder of images")->required();
   cmd->add_option("--output_path", o.output_path, "Output folder: database.db, pairs.txt, sparse/N")->required();
   cmd->add_option("--pairs", o.pairs,
-                  "auto (every pair scored, each image's --keep_top_k best matched), exhaustive, or a pairs file")
+                  "auto (every pair scored, each image's --keep_top_k best matched), exhaustive, retrieval (each image's "
+                  "--retrieval_num_matched most similar), or a pairs file")
       ->capture_default_str();
   cmd->add_option("--keep_top_k", o.keep_top_k, "With --pairs auto: pairs kept per image")->capture_default_str();
+  cmd->add_option("--retrieval_num_matched", o.retrieval_num_matched,
+                  "With --pairs retrieval: the most similar images paired with each (pairs retrieval's default descriptor)")
+      ->capture_default_str();
   cmd->add_flag("--resume", o.resume, "Continue an interrupted run in --output_path (same options)");
   cmd->add_flag("--refine_keypoints", o.refine_keypoints,
                 "Sub-pixel keypoints where their tracks' raw matches agree (as match --refine_keypoints)");
