@@ -80,27 +80,22 @@ std::vector<ImagePair> VocabTreePairs(const std::vector<std::string>& database_i
   if (read_tree) {
     index.Read(options.tree_path);
   } else {
-    // The words from descriptors spread evenly over the database images, at most the cap.
-    std::vector<SiftDescriptors> sample;
-    size_t total = 0;
-    for (const auto& name : database_images) {
-      SiftDescriptors d = descriptors_of(name);
-      total += static_cast<size_t>(d.num_features);
-      sample.push_back(std::move(d));
-    }
-    const double keep = std::min(1.0, static_cast<double>(options.max_training_descriptors) / std::max<size_t>(total, 1));
+    // The words from descriptors spread evenly over the database images: at most the cap's
+    // share of each image, read one image at a time, so memory stays at the cap whatever the
+    // collection's size.
+    const size_t per_image = (static_cast<size_t>(options.max_training_descriptors) + database_images.size() - 1) /
+                             std::max<size_t>(database_images.size(), 1);
     std::vector<uint8_t> training;
-    double carry = 0;
-    for (const auto& d : sample) {
-      for (int r = 0; r < d.num_features; ++r) {
-        carry += keep;
-        if (carry < 1) continue;
-        carry -= 1;
-        training.insert(training.end(), d.bytes.begin() + static_cast<std::ptrdiff_t>(r) * 128,
-                        d.bytes.begin() + static_cast<std::ptrdiff_t>(r + 1) * 128);
+    for (const auto& name : database_images) {
+      const SiftDescriptors d = descriptors_of(name);
+      const auto n = static_cast<size_t>(d.num_features);
+      const size_t take = std::min(n, per_image);
+      for (size_t k = 0; k < take; ++k) {
+        const size_t r = (2 * k + 1) * n / (2 * take);
+        training.insert(training.end(), d.bytes.begin() + static_cast<std::ptrdiff_t>(r * 128),
+                        d.bytes.begin() + static_cast<std::ptrdiff_t>((r + 1) * 128));
       }
     }
-    sample.clear();
     const auto rows = static_cast<Eigen::Index>(training.size() / 128);
     if (rows < options.num_visual_words) {
       throw std::invalid_argument("vocabulary tree: " + std::to_string(rows) + " SIFT descriptors for " +

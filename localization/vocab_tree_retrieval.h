@@ -17,7 +17,7 @@ namespace cgmatch {
 
 struct VocabTreeOptions {
   int num_visual_words = 256 * 256;     // vocab_tree_builder's default.
-  int max_training_descriptors = 1000000;  // Descriptors the words are learned from (spread over the database images).
+  int max_training_descriptors = 1000000;  // Descriptors the words are learned from: an equal share of each database image.
   int max_num_features = 8192;          // COLMAP's SIFT defaults.
   int max_image_size = 3200;
   int num_threads = -1;                 // COLMAP's: all cores.
