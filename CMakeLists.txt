@@ -70,10 +70,11 @@ install(DIRECTORY db_io matcher localization DESTINATION ${CMAKE_INSTALL_INCLUDE
   FILES_MATCHING PATTERN "*.h"
   PATTERN "training" EXCLUDE PATTERN "testing.h" EXCLUDE PATTERN "fuzzing.h" EXCLUDE)
 install(FILES plugin/pipeline.h plugin/reconstruct.h plugin/covisibility_step.h plugin/evaluation.h plugin/weights_search.h plugin/network_match_source.h plugin/image_loading.h
-  plugin/new_database_guard.h plugin/retrieval_step.h plugin/step.h plugin/mpi_match.h plugin/refinement_evidence.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cgmatch/plugin)
+  plugin/new_database_guard.h plugin/retrieval_step.h plugin/step.h plugin/mpi_match.h plugin/refinement_evidence.h
+  plugin/import_step.h plugin/match_pair_step.h plugin/database_step.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/cgmatch/plugin)
 if(CGMATCH_WITH_TORCH AND CGMATCH_WITH_COLMAP)
   set(CGMATCH_EXPORTED cgmatch_atomic_file cgmatch_db_io cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement cgmatch_covisibility cgmatch_local_scale cgmatch_image_warp cgmatch_winograd cgmatch_global_descriptor
-      cgmatch_matcher cgmatch_localization cgmatch_synthetic cgmatch_evaluation cgmatch_colmap cgmatch_plugin)
+      cgmatch_matcher_config cgmatch_rendering cgmatch_matcher cgmatch_localization cgmatch_synthetic cgmatch_evaluation cgmatch_colmap cgmatch_plugin)
   foreach(target ${CGMATCH_EXPORTED})
     string(REPLACE "cgmatch_" "" short ${target})
     set_target_properties(${target} PROPERTIES EXPORT_NAME ${short})

@@ -11,6 +11,7 @@ add_library(cgmatch_db_io STATIC
   centroid_quantizer.cc
   colmap_database.cc
   colmap_model_files.cc
+  database_summary.cc
   hloc_export.cc
   hloc_files.cc
   hloc_import.cc

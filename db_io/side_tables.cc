@@ -162,4 +162,15 @@ std::vector<float> ReadMatchScores(const ColmapDatabase& database, image_t image
   return stmt.Step() ? FloatsFromBytes(stmt.ColumnBlob(0)) : std::vector<float>{};
 }
 
+std::optional<MatchJobState> ReadMatchJobState(const ColmapDatabase& database) {
+  if (!database.connection().TableExists("cgmatch_job")) return std::nullopt;
+  SqliteStatement stmt(database.connection(), "SELECT complete FROM cgmatch_job WHERE id = 1;");
+  if (!stmt.Step()) return std::nullopt;
+  MatchJobState state;
+  state.complete = stmt.ColumnInt64(0) != 0;
+  state.num_staged_pairs =
+      database.connection().TableExists("cgmatch_staged_matches") ? database.CountRows("cgmatch_staged_matches") : 0;
+  return state;
+}
+
 }  // namespace cgmatch

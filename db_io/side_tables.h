@@ -48,4 +48,12 @@ std::vector<ScoredKeypoint> ReadHlocKeypoints(const ColmapDatabase& database, im
 // Which image of a pair was image0 in the pair list (hloc's matches0 orientation).
 std::optional<image_t> ReadPairImage0(const ColmapDatabase& database, image_t image_id1, image_t image_id2);
 
+// The match job's state, when a job has written this database: complete, or interrupted with
+// this many pairs staged (a --resume finishes it).
+struct MatchJobState {
+  bool complete = false;
+  size_t num_staged_pairs = 0;
+};
+std::optional<MatchJobState> ReadMatchJobState(const ColmapDatabase& database);
+
 }  // namespace cgmatch

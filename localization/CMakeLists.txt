@@ -31,11 +31,15 @@ target_link_libraries(cgmatch_localization PUBLIC cgmatch_db_io cgmatch_colmap P
 
 # synthetic/: generated scenes with known poses (the example, the demo, the tests) and the
 # synthetic large job of `bench-job`.
+# Generated data with known geometry, torch-free: matches of a posed model, the large job of
+# bench-job, the demo scene and the indoor benchmark's rooms (rendered by matcher/rendering).
 add_library(cgmatch_synthetic STATIC
+  synthetic/demo_scene.cc
+  synthetic/indoor_benchmark.cc
   synthetic/synthetic_job.cc
   synthetic/synthetic_scene.cc
 )
-target_link_libraries(cgmatch_synthetic PUBLIC cgmatch_localization cgmatch_db_io)
+target_link_libraries(cgmatch_synthetic PUBLIC cgmatch_localization cgmatch_db_io cgmatch_rendering)
 
 # evaluation/: the protocols and metrics of `cgmatch evaluate` (homography MMA and corner AUC,
 # relative pose AUC, Aachen bins, SfM against GT after a similarity alignment), their
@@ -69,6 +73,7 @@ add_executable(localization_tests
   evaluation/model_alignment_test.cc
   evaluation/relative_pose_evaluation_test.cc
   evaluation/sift_baseline_test.cc
+  synthetic/indoor_benchmark_test.cc
   synthetic/synthetic_job_test.cc
 )
 target_link_libraries(localization_tests PRIVATE cgmatch_evaluation cgmatch_synthetic ${OpenCV_LIBS} GTest::gtest_main)

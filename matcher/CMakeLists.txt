@@ -47,13 +47,19 @@ add_library(cgmatch_image_warp STATIC image_warp.cc gray_images.cc)
 target_include_directories(cgmatch_image_warp PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(cgmatch_image_warp PUBLIC ${OpenCV_LIBS})
 
+# The network's configurations and their resolution from options and weights metadata:
+# plain C++, covered by the sanitizer job.
+add_library(cgmatch_matcher_config STATIC config.cc config_resolution.cc)
+target_include_directories(cgmatch_matcher_config PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(cgmatch_matcher_config PUBLIC cgmatch_image_rotation)
+
 add_library(cgmatch_matcher STATIC
   backbone.cc
+  conv3x3.cc
   onednn_conv.cc
   coarse_matching.cc
   coarse_transformer.cc
   confidence.cc
-  config.cc
   fine_matching.cc
   fine_preprocess.cc
   matcher.cc
@@ -62,24 +68,32 @@ add_library(cgmatch_matcher STATIC
   winograd_choice.cc
 )
 # PRIVATE: dependents get the torch libraries at link time but never its headers.
-target_link_libraries(cgmatch_matcher PUBLIC cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement
+target_link_libraries(cgmatch_matcher PUBLIC cgmatch_matcher_config cgmatch_safetensors cgmatch_image_rotation cgmatch_patch_refinement
   cgmatch_covisibility cgmatch_local_scale cgmatch_winograd cgmatch_global_descriptor PRIVATE ${TORCH_LIBRARIES} DNNL::dnnl)
 target_include_directories(cgmatch_matcher PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_precompile_headers(cgmatch_matcher PRIVATE <torch/torch.h>)
 
-# Training: data generation needs OpenCV, the rest libtorch.
+# The generators of the training pairs, torch-free (OpenCV and Eigen): homography pairs of
+# photos, the ray-caster of boxes and rooms, rendered pairs. The generated benchmarks and the
+# demo scene (localization/synthetic) draw from them too.
 find_package(Eigen3 REQUIRED NO_MODULE)
+add_library(cgmatch_rendering STATIC
+  rendering/homography_pairs.cc
+  rendering/indoor_scenes.cc
+  rendering/rendered_pairs.cc
+  rendering/scene_renderer.cc
+)
+target_include_directories(cgmatch_rendering PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(cgmatch_rendering PUBLIC cgmatch_image_warp ${OpenCV_LIBS} Eigen3::Eigen)
+
+# Training: the losses, the supervision and the loop, on libtorch.
 add_library(cgmatch_training STATIC
-  training/homography_pairs.cc
-  training/indoor_scenes.cc
   training/losses.cc
-  training/rendered_pairs.cc
-  training/scene_renderer.cc
   training/partial_training.cc
   training/supervision.cc
   training/trainer.cc
 )
-target_link_libraries(cgmatch_training PUBLIC cgmatch_matcher cgmatch_image_warp ${TORCH_LIBRARIES} ${OpenCV_LIBS} Eigen3::Eigen)
+target_link_libraries(cgmatch_training PUBLIC cgmatch_matcher cgmatch_rendering ${TORCH_LIBRARIES} ${OpenCV_LIBS} Eigen3::Eigen)
 target_include_directories(cgmatch_training PUBLIC ${PROJECT_SOURCE_DIR})
 target_precompile_headers(cgmatch_training REUSE_FROM cgmatch_matcher)
 
@@ -103,6 +117,10 @@ gtest_discover_tests(local_scale_tests PROPERTIES LABELS "unit")
 add_executable(winograd_tests winograd_f2x3_test.cc)
 target_link_libraries(winograd_tests PRIVATE cgmatch_winograd GTest::gtest_main)
 gtest_discover_tests(winograd_tests PROPERTIES LABELS "unit")
+
+add_executable(matcher_config_tests config_resolution_test.cc)
+target_link_libraries(matcher_config_tests PRIVATE cgmatch_matcher_config GTest::gtest_main)
+gtest_discover_tests(matcher_config_tests PROPERTIES LABELS "unit")
 
 add_executable(global_descriptor_tests global_descriptor_test.cc)
 target_link_libraries(global_descriptor_tests PRIVATE cgmatch_global_descriptor GTest::gtest_main)

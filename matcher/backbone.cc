@@ -19,16 +19,8 @@ RepVGGBlockImpl::RepVGGBlockImpl(int in, int out, int stride) : in_(in), out_(ou
   rbr_1x1 = register_module("rbr_1x1", ConvBN(in, out, 1, stride, 0));
 }
 
-torch::Tensor RepVGGBlockImpl::ForwardWinograd(const torch::Tensor& x) const { return RunWinograd(*winograd_, x); }
-
 torch::Tensor RepVGGBlockImpl::forward(const torch::Tensor& x) {
-  if (x.is_mkldnn()) {
-    if (!onednn_weight_.defined()) throw std::logic_error("RepVGG block: oneDNN input before Fuse()");
-    torch::Tensor y = at::mkldnn_convolution(x, onednn_weight_, rbr_reparam->bias.detach(), {1, 1},
-                                             {stride_, stride_}, {1, 1}, 1);
-    return torch::relu_(y);  // In place: no second map of the block's size.
-  }
-  if (fused()) return torch::relu(rbr_reparam->forward(x));
+  if (fused()) return torch::relu(rbr_reparam->forward(x));  // The dense reference of conv().
   torch::Tensor y = rbr_dense->forward(x) + rbr_1x1->forward(x);
   if (!rbr_identity.is_empty()) y = y + rbr_identity->forward(x);
   return torch::relu(y);
@@ -72,13 +64,8 @@ void RepVGGBlockImpl::Fuse() {
       "rbr_reparam", torch::nn::Conv2d(torch::nn::Conv2dOptions(in_, out_, 3).stride(stride_).padding(1).bias(true)));
   rbr_reparam->weight.copy_(kernel);
   rbr_reparam->bias.copy_(bias);
-  if (kernel.is_cpu() && OnednnWinogradAvailable()) {
-    onednn_ = std::make_shared<OnednnConv3x3>(rbr_reparam->weight, rbr_reparam->bias, stride_, 0.f);
-  } else if (kernel.is_cpu() && ChosenWinograd() != WinogradChoice::kNone) {
-    if (stride_ == 1) winograd_ = MakeWinograd(rbr_reparam->weight, rbr_reparam->bias, 0.f);
-  } else if (at::hasMKLDNN() && kernel.is_cpu()) {
-    onednn_weight_ = at::mkldnn_reorder_conv2d_weight(kernel.to_mkldnn(), {1, 1}, {stride_, stride_}, {1, 1}, 1);
-  }
+  conv_ = std::make_shared<const Conv3x3>(rbr_reparam->weight, rbr_reparam->bias, stride_, 0.f,
+                                          ChooseConv3x3Algorithm(kernel.device(), /*leaky=*/false));
 }
 
 RepVGGBackboneImpl::RepVGGBackboneImpl(const BackboneConfig& config) {
@@ -96,44 +83,24 @@ RepVGGBackboneImpl::RepVGGBackboneImpl(const BackboneConfig& config) {
 
 BackboneFeatures RepVGGBackboneImpl::forward(const torch::Tensor& image) {
   BackboneFeatures f;
-  if (image.is_cpu() && layer0->has_onednn() && !is_training()) {
-    auto run = [](const torch::nn::Sequential& layer, OnednnMap x) {
-      for (const auto& child : layer->children()) x = child->as<RepVGGBlockImpl>()->ForwardOnednn(x);
-      return x;
-    };
-    const OnednnMap x1 = run(layer1, layer0->ForwardOnednn(WrapDense(image.to(torch::kFloat32))));
-    const OnednnMap x2 = run(layer2, x1);
-    f.coarse = ToDense(run(layer3, x2));
-    f.x1 = ToDense(x1);
-    f.x2 = ToDense(x2);
+  if (!layer0->fused() || is_training()) {
+    f.x1 = layer1->forward(layer0->forward(image));
+    f.x2 = layer2->forward(f.x1);
+    f.coarse = layer3->forward(f.x2);
     return f;
   }
-  if (image.is_cpu() && layer1[0]->as<RepVGGBlockImpl>()->has_winograd() && !is_training()) {
-    auto run = [](const torch::nn::Sequential& layer, torch::Tensor x) {
-      for (const auto& child : layer->children()) {
-        const auto* block = child->as<RepVGGBlockImpl>();
-        x = block->has_winograd() ? block->ForwardWinograd(x) : child->as<RepVGGBlockImpl>()->forward(x);
-      }
-      return x;
-    };
-    const torch::Tensor x1 = run(layer1, layer0->forward(image.contiguous(torch::MemoryFormat::ChannelsLast)));
-    const torch::Tensor x2 = run(layer2, x1);
-    f.coarse = run(layer3, x2).contiguous();
-    f.x1 = x1.contiguous();
-    f.x2 = x2.contiguous();
-    return f;
-  }
-  if (image.is_cpu() && layer0->has_onednn_weight() && !is_training()) {
-    const torch::Tensor x1 = layer1->forward(layer0->forward(image.contiguous().to_mkldnn()));
-    const torch::Tensor x2 = layer2->forward(x1);
-    f.coarse = layer3->forward(x2).to_dense();
-    f.x1 = x1.to_dense();
-    f.x2 = x2.to_dense();
-    return f;
-  }
-  f.x1 = layer1->forward(layer0->forward(image));
-  f.x2 = layer2->forward(f.x1);
-  f.coarse = layer3->forward(f.x2);
+  // Fused: every block in the layout of the algorithm chosen at Fuse(), only the three
+  // outputs back to dense maps.
+  const Conv3x3& first = layer0->conv();
+  auto run = [](const torch::nn::Sequential& layer, Conv3x3Map x) {
+    for (const auto& child : layer->children()) x = child->as<RepVGGBlockImpl>()->conv().Forward(x);
+    return x;
+  };
+  const Conv3x3Map x1 = run(layer1, first.Forward(first.Enter(image)));
+  const Conv3x3Map x2 = run(layer2, x1);
+  f.coarse = first.Leave(run(layer3, x2));
+  f.x1 = first.Leave(x1);
+  f.x2 = first.Leave(x2);
   return f;
 }
 

@@ -8,8 +8,7 @@
 #include <memory>
 
 #include "matcher/config.h"
-#include "matcher/onednn_conv.h"
-#include "matcher/winograd_f2x3.h"
+#include "matcher/conv3x3.h"
 
 namespace cgmatch {
 
@@ -26,34 +25,21 @@ class RepVGGBlockImpl : public torch::nn::Module {
  public:
   RepVGGBlockImpl(int in, int out, int stride);
   torch::Tensor forward(const torch::Tensor& x);
-  // Replaces the branches by `rbr_reparam` (a 3x3 conv with bias); idempotent. On the CPU the
-  // fused conv is also prepared for oneDNN, and the backbone's inference path keeps its
-  // activations in oneDNN's layouts from block to block:
-  // - by default (ChosenWinograd, onednn_conv.h), stride-1 blocks run our Winograd F(2x2, 3x3)
-  //   on NHWC maps (WinogradF2x3, the same output up to float rounding) and stride-2 blocks
-  //   libtorch's conv on channels-last maps;
-  // - with CGMATCH_WINOGRAD=onednn, where oneDNN has Winograd kernels (AVX-512), every block
-  //   runs through OnednnConv3x3, stride-1 blocks on oneDNN's Winograd;
-  // - with CGMATCH_WINOGRAD=0, through libtorch (Tensor::to_mkldnn inputs, the fused
-  //   weight kept in oneDNN's blocked layout, so that no call reorders it; the output is the
-  //   dense one, bit for bit).
+  // Replaces the branches by `rbr_reparam` (a 3x3 conv with bias, the same output exactly) and
+  // prepares it as a Conv3x3 (conv3x3.h) with the algorithm ChooseConv3x3Algorithm picks for
+  // its device; idempotent. forward() stays libtorch's dense convolution (the reference the
+  // algorithms are tested against); the backbone runs conv() and keeps its activations in the
+  // algorithm's layout from block to block.
   void Fuse();
   bool fused() const { return !rbr_reparam.is_empty(); }
-  bool has_onednn() const { return onednn_ != nullptr; }
-  bool has_onednn_weight() const { return onednn_weight_.defined(); }
-  bool has_winograd() const { return winograd_ != nullptr; }
-  // x: [N, C, H, W] in channels-last memory; returns the same kind of map.
-  torch::Tensor ForwardWinograd(const torch::Tensor& x) const;
-  OnednnMap ForwardOnednn(const OnednnMap& x) const { return onednn_->Forward(x); }
+  const Conv3x3& conv() const { return *conv_; }  // After Fuse().
 
  private:
   int in_, out_, stride_;
   ConvBN rbr_dense{nullptr}, rbr_1x1{nullptr};
   torch::nn::BatchNorm2d rbr_identity{nullptr};
   torch::nn::Conv2d rbr_reparam{nullptr};
-  std::shared_ptr<const OnednnConv3x3> onednn_;  // rbr_reparam + ReLU (after Fuse, with Winograd).
-  torch::Tensor onednn_weight_;  // rbr_reparam's weight in oneDNN's layout (after Fuse, without).
-  std::shared_ptr<const WinogradF2x3> winograd_;  // Stride 1, after Fuse, without oneDNN's Winograd.
+  std::shared_ptr<const Conv3x3> conv_;  // rbr_reparam + ReLU, after Fuse.
 };
 TORCH_MODULE(RepVGGBlock);
 
@@ -66,8 +52,9 @@ struct BackboneFeatures {
 class RepVGGBackboneImpl : public torch::nn::Module {
  public:
   explicit RepVGGBackboneImpl(const BackboneConfig& config);
-  // After Fuse(), a CPU image runs through every block in oneDNN's layouts and only the three
-  // outputs come back to dense tensors (the same values up to float rounding).
+  // After Fuse(), an image runs through every block in the layout of the blocks' Conv3x3
+  // algorithm and only the three outputs come back to dense tensors (the same values up to
+  // float rounding; bit for bit with libtorch's algorithms).
   BackboneFeatures forward(const torch::Tensor& image);
   void Fuse();
 

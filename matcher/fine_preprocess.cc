@@ -88,18 +88,16 @@ torch::Tensor FinePreprocessImpl::forward(const torch::Tensor& feat_c, const tor
     return layer1_outconv2->forward(layer1_outconv->forward(x1) + Up2(quarter));
   }
   // Inference: both levels in strips, so that their convolution buffers are a strip's.
-  auto stack = [](torch::nn::Sequential& seq, const std::array<std::shared_ptr<const OnednnConv3x3>, 2>& onednn,
-                  const std::array<std::shared_ptr<const WinogradF2x3>, 2>& winograd) {
-    return [&seq, &onednn, &winograd](const torch::Tensor& x) {
-      if (onednn[0] && x.is_cpu()) return ToDense(onednn[1]->Forward(onednn[0]->Forward(WrapDense(x))));
-      if (winograd[0] && x.is_cpu()) return RunWinograd(*winograd[1], RunWinograd(*winograd[0], x)).contiguous();
-      return seq->forward(x);
+  auto stack = [](torch::nn::Sequential& seq, const std::array<std::shared_ptr<const Conv3x3>, 2>& conv) {
+    return [&seq, &conv](const torch::Tensor& x) {
+      if (conv[0]) return conv[1]->Leave(conv[1]->Forward(conv[0]->Forward(conv[0]->Enter(x))));
+      return seq->forward(x);  // Not fused.
     };
   };
-  const torch::Tensor quarter = StackInStrips(stack(layer2_outconv2, onednn2_, winograd2_), x2.size(2), strip_rows, [&](int64_t a, int64_t b) {
+  const torch::Tensor quarter = StackInStrips(stack(layer2_outconv2, conv2_), x2.size(2), strip_rows, [&](int64_t a, int64_t b) {
     return layer2_outconv->forward(x2.slice(2, a, b)) + Up2Rows(c, a, b);
   });
-  return StackInStrips(stack(layer1_outconv2, onednn1_, winograd1_), x1.size(2), strip_rows, [&](int64_t a, int64_t b) {
+  return StackInStrips(stack(layer1_outconv2, conv1_), x1.size(2), strip_rows, [&](int64_t a, int64_t b) {
     return layer1_outconv->forward(x1.slice(2, a, b)) + Up2Rows(quarter, a, b);
   });
 }
@@ -110,19 +108,12 @@ void FinePreprocessImpl::Fuse() {
   FoldIntoConv(layer1_outconv2);
   replace_module("layer2_outconv2", layer2_outconv2);
   replace_module("layer1_outconv2", layer1_outconv2);
-  for (const auto& [seq, onednn, winograd] : {std::tuple{&layer2_outconv2, &onednn2_, &winograd2_},
-                                               std::tuple{&layer1_outconv2, &onednn1_, &winograd1_}}) {
+  for (const auto& [seq, conv] : {std::pair{&layer2_outconv2, &conv2_}, std::pair{&layer1_outconv2, &conv1_}}) {
     auto first = (*seq)[0]->as<torch::nn::Conv2dImpl>(), second = (*seq)[2]->as<torch::nn::Conv2dImpl>();
-    if (!first->weight.is_cpu() || ChosenWinograd() == WinogradChoice::kNone) continue;
     const float slope = static_cast<float>((*seq)[1]->as<torch::nn::LeakyReLUImpl>()->options.negative_slope());
-    const torch::Tensor zero_bias = torch::zeros({second->weight.size(0)});
-    if (OnednnWinogradAvailable()) {
-      (*onednn)[0] = std::make_shared<OnednnConv3x3>(first->weight, first->bias, 1, slope);
-      (*onednn)[1] = std::make_shared<OnednnConv3x3>(second->weight, zero_bias, 1, std::nullopt);
-    } else {
-      (*winograd)[0] = MakeWinograd(first->weight, first->bias, slope);
-      (*winograd)[1] = MakeWinograd(second->weight, zero_bias, std::nullopt);
-    }
+    const Conv3x3Algorithm algorithm = ChooseConv3x3Algorithm(first->weight.device(), /*leaky=*/true);
+    (*conv)[0] = std::make_shared<const Conv3x3>(first->weight, first->bias, 1, slope, algorithm);
+    (*conv)[1] = std::make_shared<const Conv3x3>(second->weight, second->bias, 1, std::nullopt, algorithm);
   }
 }
 

@@ -9,7 +9,7 @@
 #include <memory>
 
 #include "matcher/config.h"
-#include "matcher/onednn_conv.h"
+#include "matcher/conv3x3.h"
 
 namespace cgmatch {
 
@@ -23,22 +23,20 @@ class FinePreprocessImpl : public torch::nn::Module {
   // In eval mode the 1/4 and 1/2 levels run in horizontal strips of `strip_rows` output rows
   // (each with the halo its two 3x3 convs and the x2 upsampling need), so that their
   // convolution buffers are a strip's, not the image's; the result is the dense one (after
-  // Fuse(), on the CPU, the strips' convs are oneDNN's, onednn_conv.h: the same up to float
+  // Fuse(), the strips' convs are Conv3x3's algorithm, conv3x3.h: the same up to float
   // rounding). 0: dense.
   torch::Tensor forward(const torch::Tensor& feat_c, const torch::Tensor& x2, const torch::Tensor& x1,
                         int64_t strip_rows = kStripRows);
   static constexpr int64_t kStripRows = 32;
-  // Folds the two BatchNorms into the preceding bias-free convs and prepares the 3x3 convs for
-  // oneDNN (inference only).
+  // Folds the two BatchNorms into the preceding bias-free convs and prepares the 3x3 convs as
+  // Conv3x3 chains (inference only).
   void Fuse();
 
  private:
   torch::nn::Conv2d layer3_outconv{nullptr}, layer2_outconv{nullptr}, layer1_outconv{nullptr};
   torch::nn::Sequential layer2_outconv2{nullptr}, layer1_outconv2{nullptr};
-  // The two 3x3 convs of layer2_outconv2 and layer1_outconv2 (after Fuse, on the CPU).
-  std::array<std::shared_ptr<const OnednnConv3x3>, 2> onednn2_, onednn1_;
-  // The same convs as WinogradF2x3, where oneDNN has no Winograd kernels (AVX2).
-  std::array<std::shared_ptr<const WinogradF2x3>, 2> winograd2_, winograd1_;
+  // The two 3x3 convs of layer2_outconv2 and layer1_outconv2 as one chain each (after Fuse).
+  std::array<std::shared_ptr<const Conv3x3>, 2> conv2_, conv1_;
 };
 TORCH_MODULE(FinePreprocess);
 

@@ -9,6 +9,7 @@
 #include <mutex>
 #include <optional>
 
+#include "matcher/config_resolution.h"
 #include "matcher/image_rotation.h"
 #include "matcher/local_scale.h"
 #include "matcher/model.h"
@@ -20,29 +21,6 @@ namespace cgmatch {
 namespace F = torch::nn::functional;
 
 namespace {
-
-void CheckScaleSearch(const std::vector<double>& factors) {
-  for (double f : factors) {
-    if (!(f >= 1 && f <= 8)) throw std::invalid_argument("scale_search factors must be in [1, 8], not " + std::to_string(f));
-  }
-}
-
-// "1.4,2" (the metadata's form, as the CLI's flag).
-std::vector<double> ScaleSearchFromString(const std::string& text) {
-  std::vector<double> factors;
-  size_t begin = 0;
-  while (begin <= text.size()) {
-    const size_t comma = std::min(text.find(',', begin), text.size());
-    const std::string item = text.substr(begin, comma - begin);
-    char* end = nullptr;
-    const double f = std::strtod(item.c_str(), &end);
-    if (item.empty() || *end != '\0') throw std::invalid_argument("'" + text + "' is not a list of numbers");
-    factors.push_back(f);
-    begin = comma + 1;
-  }
-  CheckScaleSearch(factors);
-  return factors;
-}
 
 std::string FormatFactors(const std::vector<double>& factors) {
   std::string out;
@@ -57,15 +35,6 @@ std::string FormatFactors(const std::vector<double>& factors) {
 int64_t FloorTo32(double v) { return std::max<int64_t>(32, static_cast<int64_t>(std::floor(v / 32.0)) * 32); }
 
 }  // namespace
-
-void MatcherOptions::Check() const {
-  if (!config.empty()) MatcherConfigByName(config);
-  if (resize_max < 0 || (resize_max > 0 && resize_max < 32)) throw std::invalid_argument("resize_max must be 0 or >= 32");
-  if (rotations.empty()) throw std::invalid_argument("rotations must name at least one angle");
-  for (int degrees : rotations) QuarterTurnsOf(degrees);
-  if (!(min_fine_confidence >= 0 && min_fine_confidence < 1)) throw std::invalid_argument("min_fine_confidence must be in [0, 1)");
-  if (scale_search) CheckScaleSearch(*scale_search);
-}
 
 void SetTorchThreads(int n) {
   if (n < 1) throw std::invalid_argument("the number of torch threads must be >= 1, not " + std::to_string(n));
@@ -187,65 +156,11 @@ Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()
     }
   }
   SafetensorsFile weights;
-  std::string config_name = options.config;
-  if (!options.weights.empty()) {
-    weights = ReadSafetensors(options.weights);
-    // Files written by cgmatch name their config; other files may use the key otherwise
-    // (the parity tensors say "full"), so only a known config name counts.
-    const auto trained_for = weights.metadata.find("config");
-    const auto names = MatcherConfigNames();
-    if (trained_for != weights.metadata.end() &&
-        std::find(names.begin(), names.end(), trained_for->second) != names.end()) {
-      if (config_name.empty()) config_name = trained_for->second;
-      if (config_name != trained_for->second) {
-        throw std::invalid_argument(options.weights + ": trained for config '" + trained_for->second + "', not '" +
-                                    config_name + "' (leave --config out to use the weights' own)");
-      }
-    }
-  }
-  impl_->config = MatcherConfigByName(config_name.empty() ? "cgmatch_tiny" : config_name);
-  if (options.threshold >= 0) impl_->config.coarse_matching.threshold = options.threshold;
-  if (options.max_matches >= 0) impl_->config.coarse_matching.max_matches = options.max_matches;
-  // What the weights' training chose (the ablations' attention and confidence variant, the
-  // stage-2 window, the sub-pixel fit and refinement to ship) is in their metadata; files
-  // without a key use ELoFTR's choice. The options override the fit and the refinement.
-  const auto metadata = [&](const char* key, auto parse) -> std::optional<decltype(parse(std::string()))> {
-    const auto it = weights.metadata.find(key);
-    if (it == weights.metadata.end()) return std::nullopt;
-    try {
-      return parse(it->second);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(options.weights + ": metadata " + key + ": " + e.what());
-    }
-  };
-  ConfidenceConfig& confidence = impl_->config.confidence;
-  confidence.mode = metadata("attention", AttentionModeFromString).value_or(confidence.mode);
-  confidence.variant = metadata("confidence_variant", ConfidenceVariantFromString).value_or(confidence.variant);
-  if (const auto window = metadata("subpixel_window", SubpixelWindowFromString)) {
-    impl_->config.fine.centred_subpixel_window = *window == SubpixelWindow::kCentred;
-  }
-  const std::optional<SubpixelFit> fit = options.subpixel ? options.subpixel : metadata("subpixel", SubpixelFitFromString);
-  if (fit) impl_->config.fine.quadratic_subpixel = *fit == SubpixelFit::kQuadratic;
-  const std::optional<Refinement> refinement =
-      options.refinement ? options.refinement : metadata("refinement", RefinementFromString);
-  impl_->patch_refinement = refinement == Refinement::kPatch;
-  const std::vector<double> factors = options.scale_search ? *options.scale_search
-                                                           : metadata("scale_search", ScaleSearchFromString).value_or(std::vector<double>{});
-  for (double f : factors) {
-    if (f > 1 && std::find(impl_->downscales.begin(), impl_->downscales.end(), f) == impl_->downscales.end()) {
-      impl_->downscales.push_back(f);
-    }
-  }
-  const auto temperature = weights.metadata.find("subpixel_temperature");
-  if (temperature != weights.metadata.end()) {
-    char* end = nullptr;
-    const double t = std::strtod(temperature->second.c_str(), &end);
-    if (end == temperature->second.c_str() || *end != '\0' || !(t > 0)) {
-      throw std::invalid_argument(options.weights + ": metadata subpixel_temperature '" + temperature->second +
-                                  "' is not a positive number");
-    }
-    impl_->config.fine.local_regress_temperature = t;
-  }
+  if (!options.weights.empty()) weights = ReadSafetensors(options.weights);
+  ResolvedMatcherConfig resolved = ResolveMatcherConfig(options, weights.metadata);
+  impl_->config = std::move(resolved.config);
+  impl_->patch_refinement = resolved.patch_refinement;
+  impl_->downscales = std::move(resolved.downscales);
   // Building (and fusing) the modules draws initial values from torch's generator: the
   // process's generator is left as it was. Without weights the model is initialised from
   // seed 0, so that runs (and a resumed run) see the same network.

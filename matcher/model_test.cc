@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "matcher/confidence.h"
+#include "matcher/conv3x3.h"
 #include "matcher/fine_preprocess.h"
 #include "matcher/model.h"
 #include "matcher/weights.h"
@@ -71,16 +72,19 @@ TEST(Backbone, FuseGivesTheSameOutput) {
   }
 }
 
-// The fused block on each of the CPU's inference paths is the dense fused block, for both
-// strides: through WinogradF2x3 (the default, stride 1) and OnednnConv3x3 (CGMATCH_WINOGRAD=onednn
-// where oneDNN has Winograd kernels) up to float rounding, through libtorch's oneDNN layout
-// (CGMATCH_WINOGRAD=0) bit for bit.
+// The fused block's Conv3x3 on each of the CPU's algorithms is the dense fused block, for both
+// strides: WinogradF2x3 (the default; stride 2 through libtorch) and OnednnConv3x3
+// (CGMATCH_WINOGRAD=onednn where oneDNN has Winograd kernels) up to float rounding, libtorch's
+// oneDNN layout (CGMATCH_WINOGRAD=0) bit for bit; and the algorithm is the one chosen at Fuse().
 TEST(Backbone, InferencePathsEqualTheDenseFusedBlock) {
   if (!at::hasMKLDNN()) GTEST_SKIP() << "this libtorch has no oneDNN";
   torch::manual_seed(2);
   torch::NoGradGuard no_grad;
-  for (const char* choice : {"f2x3", "onednn", "0"}) {
-    setenv("CGMATCH_WINOGRAD", choice, 1);
+  for (const std::string choice : {"f2x3", "onednn", "0"}) {
+    setenv("CGMATCH_WINOGRAD", choice.c_str(), 1);
+    const Conv3x3Algorithm algorithm = choice == "0"                ? Conv3x3Algorithm::kLibtorchOnednnLayout
+                                       : OnednnWinogradAvailable() ? Conv3x3Algorithm::kOnednnWinograd
+                                                                    : Conv3x3Algorithm::kWinogradF2x3;
     for (const int stride : {1, 2}) {
       RepVGGBlock block(8, 16, stride);
       RandomizeBatchNorms(*block);
@@ -88,27 +92,39 @@ TEST(Backbone, InferencePathsEqualTheDenseFusedBlock) {
       block->Fuse();
       const torch::Tensor x = torch::rand({2, 8, 24, 40});
       const torch::Tensor dense = block->forward(x);
-      const double tolerance = 1e-5 * dense.abs().max().item<double>();
-      const bool none = std::string(choice) == "0";
-      ASSERT_EQ(block->has_onednn(), OnednnWinogradAvailable()) << choice;
-      ASSERT_EQ(block->has_winograd(), !OnednnWinogradAvailable() && !none && stride == 1) << choice;
-      ASSERT_EQ(block->has_onednn_weight(), none) << choice;
-      if (block->has_onednn()) {
-        const torch::Tensor onednn = ToDense(block->ForwardOnednn(WrapDense(x)));
-        EXPECT_LE((dense - onednn).abs().max().item<double>(), tolerance) << choice << " stride " << stride;
-      }
-      if (block->has_winograd()) {
-        const torch::Tensor ours = block->ForwardWinograd(x.contiguous(torch::MemoryFormat::ChannelsLast));
-        EXPECT_LE((dense - ours).abs().max().item<double>(), tolerance) << choice << " stride " << stride;
-      }
-      if (block->has_onednn_weight()) {
-        const torch::Tensor onednn = block->forward(x.to_mkldnn());
-        ASSERT_TRUE(onednn.is_mkldnn());
-        EXPECT_TRUE(torch::equal(dense, onednn.to_dense())) << "stride " << stride;
+      ASSERT_EQ(block->conv().algorithm(), algorithm) << choice;
+      const torch::Tensor chained = block->conv().ForwardDense(x);
+      ASSERT_TRUE(chained.is_contiguous() && !chained.is_mkldnn());
+      if (algorithm == Conv3x3Algorithm::kLibtorchOnednnLayout) {
+        EXPECT_TRUE(torch::equal(dense, chained)) << "stride " << stride;
+      } else {
+        const double tolerance = 1e-5 * dense.abs().max().item<double>();
+        EXPECT_LE((dense - chained).abs().max().item<double>(), tolerance) << choice << " stride " << stride;
       }
     }
   }
   unsetenv("CGMATCH_WINOGRAD");
+}
+
+// A leaky ReLU (the FPN's) with CGMATCH_WINOGRAD=0 runs libtorch's dense convolution, and every
+// algorithm gives the dense convolution with that activation.
+TEST(Conv3x3, EveryAlgorithmIsTheDenseConvolution) {
+  torch::manual_seed(3);
+  torch::NoGradGuard no_grad;
+  setenv("CGMATCH_WINOGRAD", "0", 1);
+  EXPECT_EQ(ChooseConv3x3Algorithm(torch::kCPU, /*leaky=*/true), Conv3x3Algorithm::kLibtorch);
+  unsetenv("CGMATCH_WINOGRAD");
+  EXPECT_EQ(ChooseConv3x3Algorithm(torch::kCPU, /*leaky=*/true), Conv3x3Algorithm::kWinogradF2x3);
+  const torch::Tensor w = torch::randn({16, 8, 3, 3}), b = torch::randn({16}), x = torch::rand({1, 8, 20, 28});
+  const torch::Tensor dense = torch::leaky_relu(torch::conv2d(x, w, b, 1, 1), 0.01);
+  std::vector<Conv3x3Algorithm> algorithms = {Conv3x3Algorithm::kLibtorch, Conv3x3Algorithm::kWinogradF2x3};
+  if (at::hasMKLDNN()) algorithms.push_back(Conv3x3Algorithm::kOnednnWinograd);  // Direct kernels without AVX-512.
+  for (const Conv3x3Algorithm algorithm : algorithms) {
+    const Conv3x3 conv(w, b, 1, 0.01f, algorithm);
+    const double tolerance = 1e-5 * dense.abs().max().item<double>();
+    EXPECT_LE((dense - conv.ForwardDense(x)).abs().max().item<double>(), tolerance) << static_cast<int>(algorithm);
+  }
+  EXPECT_THROW(Conv3x3(w, b, 1, 0.01f, Conv3x3Algorithm::kLibtorchOnednnLayout), c10::Error);
 }
 
 TEST(CoarseMatching, DualSoftmaxMutualNearestOnAHandCase) {

@@ -161,26 +161,6 @@ OnednnMap OnednnConv3x3::Forward(const OnednnMap& x) const {
   return {dst, dst_owner};
 }
 
-std::shared_ptr<const WinogradF2x3> MakeWinograd(const torch::Tensor& weight, const torch::Tensor& bias,
-                                                 std::optional<float> negative_slope) {
-  const torch::Tensor w = weight.detach().to(torch::kFloat32).contiguous();
-  const torch::Tensor b = bias.detach().to(torch::kFloat32).contiguous();
-  TORCH_CHECK(w.dim() == 4 && w.size(2) == 3 && w.size(3) == 3 && b.numel() == w.size(0),
-              "Winograd convolution: a [K, C, 3, 3] weight and a [K] bias are needed");
-  return std::make_shared<const WinogradF2x3>(w.data_ptr<float>(), b.data_ptr<float>(), static_cast<int>(w.size(1)),
-                                              static_cast<int>(w.size(0)), negative_slope);
-}
-
-torch::Tensor RunWinograd(const WinogradF2x3& conv, const torch::Tensor& x) {
-  TORCH_CHECK(x.dim() == 4 && x.is_cpu() && x.scalar_type() == torch::kFloat32 && x.size(1) == conv.in(),
-              "Winograd convolution: a float [N, ", conv.in(), ", H, W] CPU tensor is needed");
-  const torch::Tensor nhwc = x.permute({0, 2, 3, 1}).contiguous();
-  const int64_t n = x.size(0), h = x.size(2), w = x.size(3);
-  torch::Tensor y = torch::empty({n, h, w, conv.out()}, torch::kFloat32);
-  conv.Forward(nhwc.data_ptr<float>(), n, h, w, y.data_ptr<float>());
-  return y.permute({0, 3, 1, 2});
-}
-
 std::string OnednnConv3x3::Implementation(const memory::dims& src_dims) const {
   return PlanFor(src_dims).pd.impl_info_str();
 }

@@ -17,7 +17,6 @@
 #include <oneapi/dnnl/dnnl.hpp>
 
 #include "matcher/winograd_choice.h"
-#include "matcher/winograd_f2x3.h"
 
 namespace cgmatch {
 
@@ -56,13 +55,5 @@ class OnednnConv3x3 {
   mutable std::map<dnnl::memory::dims, std::shared_ptr<const Plan>> plans_;  // By input dims.
   mutable std::vector<OnednnMap> weights_;  // In each layout a plan needed.
 };
-
-
-
-// WinogradF2x3 (winograd_f2x3.h) from a [K, C, 3, 3] weight and [K] bias, and run on a
-// [N, C, H, W] map (any memory format); the result is channels-last.
-std::shared_ptr<const WinogradF2x3> MakeWinograd(const torch::Tensor& weight, const torch::Tensor& bias,
-                                                 std::optional<float> negative_slope);
-torch::Tensor RunWinograd(const WinogradF2x3& conv, const torch::Tensor& x);
 
 }  // namespace cgmatch

@@ -3,9 +3,12 @@
 # parses flags into its Options and prints; the Python module binds it.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(cgmatch_plugin STATIC
+  covisibility_step.cc
+  database_step.cc
   evaluation.cc
   image_loading.cc
-  covisibility_step.cc
+  import_step.cc
+  match_pair_step.cc
   network_match_source.cc
   pipeline.cc
   reconstruct.cc
@@ -18,8 +21,7 @@ target_include_directories(cgmatch_plugin PUBLIC $<BUILD_INTERFACE:${PROJECT_SOU
 find_package(Eigen3 REQUIRED NO_MODULE)
 target_link_libraries(cgmatch_plugin PUBLIC cgmatch_localization cgmatch_evaluation cgmatch_synthetic cgmatch_matcher PRIVATE ${OpenCV_LIBS} ${CMAKE_DL_LIBS} Eigen3::Eigen)
 
-add_executable(plugin_tests covisibility_step_test.cc evaluation_test.cc indoor_benchmark_test.cc
-  network_match_source_test.cc indoor_benchmark.cc)
+add_executable(plugin_tests covisibility_step_test.cc evaluation_test.cc network_match_source_test.cc)
 target_link_libraries(plugin_tests PRIVATE cgmatch_plugin cgmatch_training ${OpenCV_LIBS} GTest::gtest_main)
 gtest_discover_tests(plugin_tests PROPERTIES LABELS "unit;torch" DISCOVERY_TIMEOUT 60)
 

@@ -6,6 +6,7 @@
 #include <iterator>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -115,6 +116,35 @@ std::vector<ImagePair> BestPairsPerQuery(const std::vector<PairScore>& scores, i
     for (size_t k = 0; k < list.size() && k < static_cast<size_t>(num_matched); ++k) pairs.push_back(list[k]->pair);
   }
   return pairs;
+}
+
+PrunePairsResult PrunePairs(const ScorePairsOptions& scoring, const PairSelection& selection,
+                            const StepCallbacks& callbacks) {
+  selection.Check();
+  PrunePairsResult result;
+  result.scoring = ScorePairs(scoring, callbacks);
+  std::vector<double> scores;
+  for (const auto& s : result.scoring.scores) scores.push_back(s.score);
+  result.kept = SelectScoredPairs(scoring.pairs, scores, selection);
+  return result;
+}
+
+CovisibilityRetrievalResult PairsFromCovisibility(ScorePairsOptions scoring, const std::vector<std::string>& queries,
+                                                  std::vector<std::string> database_images, int num_matched,
+                                                  const StepCallbacks& callbacks) {
+  if (num_matched < 1) throw std::invalid_argument("--num_matched must be at least 1");
+  std::sort(database_images.begin(), database_images.end());
+  const std::set<std::string> query_set(queries.begin(), queries.end());
+  scoring.pairs.clear();
+  for (const auto& q : queries) {
+    for (const auto& d : database_images) {
+      if (!query_set.count(d)) scoring.pairs.push_back({q, d});
+    }
+  }
+  CovisibilityRetrievalResult result;
+  result.scoring = ScorePairs(scoring, callbacks);
+  result.pairs = BestPairsPerQuery(result.scoring.scores, num_matched);
+  return result;
 }
 
 }  // namespace cgmatch

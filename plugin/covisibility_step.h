@@ -57,4 +57,23 @@ void ScorePairsWith(NetworkMatchSource& source, const std::vector<ImagePair>& pa
 // database images (ties by name), best first. Every score's pair is (query, database image).
 std::vector<ImagePair> BestPairsPerQuery(const std::vector<PairScore>& scores, int num_matched);
 
+// `pairs prune`: every pair of `scoring.pairs` scored, the pairs `selection` keeps, in order.
+struct PrunePairsResult {
+  ScorePairsResult scoring;
+  std::vector<ImagePair> kept;
+};
+PrunePairsResult PrunePairs(const ScorePairsOptions& scoring, const PairSelection& selection,
+                            const StepCallbacks& callbacks = {});
+
+// `pairs from-covisibility`, hloc's retrieval step from the scores: each query scored against
+// every database image that is not itself a query, its `num_matched` best kept, best first.
+// `scoring.pairs` is ignored (the candidates are built here).
+struct CovisibilityRetrievalResult {
+  ScorePairsResult scoring;
+  std::vector<ImagePair> pairs;
+};
+CovisibilityRetrievalResult PairsFromCovisibility(ScorePairsOptions scoring, const std::vector<std::string>& queries,
+                                                  std::vector<std::string> database_images, int num_matched,
+                                                  const StepCallbacks& callbacks = {});
+
 }  // namespace cgmatch

@@ -88,6 +88,10 @@ std::vector<ImagePair> CovisiblePairs(ColmapDatabase* db, const std::vector<Imag
 MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, const StepCallbacks& callbacks) {
   options.job.Check();
   const MatchImportOptions job_options = WithRefinementEvidence(options.job);
+  // The network's weights are resolved first: a run without any is warned about before the
+  // images are read.
+  const bool given_matches = options.matches || options.stream;
+  const MatcherOptions matcher_options = given_matches ? options.matcher : WithShippedWeights(options.matcher, callbacks);
   NewDatabaseGuard guard(options.database_path);
   ColmapDatabase db(options.database_path, ColmapDatabase::Mode::kCreateIfMissing);
   guard.Watch(db);
@@ -120,7 +124,6 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
                                    : job.Run(*options.stream, progress, callbacks.warn);
     return result;
   }
-  const MatcherOptions matcher_options = WithShippedWeights(options.matcher, callbacks);
   const Matcher matcher(matcher_options);
   result.matcher = matcher.Describe();
   NetworkMatchSource source(matcher, options.image_path, options.cache_bytes);

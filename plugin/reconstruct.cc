@@ -27,7 +27,8 @@ std::string Fingerprint(const ReconstructOptions& o) {
   std::ostringstream s;
   s << "cgmatch reconstruct: image_path=" << fs::absolute(o.image_path).lexically_normal().string()
     << " pairs=" << o.pairs << " keep_top_k=" << o.keep_top_k
-    << (o.pairs == "retrieval" ? " retrieval_num_matched=" + std::to_string(o.retrieval_num_matched) : std::string()) << " refine_keypoints=" << o.refine_keypoints << " camera_model=" << o.images.camera_model
+    << (o.pairs == "retrieval" || o.pairs == "auto" ? " retrieval_num_matched=" + std::to_string(o.retrieval_num_matched) : std::string())
+    << (o.pairs == "auto" ? " auto_retrieval_above=" + std::to_string(o.auto_retrieval_above) : std::string()) << " refine_keypoints=" << o.refine_keypoints << " camera_model=" << o.images.camera_model
     << " camera_mode=" << static_cast<int>(o.images.camera_mode) << " camera_params=" << o.images.camera_params.size()
     << " verify=" << o.verification.max_error << "," << o.verification.min_num_inliers
     << " map=" << o.mapper.min_num_matches << "," << o.mapper.min_model_size << "," << o.mapper.refine_intrinsics
@@ -82,6 +83,7 @@ void ReconstructOptions::Check() const {
     throw std::invalid_argument("--pairs " + pairs + ": neither auto, exhaustive, retrieval nor a pairs file");
   }
   if (keep_top_k < 1) throw std::invalid_argument("--keep_top_k must be at least 1");
+  if (auto_retrieval_above < 2) throw std::invalid_argument("--auto_retrieval_above must be at least 2");
   if (retrieval_num_matched < 1) throw std::invalid_argument("--retrieval_num_matched must be at least 1");
   images.Check();
   verification.Check();
@@ -123,11 +125,18 @@ ReconstructResult Reconstruct(const ReconstructOptions& options, const StepCallb
   result.num_images = names.size();
   if (names.size() < 2) throw std::invalid_argument(options.image_path + ": fewer than two readable images");
 
+  // "auto" resolved by the collection's size: the same on a resumed run (the same images).
+  const bool prepass = options.pairs == "auto" && static_cast<int>(names.size()) <= options.auto_retrieval_above;
+  const bool retrieval = options.pairs == "retrieval" || (options.pairs == "auto" && !prepass);
+  result.pair_strategy = prepass      ? "co-visibility top " + std::to_string(options.keep_top_k) + " of every pair"
+                         : retrieval  ? "retrieval top " + std::to_string(options.retrieval_num_matched)
+                         : options.pairs == "exhaustive" ? "exhaustive"
+                                                         : "pairs file " + options.pairs;
   run("pairs", [&] {
     std::vector<ImagePair> pairs;
-    if (options.pairs == "auto" || options.pairs == "exhaustive") {
+    if (prepass || options.pairs == "exhaustive") {
       pairs = ExhaustivePairs(names);
-    } else if (options.pairs == "retrieval") {
+    } else if (retrieval) {
       RetrievalOptions retrieval;
       retrieval.image_path = options.image_path;
       retrieval.database_images = names;
@@ -157,7 +166,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& options, const StepCallb
     match.job.refine_keypoints = options.refine_keypoints;
     match.job = WithRefinementEvidence(match.job);
     match.matcher = options.matcher;
-    if (options.pairs == "auto") match.covisibility = PairSelection{0.0, options.keep_top_k};
+    if (prepass) match.covisibility = PairSelection{0.0, options.keep_top_k};
     result.matcher = MatchImagesIntoDatabase(match, callbacks).matcher;
   });
   {

@@ -19,6 +19,13 @@
 
 namespace cgmatch {
 
+// Where `--pairs auto` turns from the co-visibility pre-pass (n(n-1)/2 pairs scored, each
+// image's 5 best matched: about 3.1 n pairs) to retrieval (each image's 10 most similar: about
+// 7.3 n distinct pairs matched): the pre-pass costs more than retrieval's extra pairs once
+// n - 1 > 8.4 t_match / t_score, 59 images for the temple's measured costs and 92 for
+// fountain's; the smaller, rounded.
+constexpr int kAutoRetrievalAboveImages = 60;
+
 struct ReconstructOptions {
   std::string image_path;   // The images (every image file below it).
   std::string output_path;  // Created; holds database.db, pairs.txt, stages.txt, sparse/N.
@@ -27,9 +34,14 @@ struct ReconstructOptions {
   // matched; "retrieval": each image with its retrieval_num_matched most similar images by
   // `pairs retrieval`'s default descriptor (plugin/retrieval_step.h; kept in the database, so a
   // resumed run does not compute them again), every pair matched; any other value: a pairs file.
+  //
+  // "auto" is the co-visibility pre-pass up to auto_retrieval_above images, retrieval above:
+  // the pre-pass scores every pair, so its cost grows with the square of the collection while
+  // retrieval's grows with its size (docs/retrieval.md, "reconstruct --pairs auto").
   std::string pairs = "auto";
-  int keep_top_k = 5;         // For "auto".
-  int retrieval_num_matched = 10;  // For "retrieval".
+  int keep_top_k = 5;         // For "auto" up to auto_retrieval_above images.
+  int retrieval_num_matched = 10;  // For "retrieval", and "auto" above auto_retrieval_above images.
+  int auto_retrieval_above = kAutoRetrievalAboveImages;
   bool resume = false;        // Continue an interrupted run in output_path (same options).
   bool refine_keypoints = false;  // As `match --refine_keypoints` (its default evidence).
   ImageImportOptions images;  // Cameras as COLMAP makes them (size and EXIF focal length).
@@ -50,6 +62,7 @@ struct ReconstructResult {
   std::vector<ReconstructStage> stages;
   size_t num_images = 0;
   std::vector<std::string> skipped_images;  // With images.skip_bad_images: "name: why".
+  std::string pair_strategy;                // "co-visibility top 5 of every pair", "retrieval top 10", ...
   size_t num_pairs = 0;                     // Listed.
   size_t num_pairs_matched = 0;             // After the co-visibility selection.
   VerificationStats verification;           // Zero when resumed past it.

@@ -40,7 +40,7 @@ export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 
 phase "sanitizer build (ASan + UBSan, torch-free unit test targets)"
 CGMATCH_BUILD_DIR=build-asan CGMATCH_BUILD_TYPE=Debug CGMATCH_BUILD_TARGETS="db_io_tests localization_tests \
-  safetensors_tests image_rotation_tests patch_refinement_tests covisibility_tests local_scale_tests winograd_tests global_descriptor_tests" \
+  safetensors_tests image_rotation_tests patch_refinement_tests covisibility_tests local_scale_tests winograd_tests global_descriptor_tests matcher_config_tests" \
   bash scripts/build.sh -DCGMATCH_SANITIZE=ON
 
 phase "tests under ASan + UBSan (ctest -L unit -LE torch: the torch-free libraries)"

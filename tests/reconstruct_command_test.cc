@@ -57,6 +57,9 @@ TEST(ReconstructCommand, AFolderBecomesAModelAndAKilledRunResumes) {
     ColmapDatabase db(out + "/database.db", ColmapDatabase::Mode::kOpenExisting);
     EXPECT_EQ(db.ReadImages().size(), 6u);
     EXPECT_GE(db.NumVerifiedPairs(), 5u);
+    // Six images are within --auto_retrieval_above: every pair was scored by the pre-pass.
+    EXPECT_EQ(db.CountRows("cgmatch_covisibility"), 15u);
+    EXPECT_FALSE(db.connection().TableExists("cgmatch_global_descriptors"));
   }
   // A finished run resumed again does nothing but report.
   r = RunCommand(Cgmatch(args + " --resume"));
@@ -66,12 +69,13 @@ TEST(ReconstructCommand, AFolderBecomesAModelAndAKilledRunResumes) {
   ExpectOneLineError(RunCommand(Cgmatch(args + " --resume --keep_top_k 2")), "the earlier run had other options");
 }
 
+// `--pairs auto` above --auto_retrieval_above images is `--pairs retrieval`.
 TEST(ReconstructCommand, RetrievalPairsEachImageWithItsMostSimilar) {
   CGMATCH_REQUIRE_SHARED("multiview/strecha_fountain-P11");
   TempDir dir;
   const std::string images = FountainViews(dir, shared_dir), out = dir.File("out");
   const auto r = RunCommand(Cgmatch("reconstruct --image_path " + images + " --output_path " + out +
-                                    " --pairs retrieval --retrieval_num_matched 2"));
+                                    " --auto_retrieval_above 5 --retrieval_num_matched 2"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // Each image's two most similar, (a, b) and (b, a) once: fewer than the 15 of every pair.
   const auto pairs = ReadPairsFile(out + "/pairs.txt", {});
@@ -84,6 +88,7 @@ TEST(ReconstructCommand, RetrievalPairsEachImageWithItsMostSimilar) {
   SqliteStatement count(db.connection(), "SELECT count(*) FROM cgmatch_global_descriptors;");
   ASSERT_TRUE(count.Step());
   EXPECT_EQ(count.ColumnInt64(0), 6);
+  EXPECT_FALSE(db.connection().TableExists("cgmatch_covisibility"));  // No pre-pass.
 }
 
 TEST(ReconstructCommand, FoldersWithoutUsableImagesAreOneLineErrors) {

@@ -1,10 +1,10 @@
-#include "matcher/training/scene_renderer.h"
+#include "matcher/rendering/scene_renderer.h"
 
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
 
-#include "matcher/training/rendered_pairs.h"
+#include "matcher/rendering/rendered_pairs.h"
 #include "matcher/training/supervision.h"
 
 namespace cgmatch {

@@ -13,11 +13,11 @@
 #include <torch/cuda.h>
 #include <nlohmann/json.hpp>
 
-#include "matcher/training/homography_pairs.h"
+#include "matcher/rendering/homography_pairs.h"
 #include "matcher/training/losses.h"
 #include "matcher/enum_names.h"
 #include "matcher/training/partial_training.h"
-#include "matcher/training/rendered_pairs.h"
+#include "matcher/rendering/rendered_pairs.h"
 #include "matcher/weights.h"
 
 namespace cgmatch {

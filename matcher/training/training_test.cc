@@ -9,7 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "matcher/matcher.h"
-#include "matcher/training/homography_pairs.h"
+#include "matcher/rendering/homography_pairs.h"
 #include "matcher/training/losses.h"
 #include "matcher/training/partial_training.h"
 #include "matcher/training/trainer.h"

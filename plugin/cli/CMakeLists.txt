@@ -14,7 +14,6 @@ add_library(cgmatch_cli STATIC
   evaluate_command.cc
   example_command.cc
   finite_numbers.cc
-  ../indoor_benchmark.cc
   export_hloc_command.cc
   import_matches_command.cc
   localize_command.cc

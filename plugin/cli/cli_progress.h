@@ -55,4 +55,14 @@ class CliProgress {
   }
 };
 
+// A library step run with the command line's progress bars and warnings:
+// `const auto result = WithCliProgress([&](const StepCallbacks& c) { return Step(options, c); });`
+template <typename Step>
+auto WithCliProgress(const Step& step) {
+  CliProgress progress;
+  auto result = step(progress.Callbacks());
+  progress.Finish();
+  return result;
+}
+
 }  // namespace cgmatch

@@ -2,28 +2,21 @@
 // nothing downloaded -- render views, match them with the network, quantize into a
 // COLMAP database, verify with the known poses, triangulate with COLMAP, localize two
 // held-out views against that map and evaluate them Aachen-style.
-#include <Eigen/Geometry>
 #include <cstdio>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 
 #include "db_io/pairs.h"
-#include "db_io/points.h"
 #include "localization/evaluation/localization_evaluation.h"
 #include "localization/localization_log.h"
 #include "localization/query_localizer.h"
 #include "localization/reference_model.h"
 #include "localization/sfm.h"
-#include "localization/synthetic/synthetic_scene.h"
-#include "matcher/gray_images.h"
-#include "matcher/training/homography_pairs.h"
-#include "matcher/training/scene_renderer.h"
+#include "localization/synthetic/demo_scene.h"
 #include "plugin/cli/commands.h"
 #include "plugin/cli/match_job_flags.h"
 #include "plugin/cli/matcher_flags.h"
 #include "plugin/cli/cli_progress.h"
 #include "plugin/pipeline.h"
-#include "plugin/rendered_poses.h"
 
 namespace cgmatch {
 namespace {
@@ -37,46 +30,11 @@ struct DemoFlags {
   MatcherOptions matcher;
 };
 
-// Renders the views and writes images/ and gt_model/; returns the image names.
-std::vector<std::string> RenderDemoScene(const DemoFlags& flags) {
-  const std::vector<cv::Mat> photos =
-      flags.photo_path.empty() ? std::vector<cv::Mat>{} : ReadGrayPhotos(ListPhotos(flags.photo_path));
-  std::mt19937_64 rng(flags.seed);
-  RandomSceneOptions scene_options;
-  scene_options.num_boxes = 6;
-  const PlanarScene scene = RandomScene(photos, scene_options, rng);
-  const PinholeCamera camera{640, 480, 500, 500, 319.5, 239.5};
-  const Eigen::Vector3d target(0, 0, 0.6);
-  fs::create_directories(fs::path(flags.output_path) / "images");
-  std::vector<std::pair<std::string, CameraPose>> posed;
-  for (int i = 0; i < flags.num_views; ++i) {
-    // An 80-degree arc 7 m in front of the boxes, slightly above them.
-    const double azimuth = (-40.0 + 80.0 * i / (flags.num_views - 1)) * M_PI / 180.0;
-    const Eigen::Vector3d centre = target + 7.0 * Eigen::Vector3d(std::sin(azimuth), -std::cos(azimuth), 0.35).normalized();
-    const ViewPose pose = LookAt(centre, target, Eigen::Vector3d::UnitZ());
-    const RenderedView view = RenderView(scene, camera, pose);
-    char name[32];
-    std::snprintf(name, sizeof(name), "view_%02d.png", i);
-    cv::Mat bytes;
-    view.image.convertTo(bytes, CV_8U, 255);
-    const std::string path = (fs::path(flags.output_path) / "images" / name).string();
-    if (!cv::imwrite(path, bytes)) throw std::runtime_error(path + ": cannot write image");
-    posed.emplace_back(name, ToCameraPose(pose));
-  }
-  // The renderer puts the first pixel's centre at (0, 0), as hloc does (db_io/points.h).
-  const Camera colmap_camera = CameraFromParams("PINHOLE", camera.width, camera.height,
-                                                {camera.fx, camera.fy, HlocToColmap(camera.cx), HlocToColmap(camera.cy)});
-  WritePosedModel((fs::path(flags.output_path) / "gt_model").string(), colmap_camera, posed);
-  std::vector<std::string> names;
-  for (const auto& [name, pose] : posed) names.push_back(name);
-  return names;
-}
-
 void RunDemo(const DemoFlags& flags) {
   if (flags.num_views < 5) throw std::invalid_argument("--num_views must be at least 5");
   const fs::path root(flags.output_path);
   for (const char* stale : {"database.db", "map", "images", "gt_model", "reference"}) fs::remove_all(root / stale);
-  const auto names = RenderDemoScene(flags);
+  const auto names = RenderDemoScene({flags.output_path, flags.photo_path, flags.num_views, flags.seed});
   std::printf("rendered %zu views of a scene with known poses: %s/images\n", names.size(), flags.output_path.c_str());
 
   const std::vector<std::string> query_names = {names[2], names[names.size() - 3]};

@@ -8,8 +8,8 @@
 #include "plugin/cli/commands.h"
 #include "plugin/cli/curve_plot.h"
 #include "plugin/evaluation.h"
-#include "plugin/indoor_benchmark.h"
-#include "matcher/training/homography_pairs.h"
+#include "localization/synthetic/indoor_benchmark.h"
+#include "matcher/rendering/homography_pairs.h"
 #include "plugin/cli/matcher_flags.h"
 
 namespace cgmatch {

@@ -3,13 +3,11 @@
 #include <optional>
 #include <set>
 
-#include "db_io/hloc_files.h"
 #include "db_io/pairs.h"
-#include "db_io/raw_matches_text.h"
-#include "db_io/text_fields.h"
 #include "localization/image_files.h"
 #include "plugin/cli/commands.h"
-#include "plugin/image_loading.h"
+#include "plugin/import_step.h"
+#include "plugin/match_pair_step.h"
 #include "plugin/cli/image_options.h"
 #include "plugin/cli/cli_progress.h"
 #include "plugin/cli/match_job_flags.h"
@@ -24,42 +22,21 @@ namespace cgmatch {
 namespace {
 
 struct MatchPairFlags {
-  std::string image0, image1, output, visualize, confidence_output;
-  MatcherOptions matcher;
+  MatchPairOptions options;
+  std::string visualize;
 };
 
-void RunMatchPair(const MatchPairFlags& flags) {
-  // The raw-matches file names the pair by the paths given: refuse what it cannot hold
-  // before the network runs.
-  CheckNameForTextFormats(flags.image0, flags.output);
-  CheckNameForTextFormats(flags.image1, flags.output);
-  MatcherOptions options = ResolveMatcherOptions(flags.matcher);
-  options.confidence_maps = !flags.visualize.empty();
-  const Matcher matcher(options);
-  const GrayImage a = LoadGrayImage(flags.image0), b = LoadGrayImage(flags.image1);
-  const auto features0 = matcher.Extract(a), features1 = matcher.Extract(b);
-  const MatchResult result = matcher.Match(*features0, *features1);
-  PairMatches block{{flags.image0, flags.image1}, {}};
-  for (size_t i = 0; i < result.scores.size(); ++i) {
-    block.matches.push_back(RawMatchFromColmap(result.keypoints0[i].x, result.keypoints0[i].y,
-                                               result.keypoints1[i].x, result.keypoints1[i].y, result.scores[i]));
+void RunMatchPair(MatchPairFlags flags) {
+  flags.options.confidence_maps = !flags.visualize.empty();
+  const MatchPairResult r = WithCliProgress([&](const StepCallbacks& c) { return MatchImagePair(flags.options, c); });
+  if (!flags.visualize.empty()) WriteMatchVisualization(flags.visualize, r.image0, r.image1, r.matches);
+  const std::string& output = flags.options.output;
+  std::FILE* summary = SummaryStream(output);
+  std::fprintf(summary, "%s: %zu matches (%s)", output.c_str(), r.matches.scores.size(), r.matcher.c_str());
+  if (flags.options.matcher.rotations.size() > 1) {
+    std::fprintf(summary, ", second image best at %d degrees", r.matches.rotation_deg);
   }
-  WriteRawMatchesText(flags.output, {block});
-  if (!flags.visualize.empty()) WriteMatchVisualization(flags.visualize, a, b, result);
-  if (!flags.confidence_output.empty()) {
-    // The maps the attention uses (the same call on the same features), and the pair's score.
-    const CovisibilityResult c = matcher.Covisibility(*features0, *features1);
-    ConfidenceMapsFile maps(flags.confidence_output, ConfidenceMapsFile::Mode::kWrite);
-    maps.Write(flags.image0, flags.image1,
-               {{c.confidence0.width, c.confidence0.height, c.confidence0.values, a.width, a.height},
-                {c.confidence1.width, c.confidence1.height, c.confidence1.values, b.width, b.height},
-                c.score});
-    maps.Commit();
-  }
-  std::FILE* summary = SummaryStream(flags.output);
-  std::fprintf(summary, "%s: %zu matches (%s)", flags.output.c_str(), result.scores.size(), matcher.Describe().c_str());
-  if (flags.matcher.rotations.size() > 1) std::fprintf(summary, ", second image best at %d degrees", result.rotation_deg);
-  if (result.relative_scale != 1) std::fprintf(summary, ", best with relative scale %g", result.relative_scale);
+  if (r.matches.relative_scale != 1) std::fprintf(summary, ", best with relative scale %g", r.matches.relative_scale);
   std::fprintf(summary, "\n");
 }
 
@@ -95,13 +72,13 @@ void RunMatchShard(const MatchFlags& flags, const std::vector<ImagePair>& pairs)
 }
 
 MatchImagesOptions MatchOptionsOf(const MatchFlags& flags) {
-  const auto names = ListImages(flags.image_path);
   MatchImagesOptions options;
   options.database_path = flags.database_path;
   options.image_path = flags.image_path;
-  options.pairs = ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end()));
-  options.cache_bytes = static_cast<size_t>(flags.cache_mb * (1 << 20));
   options.images = flags.image.ToOptions();
+  options.cache_bytes = static_cast<size_t>(flags.cache_mb * (1 << 20));
+  const auto names = ListImages(flags.image_path);
+  options.pairs = ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end()));
   options.job = flags.job;
   options.matcher = flags.matcher;
   options.covisibility = flags.covisibility;
@@ -156,69 +133,22 @@ void RunMatch(const MatchFlags& flags) {
 }
 
 struct MergeShardsFlags {
-  std::string database_path, image_path, pairs_path;
-  std::vector<std::string> shards;
+  MergeShardsOptions options;
   ImageOptionFlags image;
-  MatchImportOptions job;
 };
-
-// Every pair of the job in some shard and no shard pair outside the job: a missing shard
-// (or another job's) is one clear error before the database is touched.
-void CheckShardsHoldThePairs(const std::vector<ImagePair>& shard_pairs, const std::vector<ImagePair>& pairs,
-                             const std::string& pairs_path) {
-  std::set<std::string> in_shards, in_job;
-  for (const auto& p : shard_pairs) in_shards.insert(UnorderedPairKey(p));
-  size_t missing = 0, extra = 0;
-  const ImagePair* first_missing = nullptr;
-  const ImagePair* first_extra = nullptr;
-  for (const auto& p : pairs) {
-    in_job.insert(UnorderedPairKey(p));
-    if (!in_shards.count(UnorderedPairKey(p)) && !missing++) first_missing = &p;
-  }
-  for (const auto& p : shard_pairs) {
-    if (!in_job.count(UnorderedPairKey(p)) && !extra++) first_extra = &p;
-  }
-  if (missing) {
-    throw std::runtime_error(std::to_string(missing) + " pairs of " + pairs_path + " are in no shard (the first: '" +
-                             first_missing->name0 + " " + first_missing->name1 + "'); is a shard missing?");
-  }
-  if (extra) {
-    throw std::runtime_error(std::to_string(extra) + " pairs of the shards are not in " + pairs_path + " (the first: '" +
-                             first_extra->name0 + " " + first_extra->name1 + "'); shards of another job?");
-  }
-}
-
-// The shards' raw matches through the same images, quantization and database as `match`.
-void RunMergeShards(const MergeShardsFlags& flags) {
-  const auto names = ListImages(flags.image_path);
-  TextMatchSources shards(flags.shards);
-  MatchImagesOptions options;
-  options.database_path = flags.database_path;
-  options.image_path = flags.image_path;
-  options.pairs = ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end()));
-  options.images = flags.image.ToOptions();
-  options.job = flags.job;
-  options.matches = &shards;
-  CheckShardsHoldThePairs(shards.Pairs(), options.pairs, flags.pairs_path);
-  CliProgress progress;
-  const MatchImagesResult result = MatchImagesIntoDatabase(options, progress.Callbacks());
-  progress.Finish();
-  for (const auto& why : result.skipped_images) std::fprintf(stderr, "cgmatch: warning: skipped image %s\n", why.c_str());
-  PrintStats(result.stats);
-}
 
 }  // namespace
 
 void RegisterMatchCommands(CLI::App& app) {
   auto pair_flags = std::make_shared<MatchPairFlags>();
   auto* pair = app.add_subcommand("match-pair", "Match two images; write x0 y0 x1 y1 confidence per line");
-  pair->add_option("image0", pair_flags->image0, "First image")->required();
-  pair->add_option("image1", pair_flags->image1, "Second image")->required();
-  pair->add_option("--output", pair_flags->output, "Raw matches text file (COLMAP pixel coordinates; - : standard output)")->required();
+  pair->add_option("image0", pair_flags->options.image0, "First image")->required();
+  pair->add_option("image1", pair_flags->options.image1, "Second image")->required();
+  pair->add_option("--output", pair_flags->options.output, "Raw matches text file (COLMAP pixel coordinates; - : standard output)")->required();
   pair->add_option("--visualize", pair_flags->visualize, "PNG with the matches and both confidence maps");
-  pair->add_option("--confidence_output", pair_flags->confidence_output,
+  pair->add_option("--confidence_output", pair_flags->options.confidence_output,
                    "HDF5 file with both confidence maps and the co-visibility score (docs/formats.md)");
-  AddMatcherFlags(pair, &pair_flags->matcher);
+  AddMatcherFlags(pair, &pair_flags->options.matcher);
   pair->callback([=] { RunMatchPair(*pair_flags); });
 
   auto flags = std::make_shared<MatchFlags>();
@@ -265,16 +195,22 @@ void RegisterMatchCommands(CLI::App& app) {
 }
 
 void RegisterMergeShardsCommand(CLI::App* database) {
-  auto merge_flags = std::make_shared<MergeShardsFlags>();
+  auto flags = std::make_shared<MergeShardsFlags>();
+  MergeShardsOptions& o = flags->options;
   auto* merge = database->add_subcommand(
       "merge-shards", "One database from the raw matches of `match --shard K/N` runs: the database `match` makes");
-  merge->add_option("--database_path", merge_flags->database_path, "COLMAP database (created if missing)")->required();
-  merge->add_option("--image_path", merge_flags->image_path, "Image root (as given to match)")->required();
-  merge->add_option("--pairs", merge_flags->pairs_path, "The job's pairs file (as given to every shard)")->required();
-  merge->add_option("--shards", merge_flags->shards, "The shards' raw matches files")->required()->expected(1, -1);
-  AddImageOptionFlags(merge, &merge_flags->image);
-  AddMatchJobFlags(merge, &merge_flags->job);
-  merge->callback([=] { RunMergeShards(*merge_flags); });
+  merge->add_option("--database_path", o.database_path, "COLMAP database (created if missing)")->required();
+  merge->add_option("--image_path", o.image_path, "Image root (as given to match)")->required();
+  merge->add_option("--pairs", o.pairs_path, "The job's pairs file (as given to every shard)")->required();
+  merge->add_option("--shards", o.shard_paths, "The shards' raw matches files")->required()->expected(1, -1);
+  AddImageOptionFlags(merge, &flags->image);
+  AddMatchJobFlags(merge, &o.job);
+  merge->callback([=] {
+    flags->options.images = flags->image.ToOptions();
+    const auto result = WithCliProgress([&](const StepCallbacks& c) { return MergeShards(flags->options, c); });
+    for (const auto& why : result.skipped_images) std::fprintf(stderr, "cgmatch: warning: skipped image %s\n", why.c_str());
+    PrintStats(result.stats);
+  });
 }
 
 }  // namespace cgmatch

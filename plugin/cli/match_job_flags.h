@@ -63,7 +63,7 @@ inline void AddMatchJobFlags(CLI::App* cmd, MatchImportOptions* options) {
          "--refine_epipolar_px",
          [options](double px) { options->refinement.evidence = RefinementEvidence(px); },
          "Raw matches farther (px) from their pair's epipolar geometry (COLMAP's LO-RANSAC) give --refine_keypoints "
-         "no evidence; 0: every raw match [1]")
+         "no evidence; 0: every raw match [" + CLI::detail::to_string(kDefaultRefineEpipolarPx) + "]")
       ->needs(refine);
 }
 

@@ -75,35 +75,34 @@ void WriteScores(const std::string& path, const std::vector<PairScore>& scores) 
   file.Commit();
 }
 
-ScorePairsResult ScoreWithProgress(const ScoreFlags& flags, std::vector<ImagePair> pairs) {
+ScorePairsOptions ScoringOf(const ScoreFlags& flags, std::vector<ImagePair> pairs) {
   ScorePairsOptions options;
   options.image_path = flags.image_path;
   options.pairs = std::move(pairs);
   options.cache_bytes = static_cast<size_t>(flags.cache_mb * (1 << 20));
-  options.matcher = ResolveMatcherOptions(flags.matcher);
+  options.matcher = flags.matcher;
   options.confidence_output = flags.confidence_output;
-  CliProgress progress;
-  ScorePairsResult result = ScorePairs(options, progress.Callbacks());
-  progress.Finish();
+  return options;
+}
+
+void PrintScoring(const ScoreFlags& flags, const ScorePairsResult& result) {
   if (!flags.scores_output.empty()) WriteScores(flags.scores_output, result.scores);
   std::printf("matcher: %s\n", result.matcher.c_str());
   const auto per = [](double ms, size_t n) { return n ? ms / static_cast<double>(n) : 0.0; };
   std::printf("scored %zu pairs: backbone %.1f ms per run (%zu runs), co-visibility %.1f ms per pair\n",
               result.scores.size(), per(result.backbone_ms, result.num_backbone_runs), result.num_backbone_runs,
               per(result.covisibility_ms, result.scores.size()));
-  return result;
 }
 
 void RunPrune(const ScoreFlags& flags) {
   const auto names = ListImages(flags.image_path);
   const std::vector<ImagePair> pairs = ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end()));
-  flags.selection.Check();
-  const ScorePairsResult result = ScoreWithProgress(flags, pairs);
-  std::vector<double> scores;
-  for (const auto& s : result.scores) scores.push_back(s.score);
-  const std::vector<ImagePair> kept = SelectScoredPairs(pairs, scores, flags.selection);
-  WritePairsFile(flags.output_path, kept);
-  std::fprintf(SummaryStream(flags.output_path), "%s: %zu of %zu pairs\n", flags.output_path.c_str(), kept.size(), pairs.size());
+  const PrunePairsResult result =
+      WithCliProgress([&](const StepCallbacks& c) { return PrunePairs(ScoringOf(flags, pairs), flags.selection, c); });
+  PrintScoring(flags, result.scoring);
+  WritePairsFile(flags.output_path, result.kept);
+  std::fprintf(SummaryStream(flags.output_path), "%s: %zu of %zu pairs\n", flags.output_path.c_str(), result.kept.size(),
+               pairs.size());
 }
 
 // hloc's retrieval step: each query scored against every database image.
@@ -115,18 +114,13 @@ void RunFromCovisibility(const ScoreFlags& flags) {
     const ColmapDatabase db(flags.database_path, ColmapDatabase::Mode::kOpenExisting);
     for (const auto& image : db.ReadImages()) database.push_back(image.name);
   }
-  std::sort(database.begin(), database.end());
-  const std::set<std::string> query_set(queries.begin(), queries.end());
-  std::vector<ImagePair> candidates;
-  for (const auto& q : queries) {
-    for (const auto& d : database) {
-      if (!query_set.count(d)) candidates.push_back({q, d});
-    }
-  }
-  const ScorePairsResult result = ScoreWithProgress(flags, candidates);
-  const std::vector<ImagePair> pairs = BestPairsPerQuery(result.scores, flags.num_matched);
-  WritePairsFile(flags.output_path, pairs);
-  std::fprintf(SummaryStream(flags.output_path), "%s: %zu pairs for %zu queries\n", flags.output_path.c_str(), pairs.size(), queries.size());
+  const CovisibilityRetrievalResult result = WithCliProgress([&](const StepCallbacks& c) {
+    return PairsFromCovisibility(ScoringOf(flags, {}), queries, database, flags.num_matched, c);
+  });
+  PrintScoring(flags, result.scoring);
+  WritePairsFile(flags.output_path, result.pairs);
+  std::fprintf(SummaryStream(flags.output_path), "%s: %zu pairs for %zu queries\n", flags.output_path.c_str(),
+               result.pairs.size(), queries.size());
 }
 
 void AddScoreFlags(CLI::App* cmd, ScoreFlags* flags) {

@@ -30,7 +30,8 @@ void RunReconstruct(ReconstructFlags flags) {
   progress.Finish();
   for (const auto& why : r.skipped_images) std::fprintf(stderr, "cgmatch: warning: skipped image %s\n", why.c_str());
   if (!r.matcher.empty()) std::printf("matcher: %s\n", r.matcher.c_str());
-  std::printf("images: %zu, pairs: %zu listed, %zu matched", r.num_images, r.num_pairs, r.num_pairs_matched);
+  std::printf("images: %zu, pairs (%s): %zu listed, %zu matched", r.num_images, r.pair_strategy.c_str(), r.num_pairs,
+              r.num_pairs_matched);
   if (r.verification.num_pairs) std::printf(", %zu verified", r.verification.num_verified);
   std::printf("\n");
   for (size_t i = 0; i < r.models.size(); ++i) {
@@ -64,12 +65,17 @@ void RegisterReconstructCommand(CLI::App& app) {
   cmd->add_option("--image_path", o.image_path, "Folder of images")->required();
   cmd->add_option("--output_path", o.output_path, "Output folder: database.db, pairs.txt, sparse/N")->required();
   cmd->add_option("--pairs", o.pairs,
-                  "auto (every pair scored, each image's --keep_top_k best matched), exhaustive, retrieval (each image's "
-                  "--retrieval_num_matched most similar), or a pairs file")
+                  "auto (up to --auto_retrieval_above images every pair scored, each image's --keep_top_k best "
+                  "matched; above, retrieval), exhaustive, retrieval (each image's --retrieval_num_matched most "
+                  "similar), or a pairs file")
       ->capture_default_str();
   cmd->add_option("--keep_top_k", o.keep_top_k, "With --pairs auto: pairs kept per image")->capture_default_str();
   cmd->add_option("--retrieval_num_matched", o.retrieval_num_matched,
-                  "With --pairs retrieval: the most similar images paired with each (pairs retrieval's default descriptor)")
+                  "With --pairs retrieval (or auto above --auto_retrieval_above images): the most similar images "
+                  "paired with each (pairs retrieval's default descriptor)")
+      ->capture_default_str();
+  cmd->add_option("--auto_retrieval_above", o.auto_retrieval_above,
+                  "With --pairs auto: collections of more images are paired by retrieval")
       ->capture_default_str();
   cmd->add_flag("--resume", o.resume, "Continue an interrupted run in --output_path (same options)");
   cmd->add_flag("--refine_keypoints", o.refine_keypoints,

@@ -22,6 +22,7 @@
 #include "db_io/points.h"
 #include "localization/image_files.h"
 #include "matcher/matcher.h"
+#include "plugin/import_step.h"
 #include "plugin/reconstruct.h"
 #include "plugin/retrieval_step.h"
 #include "plugin/refinement_evidence.h"
@@ -135,7 +136,7 @@ class ArrayMatchSource : public MatchSource {
   std::vector<ImagePair> pairs_;
 };
 
-py::dict ImportMatches(const std::string& database_path, const py::dict& matches, const std::string& image_path,
+py::dict PyImportMatches(const std::string& database_path, const py::dict& matches, const std::string& image_path,
                        double cell_size, double max_error, int max_keypoints, bool resume, bool overwrite,
                        bool skip_failed_pairs, const std::string& camera_model, bool skip_bad_images,
                        const std::string& preset, const std::string& quantization, bool refine_keypoints,
@@ -171,34 +172,22 @@ py::dict ImportMatches(const std::string& database_path, const py::dict& matches
   job.refine_keypoints = refine_keypoints;
   job.refinement.evidence = RefinementEvidence(refine_epipolar_px);
   job.Check();
-  ImageImportOptions images;
-  images.camera_model = camera_model;
-  images.skip_bad_images = skip_bad_images;
-  images.Check();
-  py::gil_scoped_release release;
-  ColmapDatabase db(database_path, ColmapDatabase::Mode::kCreateIfMissing);
-  std::vector<std::string> missing;
-  std::set<std::string> seen;
-  for (const auto& p : source.pairs()) {
-    for (const auto* name : {&p.name0, &p.name1}) {
-      if (seen.insert(*name).second && !db.FindImage(*name)) missing.push_back(*name);
-    }
-  }
-  std::vector<std::string> skipped;
-  if (!missing.empty()) {
-    if (image_path.empty()) {
-      throw std::invalid_argument("image '" + missing.front() + "' is not in " + database_path +
-                                  "; give image_path to add it");
-    }
-    skipped = AddImagesToDatabase(&db, image_path, missing, images).skipped;
-  }
-  std::vector<ImagePair> kept;
-  for (const auto& p : source.pairs()) {
-    if (db.FindImage(p.name0) && db.FindImage(p.name1)) kept.push_back(p);
-  }
+  ImportMatchesOptions options;  // The CLI's step (import-matches): the same database for the same matches.
+  options.database_path = database_path;
+  options.image_path = image_path;
+  options.matches = &source;
+  options.matches_pairs = source.pairs();
+  options.job = job;
+  options.images.camera_model = camera_model;
+  options.images.skip_bad_images = skip_bad_images;
+  options.images.Check();
   std::vector<std::string> warnings;
-  MatchImportJob import(&db, kept, job);
-  const MatchImportStats stats = import.Run(source, {}, [&](const std::string& w) { warnings.push_back(w); });
+  StepCallbacks callbacks;
+  callbacks.warn = [&](const std::string& w) { warnings.push_back(w); };
+  py::gil_scoped_release release;
+  const ImportMatchesResult result = ImportMatches(options, callbacks);
+  const MatchImportStats& stats = result.stats;
+  const std::vector<std::string>& skipped = result.skipped_images;
   py::gil_scoped_acquire acquire;
   py::dict out;
   out["num_pairs"] = stats.num_pairs;
@@ -262,12 +251,15 @@ py::dict RetrievePairs(const std::string& image_path, const std::vector<std::str
 
 py::dict ReconstructFolder(const std::string& image_path, const std::string& output_path, const std::string& pairs,
                            int keep_top_k, bool resume, const std::string& camera_model, const std::string& weights,
-                           int min_num_inliers, bool refine_intrinsics, int num_threads) {
+                           int min_num_inliers, bool refine_intrinsics, int num_threads, int retrieval_num_matched,
+                           int auto_retrieval_above) {
   ReconstructOptions options;  // The CLI's defaults unless given.
   options.image_path = image_path;
   options.output_path = output_path;
   options.pairs = pairs;
   options.keep_top_k = keep_top_k;
+  options.retrieval_num_matched = retrieval_num_matched;
+  options.auto_retrieval_above = auto_retrieval_above;
   options.resume = resume;
   options.images.camera_model = camera_model;
   options.matcher.weights = weights.empty() ? ShippedWeights() : weights;
@@ -298,6 +290,7 @@ py::dict ReconstructFolder(const std::string& image_path, const std::string& out
   }
   py::dict out;
   out["num_images"] = r.num_images;
+  out["pair_strategy"] = r.pair_strategy;
   out["num_pairs"] = r.num_pairs;
   out["num_pairs_matched"] = r.num_pairs_matched;
   out["num_pairs_verified"] = r.verification.num_verified;
@@ -355,7 +348,7 @@ PYBIND11_MODULE(cgmatch, m) {
            "hloc's pixel convention), scores ((N,) float32), and the searched rotation_deg, relative_scale and "
            "scale_searched that won.")
       .def("describe", &PyMatcher::Describe);
-  m.def("import_matches", &ImportMatches, py::arg("database_path"), py::arg("matches"), py::arg("image_path") = "",
+  m.def("import_matches", &PyImportMatches, py::arg("database_path"), py::arg("matches"), py::arg("image_path") = "",
         py::arg("cell_size") = 8.0, py::arg("max_error") = 4.0, py::arg("max_keypoints") = 8192,
         py::arg("resume") = false, py::arg("overwrite") = false, py::arg("skip_failed_pairs") = false,
         py::arg("camera_model") = "SIMPLE_RADIAL", py::arg("skip_bad_images") = false, py::arg("preset") = "", py::arg("quantization") = "hloc",
@@ -372,6 +365,8 @@ PYBIND11_MODULE(cgmatch, m) {
         py::arg("camera_model") = "SIMPLE_RADIAL", py::arg("weights") = "",
         py::arg("min_num_inliers") = VerificationOptions{}.min_num_inliers,
         py::arg("refine_intrinsics") = MapperOptions{}.refine_intrinsics, py::arg("num_threads") = -1,
+        py::arg("retrieval_num_matched") = ReconstructOptions{}.retrieval_num_matched,
+        py::arg("auto_retrieval_above") = ReconstructOptions{}.auto_retrieval_above,
         "SfM from a folder of images, as `cgmatch reconstruct` (the same defaults): database, pairs, match, verify, "
         "map into output_path; resume=True continues an interrupted run. Returns the models (largest first) and "
         "the stages' times.");

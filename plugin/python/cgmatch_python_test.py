@@ -175,7 +175,7 @@ def test_refine_keypoints_equals_the_cli_and_keeps_the_matches(example, tmp_path
 def test_import_errors_are_exceptions_not_crashes(example, tmp_path):
     k = np.zeros((3, 2), np.float32)
     s = np.ones(3, np.float32)
-    with pytest.raises(ValueError, match="give image_path to add it"):
+    with pytest.raises(ValueError, match="give the image path"):
         cgmatch.import_matches(str(tmp_path / "a.db"), {("view_00.png", "view_01.png"): (k, k, s)})
     with pytest.raises(ValueError, match=r"pair 'view_00.png view_01.png': expected keypoints0 and keypoints1 of shape"):
         cgmatch.import_matches(str(tmp_path / "b.db"), {("view_00.png", "view_01.png"): (k, k, np.ones(2, np.float32))},
@@ -186,6 +186,17 @@ def test_import_errors_are_exceptions_not_crashes(example, tmp_path):
     outside = np.full((3, 2), 5000, np.float32)
     with pytest.raises(RuntimeError, match="lies outside the images"):
         cgmatch.import_matches(str(tmp_path / "c.db"), {("view_00.png", "view_01.png"): (outside, k, s)},
+                               image_path=str(example / "images"))
+    # A failed first import leaves no database behind, as the CLI's import-matches (one step).
+    assert not (tmp_path / "a.db").exists() and not (tmp_path / "c.db").exists()
+    (tmp_path / "outside.txt").write_text("view_00.png view_01.png\n5000 5000 1 1 1\n")
+    failed = subprocess.run([CLI, "import-matches", "--database_path", str(tmp_path / "c_cli.db"), "--image_path",
+                             str(example / "images"), "--matches_path", str(tmp_path / "outside.txt")],
+                            capture_output=True, text=True)
+    assert failed.returncode != 0 and "lies outside the images" in failed.stderr
+    assert not (tmp_path / "c_cli.db").exists()
+    with pytest.raises(RuntimeError, match="image 'missing.png' is neither in"):
+        cgmatch.import_matches(str(tmp_path / "f.db"), {("view_00.png", "missing.png"): (k, k, s)},
                                image_path=str(example / "images"))
     with pytest.raises(ValueError, match="max_error must be > 0"):
         cgmatch.import_matches(str(tmp_path / "d.db"), {}, max_error=-1)

@@ -1,4 +1,4 @@
-#include "plugin/indoor_benchmark.h"
+#include "localization/synthetic/indoor_benchmark.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include "db_io/pairs.h"
 #include "db_io/testing.h"
 #include "localization/reference_model.h"
-#include "matcher/training/indoor_scenes.h"
+#include "matcher/rendering/indoor_scenes.h"
 
 namespace cgmatch {
 namespace {

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "matcher/image_warp.h"
-#include "matcher/training/scene_renderer.h"
-#include "matcher/training/train_config.h"
+#include "matcher/rendering/scene_renderer.h"
+#include "matcher/rendering/homography_pair_options.h"
 
 namespace cgmatch {
 

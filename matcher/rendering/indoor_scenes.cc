@@ -1,4 +1,4 @@
-#include "matcher/training/indoor_scenes.h"
+#include "matcher/rendering/indoor_scenes.h"
 
 #include <Eigen/Geometry>
 #include <cmath>

@@ -7,7 +7,7 @@
 
 #include <vector>
 
-#include "matcher/training/homography_pairs.h"
+#include "matcher/rendering/homography_pairs.h"
 
 namespace cgmatch {
 

@@ -10,7 +10,7 @@
 #include <random>
 #include <vector>
 
-#include "matcher/training/scene_renderer.h"
+#include "matcher/rendering/scene_renderer.h"
 
 namespace cgmatch {
 

@@ -1,8 +1,8 @@
-#include "matcher/training/rendered_pairs.h"
+#include "matcher/rendering/rendered_pairs.h"
 
 #include <cmath>
 
-#include "matcher/training/indoor_scenes.h"
+#include "matcher/rendering/indoor_scenes.h"
 
 namespace cgmatch {
 

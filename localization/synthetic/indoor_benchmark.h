@@ -1,5 +1,5 @@
 // The rendered indoor benchmark of `cgmatch evaluate generate-indoor`: pairs of views inside
-// rendered rooms (matcher/training/indoor_scenes.h) with their true poses, written as images,
+// rendered rooms (matcher/rendering/indoor_scenes.h) with their true poses, written as images,
 // a COLMAP text model and a pairs file, so `cgmatch evaluate pairs` measures relative-pose
 // AUC on them for any matcher (the network, SIFT) exactly as on a real posed model.
 #pragma once

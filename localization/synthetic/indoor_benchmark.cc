@@ -1,4 +1,4 @@
-#include "plugin/indoor_benchmark.h"
+#include "localization/synthetic/indoor_benchmark.h"
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -11,8 +11,8 @@
 #include "db_io/points.h"
 #include "localization/synthetic/synthetic_scene.h"
 #include "matcher/gray_images.h"
-#include "matcher/training/indoor_scenes.h"
-#include "plugin/rendered_poses.h"
+#include "matcher/rendering/indoor_scenes.h"
+#include "localization/synthetic/rendered_poses.h"
 
 namespace cgmatch {
 

@@ -1,4 +1,4 @@
-#include "matcher/training/homography_pairs.h"
+#include "matcher/rendering/homography_pairs.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,11 +1,11 @@
-// A rendered view's pose (matcher/training/scene_renderer.h, world to camera) as the pose of a
+// A rendered view's pose (matcher/rendering/scene_renderer.h, world to camera) as the pose of a
 // COLMAP image, for the ground-truth models of `cgmatch demo` and the indoor benchmark.
 #pragma once
 
 #include <Eigen/Geometry>
 
 #include "db_io/query_list.h"
-#include "matcher/training/scene_renderer.h"
+#include "matcher/rendering/scene_renderer.h"
 
 namespace cgmatch {
 

@@ -1,4 +1,4 @@
-#include "matcher/training/scene_renderer.h"
+#include "matcher/rendering/scene_renderer.h"
 
 #include <Eigen/Geometry>
 #include <cmath>
