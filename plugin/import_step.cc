@@ -131,12 +131,11 @@ void CheckShardsHoldThePairs(const std::vector<ImagePair>& shard_pairs, const st
 }
 
 MatchImagesResult MergeShards(const MergeShardsOptions& options, const StepCallbacks& callbacks) {
-  const auto names = ListImages(options.image_path);
   TextMatchSources shards(options.shard_paths);
   MatchImagesOptions matching;
   matching.database_path = options.database_path;
   matching.image_path = options.image_path;
-  matching.pairs = ReadPairsFile(options.pairs_path, std::set<std::string>(names.begin(), names.end()));
+  matching.pairs = JobPairs({}, options.pairs_path, options.image_path);
   matching.images = options.images;
   matching.job = options.job;
   matching.matches = &shards;

@@ -8,6 +8,7 @@
 
 #include "db_io/colmap_database.h"
 #include "db_io/covisibility_scores.h"
+#include "db_io/pairs.h"
 #include "db_io/query_list.h"
 #include "db_io/raw_matches_text.h"
 #include "plugin/refinement_evidence.h"
@@ -85,18 +86,27 @@ std::vector<ImagePair> CovisiblePairs(ColmapDatabase* db, const std::vector<Imag
 }  // namespace
 
 
+std::vector<ImagePair> JobPairs(const std::vector<ImagePair>& pairs, const std::string& pairs_path,
+                                const std::string& image_path) {
+  if (pairs_path.empty()) return pairs;
+  if (!pairs.empty()) throw std::invalid_argument("give the pairs or a pairs file, not both");
+  const auto names = ListImages(image_path);
+  return ReadPairsFile(pairs_path, std::set<std::string>(names.begin(), names.end()));
+}
+
 MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, const StepCallbacks& callbacks) {
   options.job.Check();
   const MatchImportOptions job_options = WithRefinementEvidence(options.job);
   // The network's weights are resolved first: a run without any is warned about before the
-  // images are read.
+  // pairs and images are read.
   const bool given_matches = options.matches || options.stream;
   const MatcherOptions matcher_options = given_matches ? options.matcher : WithShippedWeights(options.matcher, callbacks);
+  const std::vector<ImagePair> listed = JobPairs(options.pairs, options.pairs_path, options.image_path);
   NewDatabaseGuard guard(options.database_path);
   ColmapDatabase db(options.database_path, ColmapDatabase::Mode::kCreateIfMissing);
   guard.Watch(db);
   std::set<std::string> needed;
-  for (const auto& p : options.pairs) needed.insert({p.name0, p.name1});
+  for (const auto& p : listed) needed.insert({p.name0, p.name1});
   std::vector<std::string> missing;
   for (const auto& name : needed) {
     if (!db.FindImage(name)) missing.push_back(name);
@@ -108,7 +118,7 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
   });
   result.skipped_images = added.skipped;
   std::vector<ImagePair> kept;
-  for (const auto& p : options.pairs) {
+  for (const auto& p : listed) {
     if (db.FindImage(p.name0) && db.FindImage(p.name1)) kept.push_back(p);
   }
   const auto progress = [&](size_t done, size_t total) {
@@ -147,9 +157,11 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
 }
 
 MatchShardResult MatchShardIntoRawFile(const MatchShardOptions& options, const StepCallbacks& callbacks) {
-  const std::vector<ImagePair> pairs = ShardOfPairs(options.pairs, options.shard);
+  const std::vector<ImagePair> job = JobPairs(options.pairs, options.pairs_path, options.image_path);
+  const std::vector<ImagePair> pairs = ShardOfPairs(job, options.shard);
   const Matcher matcher(WithShippedWeights(options.matcher, callbacks));
   MatchShardResult result;
+  result.num_job_pairs = job.size();
   result.matcher = matcher.Describe();
   NetworkMatchSource source(matcher, options.image_path, options.cache_bytes);
   RawMatchesTextWriter writer(options.output_path);

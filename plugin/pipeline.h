@@ -27,6 +27,7 @@ struct MatchImagesOptions {
   std::string database_path;  // Created if missing (and removed if the run fails before its first pair).
   std::string image_path;     // Image root; pair names are relative to it.
   std::vector<ImagePair> pairs;
+  std::string pairs_path;     // Or a pairs file, read against the images under image_path.
   size_t cache_bytes = kDefaultFeatureCacheBytes;  // Cap of the per-image backbone feature cache.
   ImageImportOptions images;              // Cameras of images not yet in the database.
   MatchImportOptions job;                 // Quantization, resume, overwrite, failure policy.
@@ -57,6 +58,11 @@ struct MatchImagesResult {
   size_t num_pairs_pruned = 0;    // Left out by it.
 };
 
+// `pairs`, or the pairs of `pairs_path` (read against the image files under `image_path`, so
+// that an unknown name is an error naming its line).
+std::vector<ImagePair> JobPairs(const std::vector<ImagePair>& pairs, const std::string& pairs_path,
+                                const std::string& image_path);
+
 // The network on every pair, streamed into the quantizer and the database; resumable.
 MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, const StepCallbacks& callbacks = {});
 
@@ -67,6 +73,7 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
 struct MatchShardOptions {
   std::string image_path;
   std::vector<ImagePair> pairs;  // The whole job's list; the shard is taken from it.
+  std::string pairs_path;        // Or the job's pairs file, read against the images under image_path.
   PairShard shard;
   std::string output_path;       // Raw-matches text.
   size_t cache_bytes = kDefaultFeatureCacheBytes;
@@ -76,6 +83,7 @@ struct MatchShardOptions {
 struct MatchShardResult {
   std::string matcher;
   size_t num_pairs = 0, num_matches = 0, num_backbone_runs = 0;
+  size_t num_job_pairs = 0;  // Of the whole job.
 };
 
 MatchShardResult MatchShardIntoRawFile(const MatchShardOptions& options, const StepCallbacks& callbacks = {});

@@ -1,7 +1,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <optional>
-#include <set>
 
 #include "db_io/pairs.h"
 #include "localization/image_files.h"
@@ -51,34 +50,31 @@ struct MatchFlags {
 };
 
 // `match --shard K/N --output FILE`: this machine's part of the job, as raw matches.
-void RunMatchShard(const MatchFlags& flags, const std::vector<ImagePair>& pairs) {
+void RunMatchShard(const MatchFlags& flags) {
   if (flags.output.empty() || !flags.database_path.empty()) {
     throw std::invalid_argument("--shard writes raw matches to --output, not a database (merge the shards' files with "
                                 "`cgmatch database merge-shards`)");
   }
   MatchShardOptions options;
   options.image_path = flags.image_path;
-  options.pairs = pairs;
+  options.pairs_path = flags.pairs_path;
   options.shard = ParsePairShard(flags.shard);
   options.output_path = flags.output;
   options.cache_bytes = static_cast<size_t>(flags.cache_mb * (1 << 20));
   options.matcher = flags.matcher;
-  CliProgress progress;
-  const MatchShardResult result = MatchShardIntoRawFile(options, progress.Callbacks());
-  progress.Finish();
+  const auto result = WithCliProgress([&](const StepCallbacks& c) { return MatchShardIntoRawFile(options, c); });
   std::printf("matcher: %s\n", result.matcher.c_str());
   std::printf("shard %s: %zu of %zu pairs, %zu raw matches -> %s; backbone runs: %zu\n", flags.shard.c_str(),
-              result.num_pairs, pairs.size(), result.num_matches, flags.output.c_str(), result.num_backbone_runs);
+              result.num_pairs, result.num_job_pairs, result.num_matches, flags.output.c_str(), result.num_backbone_runs);
 }
 
 MatchImagesOptions MatchOptionsOf(const MatchFlags& flags) {
   MatchImagesOptions options;
   options.database_path = flags.database_path;
   options.image_path = flags.image_path;
+  options.pairs_path = flags.pairs_path;
   options.images = flags.image.ToOptions();
   options.cache_bytes = static_cast<size_t>(flags.cache_mb * (1 << 20));
-  const auto names = ListImages(flags.image_path);
-  options.pairs = ReadPairsFile(flags.pairs_path, std::set<std::string>(names.begin(), names.end()));
   options.job = flags.job;
   options.matcher = flags.matcher;
   options.covisibility = flags.covisibility;
@@ -125,11 +121,12 @@ void RunMatch(const MatchFlags& flags) {
                                 "for a job split over machines or ranks, prune or export with `cgmatch pairs prune`");
   }
   if (LaunchedByMpiLauncher()) return RunMatchOnRanks(flags);
-  if (!flags.shard.empty()) return RunMatchShard(flags, MatchOptionsOf(flags).pairs);
-  CliProgress progress;
-  const MatchImagesResult result = MatchImagesIntoDatabase(MatchOptionsOf(flags), progress.Callbacks());
-  progress.Finish();
-  PrintMatchResult(result, flags.covisibility.has_value());
+  if (flags.shard.empty()) {
+    const MatchImagesOptions options = MatchOptionsOf(flags);
+    const auto result = WithCliProgress([&](const StepCallbacks& c) { return MatchImagesIntoDatabase(options, c); });
+    return PrintMatchResult(result, flags.covisibility.has_value());
+  }
+  RunMatchShard(flags);
 }
 
 struct MergeShardsFlags {
