@@ -252,7 +252,7 @@ py::dict RetrievePairs(const std::string& image_path, const std::vector<std::str
 py::dict ReconstructFolder(const std::string& image_path, const std::string& output_path, const std::string& pairs,
                            int keep_top_k, bool resume, const std::string& camera_model, const std::string& weights,
                            int min_num_inliers, bool refine_intrinsics, int num_threads, int retrieval_num_matched,
-                           int auto_retrieval_above) {
+                           int auto_retrieval_above, bool refine_keypoints) {
   ReconstructOptions options;  // The CLI's defaults unless given.
   options.image_path = image_path;
   options.output_path = output_path;
@@ -260,6 +260,7 @@ py::dict ReconstructFolder(const std::string& image_path, const std::string& out
   options.keep_top_k = keep_top_k;
   options.retrieval_num_matched = retrieval_num_matched;
   options.auto_retrieval_above = auto_retrieval_above;
+  options.refine_keypoints = refine_keypoints;
   options.resume = resume;
   options.images.camera_model = camera_model;
   options.matcher.weights = weights.empty() ? ShippedWeights() : weights;
@@ -367,6 +368,7 @@ PYBIND11_MODULE(cgmatch, m) {
         py::arg("refine_intrinsics") = MapperOptions{}.refine_intrinsics, py::arg("num_threads") = -1,
         py::arg("retrieval_num_matched") = ReconstructOptions{}.retrieval_num_matched,
         py::arg("auto_retrieval_above") = ReconstructOptions{}.auto_retrieval_above,
+        py::arg("refine_keypoints") = ReconstructOptions{}.refine_keypoints,
         "SfM from a folder of images, as `cgmatch reconstruct` (the same defaults): database, pairs, match, verify, "
         "map into output_path; resume=True continues an interrupted run. Returns the models (largest first) and "
         "the stages' times.");
