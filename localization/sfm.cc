@@ -9,6 +9,7 @@
 #include <estimators/two_view_geometry.h>
 #include <exe/sfm.h>
 #include <util/option_manager.h>
+#include <util/random.h>
 
 #include <filesystem>
 #include <stdexcept>
@@ -98,6 +99,8 @@ VerificationStats ForEachPair(ColmapDatabase* db, const VerificationOptions& opt
 
 }  // namespace
 
+constexpr unsigned kVerificationSeed = 0;  // A fixed seed for every pair.
+
 VerificationStats VerifyPairs(ColmapDatabase* database, const VerificationOptions& options) {
   colmap::TwoViewGeometry::Options estimation;
   estimation.min_num_inliers = static_cast<size_t>(options.min_num_inliers);
@@ -110,6 +113,11 @@ VerificationStats VerifyPairs(ColmapDatabase* database, const VerificationOption
   return ForEachPair(database, options, [&](const PairData& pair) {
     colmap::FeatureMatches matches;
     for (const auto& m : pair.matches) matches.emplace_back(m.idx1, m.idx2);
+    // Each pair's RANSAC from the same seed: its geometry is a function of its matches alone,
+    // not of what drew from COLMAP's generator before (the refinement's epipolar evidence in
+    // the same process, an earlier pair), so `verify` after `match`, `reconstruct` in one run
+    // and a resumed `reconstruct` give the same database.
+    colmap::SetPRNGSeed(kVerificationSeed);
     colmap::TwoViewGeometry g;
     g.Estimate(ToColmapCamera(pair.camera1), Points(pair.keypoints1), ToColmapCamera(pair.camera2), Points(pair.keypoints2),
                matches, estimation);

@@ -43,11 +43,10 @@ struct ReconstructOptions {
   int retrieval_num_matched = 10;  // For "retrieval", and "auto" above auto_retrieval_above images.
   int auto_retrieval_above = kAutoRetrievalAboveImages;
   bool resume = false;        // Continue an interrupted run in output_path (same options).
-  // As `match --refine_keypoints` (its default evidence). On by default: on the three Strecha
-  // scenes it lowers the largest camera centre error on each (fountain-P11 18.5 -> 17.6 mm,
-  // entry-P10 137 -> 82 mm, castle-P19 1.01 -> 0.30 m) and the median on two of them
-  // (docs/measured_results.md, scripts/studies/quantization_sfm_study.sh).
-  bool refine_keypoints = true;
+  // As `match --refine_keypoints` (its default evidence). Off, as in `match`: on the three
+  // Strecha scenes it lowers the reprojection error to a third but moves the camera errors
+  // both ways, by less than RANSAC's seed does (docs/measured_results.md).
+  bool refine_keypoints = false;
   ImageImportOptions images;  // Cameras as COLMAP makes them (size and EXIF focal length).
   MatcherOptions matcher;     // No weights: the shipped ones.
   size_t cache_bytes = kDefaultFeatureCacheBytes;

@@ -9,6 +9,8 @@
 #include "localization/sfm.h"
 #include "tests/temple_database.h"
 
+#include <util/random.h>
+
 namespace cgmatch {
 namespace {
 
@@ -37,6 +39,35 @@ TEST(SfmCommands, RansacVerificationAgreesWithColmapsMatchesImporter) {
   }
   std::printf("RANSAC inliers: cgmatch verify %zu, colmap matches_importer %zu\n", ours, colmap);
   EXPECT_NEAR(static_cast<double>(ours), static_cast<double>(colmap), 0.02 * colmap);
+}
+
+// Each pair's RANSAC starts from the same seed: whatever drew from COLMAP's generator before
+// (the refinement's epipolar RANSAC in `reconstruct`, another process's history) the
+// verified geometries are the same, so a resumed run gives the uninterrupted run's database.
+TEST(SfmCommands, VerificationDependsOnThePairsMatchesAlone) {
+  CGMATCH_REQUIRE_SHARED("multiview/middlebury_templeSparseRing");
+  TempleDatabase t(shared_dir, /*colmap_verify=*/false);
+  const std::string second = t.dir.File("second.db");
+  std::filesystem::copy_file(t.db, second);
+  ColmapDatabase a(t.db, ColmapDatabase::Mode::kOpenExisting), b(second, ColmapDatabase::Mode::kOpenExisting);
+  colmap::SetPRNGSeed(7);
+  const VerificationStats first = VerifyPairs(&a, {});
+  colmap::SetPRNGSeed(12345);
+  for (int i = 0; i < 1000; ++i) colmap::RandomInteger(0, 100);
+  const VerificationStats again = VerifyPairs(&b, {});
+  ASSERT_GT(first.num_verified, 0u);
+  EXPECT_EQ(first.num_verified, again.num_verified);
+  EXPECT_EQ(first.num_inliers, again.num_inliers);
+  for (const auto& [id1, id2] : a.ReadMatchedPairs()) {
+    const auto ga = a.ReadTwoViewGeometry(id1, id2), gb = b.ReadTwoViewGeometry(id1, id2);
+    ASSERT_EQ(ga.has_value(), gb.has_value());
+    if (!ga) continue;
+    ASSERT_EQ(ga->inlier_matches.size(), gb->inlier_matches.size()) << id1 << " " << id2;
+    for (size_t k = 0; k < ga->inlier_matches.size(); ++k) {
+      EXPECT_EQ(ga->inlier_matches[k].idx1, gb->inlier_matches[k].idx1);
+      EXPECT_EQ(ga->inlier_matches[k].idx2, gb->inlier_matches[k].idx2);
+    }
+  }
 }
 
 TEST(SfmCommands, KnownPoseVerificationThenTriangulationMatchesColmap) {

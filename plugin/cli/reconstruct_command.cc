@@ -78,10 +78,8 @@ void RegisterReconstructCommand(CLI::App& app) {
                   "With --pairs auto: collections of more images are paired by retrieval")
       ->capture_default_str();
   cmd->add_flag("--resume", o.resume, "Continue an interrupted run in --output_path (same options)");
-  cmd->add_option("--refine_keypoints", o.refine_keypoints,
-                  "1: sub-pixel keypoints where their tracks' raw matches agree (as match --refine_keypoints); "
-                  "0: the quantized keypoints")
-      ->capture_default_str();
+  cmd->add_flag("--refine_keypoints", o.refine_keypoints,
+                "Sub-pixel keypoints where their tracks' raw matches agree (as match --refine_keypoints)");
   cmd->add_option("--cache_mb", flags->cache_mb, "Memory cap of the per-image feature cache (MiB)")->capture_default_str();
   cmd->add_option("--min_num_inliers", o.verification.min_num_inliers, "Verification: fewer inliers, unverified")
       ->capture_default_str();

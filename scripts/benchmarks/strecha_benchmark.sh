@@ -5,7 +5,7 @@
 # against the ground truth after a similarity alignment (`cgmatch evaluate model`: registered,
 # points, reprojection error, camera centre and rotation errors, median and max), and the time.
 # Usage: scripts/benchmarks/strecha_benchmark.sh [OUT] [SCENE...]   (SIFT=0 skips COLMAP SIFT;
-#        REFINE=1 adds a `reconstruct --refine_keypoints 0` run: the quantized keypoints)
+#        REFINE=1 adds a `reconstruct --refine_keypoints` run)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 OUT=${1:-out/strecha_benchmark}
@@ -38,10 +38,10 @@ for scene in "${SCENES[@]}"; do
   grep -E "^(images|model|time)" "$work/cgmatch.log" || true
   [ -d "$work/cgmatch/sparse" ] && report "$scene cgmatch reconstruct" "$work/cgmatch/sparse" "$gt"
   if [ "${REFINE:-0}" = 1 ]; then
-    $CGMATCH reconstruct --image_path "$images" --output_path "$work/cgmatch_quantized" --refine_keypoints 0 \
-      >"$work/cgmatch_quantized.log" 2>&1 || tail -3 "$work/cgmatch_quantized.log"
-    grep -E "^(model|time)" "$work/cgmatch_quantized.log" || true
-    [ -d "$work/cgmatch_quantized/sparse" ] && report "$scene reconstruct --refine_keypoints 0" "$work/cgmatch_quantized/sparse" "$gt"
+    $CGMATCH reconstruct --image_path "$images" --output_path "$work/cgmatch_refined" --refine_keypoints \
+      >"$work/cgmatch_refined.log" 2>&1 || tail -3 "$work/cgmatch_refined.log"
+    grep -E "^(model|time)" "$work/cgmatch_refined.log" || true
+    [ -d "$work/cgmatch_refined/sparse" ] && report "$scene reconstruct --refine_keypoints" "$work/cgmatch_refined/sparse" "$gt"
   fi
   if [ "${SIFT:-1}" = 1 ]; then
     mkdir -p "$work/sift/sparse"
