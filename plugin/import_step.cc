@@ -68,12 +68,7 @@ ImportMatchesResult ImportMatches(const ImportMatchesOptions& options, const Ste
       }
     }
   }
-  std::set<std::string> needed;
-  for (const auto& p : pairs) needed.insert({p.name0, p.name1});
-  std::vector<std::string> missing;
-  for (const auto& name : needed) {
-    if (!db.FindImage(name)) missing.push_back(name);
-  }
+  const std::vector<std::string> missing = ImagesNotInDatabase(db, pairs);
   ImportMatchesResult result;
   if (!missing.empty()) {
     if (options.image_path.empty()) {
@@ -83,10 +78,7 @@ ImportMatchesResult ImportMatches(const ImportMatchesOptions& options, const Ste
     result.skipped_images = AddImagesToDatabase(&db, options.image_path, missing, options.images, [&](size_t d, size_t t) {
                               if (callbacks.progress) callbacks.progress(PipelineStage::kReadingImages, d, t);
                             }).skipped;
-    std::vector<ImagePair> kept;
-    for (const auto& p : pairs) {
-      if (db.FindImage(p.name0) && db.FindImage(p.name1)) kept.push_back(p);
-    }
+    std::vector<ImagePair> kept = PairsInDatabase(db, pairs);
     result.num_pairs_dropped = pairs.size() - kept.size();
     if (result.num_pairs_dropped > 0 && callbacks.warn) {
       callbacks.warn(std::to_string(result.num_pairs_dropped) + " pairs dropped with their unreadable images");

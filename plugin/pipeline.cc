@@ -105,22 +105,18 @@ MatchImagesResult MatchImagesIntoDatabase(const MatchImagesOptions& options, con
   NewDatabaseGuard guard(options.database_path);
   ColmapDatabase db(options.database_path, ColmapDatabase::Mode::kCreateIfMissing);
   guard.Watch(db);
-  std::set<std::string> needed;
-  for (const auto& p : listed) needed.insert({p.name0, p.name1});
-  std::vector<std::string> missing;
-  for (const auto& name : needed) {
-    if (!db.FindImage(name)) missing.push_back(name);
-  }
+  const std::vector<std::string> missing = ImagesNotInDatabase(db, listed);
   MatchImagesResult result;
-  result.num_images = needed.size();
+  {
+    std::set<std::string> names;
+    for (const auto& p : listed) names.insert({p.name0, p.name1});
+    result.num_images = names.size();
+  }
   const auto added = AddImagesToDatabase(&db, options.image_path, missing, options.images, [&](size_t d, size_t t) {
     if (callbacks.progress) callbacks.progress(PipelineStage::kReadingImages, d, t);
   });
   result.skipped_images = added.skipped;
-  std::vector<ImagePair> kept;
-  for (const auto& p : listed) {
-    if (db.FindImage(p.name0) && db.FindImage(p.name1)) kept.push_back(p);
-  }
+  std::vector<ImagePair> kept = PairsInDatabase(db, listed);
   const auto progress = [&](size_t done, size_t total) {
     if (callbacks.progress) callbacks.progress(PipelineStage::kMatching, done, total);
   };

@@ -1,5 +1,7 @@
 #include "plugin/step.h"
 
+#include <set>
+
 #include "matcher/enum_names.h"
 #include "plugin/weights_search.h"
 
@@ -23,6 +25,24 @@ MatcherOptions WithShippedWeights(MatcherOptions options, const StepCallbacks& c
                         " runs with random weights (matches are meaningless)");
   }
   return options;
+}
+
+std::vector<std::string> ImagesNotInDatabase(const ColmapDatabase& db, const std::vector<ImagePair>& pairs) {
+  std::set<std::string> names;
+  for (const auto& p : pairs) names.insert({p.name0, p.name1});
+  std::vector<std::string> missing;
+  for (const auto& name : names) {
+    if (!db.FindImage(name)) missing.push_back(name);
+  }
+  return missing;
+}
+
+std::vector<ImagePair> PairsInDatabase(const ColmapDatabase& db, const std::vector<ImagePair>& pairs) {
+  std::vector<ImagePair> kept;
+  for (const auto& p : pairs) {
+    if (db.FindImage(p.name0) && db.FindImage(p.name1)) kept.push_back(p);
+  }
+  return kept;
 }
 
 }  // namespace cgmatch

@@ -7,7 +7,10 @@
 #include <cstddef>
 #include <functional>
 #include <string>
+#include <vector>
 
+#include "db_io/colmap_database.h"
+#include "db_io/pairs.h"
 #include "matcher/matcher.h"
 
 namespace cgmatch {
@@ -21,6 +24,12 @@ struct StepCallbacks {
   std::function<void(PipelineStage stage, size_t done, size_t total)> progress;
   std::function<void(const std::string& warning)> warn;
 };
+
+// The images a job's pairs name that the database does not hold yet (sorted, each once), and
+// the pairs both of whose images it holds: the steps add the first, then match the second
+// (a pair loses an image that could not be read).
+std::vector<std::string> ImagesNotInDatabase(const ColmapDatabase& db, const std::vector<ImagePair>& pairs);
+std::vector<ImagePair> PairsInDatabase(const ColmapDatabase& db, const std::vector<ImagePair>& pairs);
 
 // The matcher options with the shipped weights filled in where none are given (the weights
 // search path, plugin/weights_search.h); warns when the network would run with random weights.
