@@ -46,8 +46,8 @@ Conv3x3::Conv3x3(const torch::Tensor& weight, const torch::Tensor& bias, int str
                  std::optional<float> negative_slope, Conv3x3Algorithm algorithm)
     : algorithm_(algorithm), stride_(stride), negative_slope_(negative_slope) {
   torch::NoGradGuard no_grad;
-  weight_ = weight.detach().clone();
-  bias_ = bias.defined() ? bias.detach().clone() : torch::Tensor();
+  weight_ = weight.detach();
+  bias_ = bias.defined() ? bias.detach() : torch::Tensor();
   const torch::Tensor bias_or_zero = bias_.defined() ? bias_ : torch::zeros({weight_.size(0)}, weight_.options());
   switch (algorithm) {
     case Conv3x3Algorithm::kLibtorch:

@@ -36,7 +36,9 @@ struct Conv3x3Map {
 class Conv3x3 {
  public:
   // weight [K, C, 3, 3]; bias [K] or undefined (none); `negative_slope`: ReLU (0) or leaky
-  // ReLU after the bias, none when unset. Copies what its algorithm needs.
+  // ReLU after the bias, none when unset. The tensors are shared, not copied (the fused
+  // model's own, which inference never changes); the Winograd kernels and the reordered
+  // oneDNN weight are the algorithms' own copies.
   Conv3x3(const torch::Tensor& weight, const torch::Tensor& bias, int stride, std::optional<float> negative_slope,
           Conv3x3Algorithm algorithm);
   Conv3x3Algorithm algorithm() const { return algorithm_; }
