@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <sstream>
 #include <set>
 #include <stdexcept>
 
@@ -120,6 +121,24 @@ ImageHeader CheckImageFile(const std::string& path) {
   return result;
 }
 
+namespace {
+
+// EXIF's Make and Model, "make/model"; empty when EXIF has neither. (COLMAP's
+// Bitmap::ExifCameraModel gives nothing unless a focal length is recorded as well.)
+std::string ExifMakeAndModel(const colmap::Bitmap& bitmap) {
+  std::string text;
+  for (const char* key : {"Make", "Model"}) {
+    FITAG* tag = nullptr;
+    if (FreeImage_GetMetadata(FIMD_EXIF_MAIN, const_cast<FIBITMAP*>(bitmap.Data()), key, &tag) && tag) {
+      text += FreeImage_TagToString(FIMD_EXIF_MAIN, tag);
+    }
+    text += '/';
+  }
+  return text == "//" ? std::string() : text;
+}
+
+}  // namespace
+
 ImageFileInfo ReadImageFileInfo(const std::string& image_path, const std::string& name) {
   const std::string path = (fs::path(image_path) / name).string();
   CheckImageFile(path);
@@ -131,6 +150,7 @@ ImageFileInfo ReadImageFileInfo(const std::string& image_path, const std::string
   info.height = static_cast<uint64_t>(bitmap.Height());
   double focal = 0;
   if (bitmap.ExifFocalLength(&focal) && focal > 0) info.exif_focal_px = focal;
+  info.exif_camera = ExifMakeAndModel(bitmap);
   return info;
 }
 
@@ -138,7 +158,22 @@ CameraMode CameraModeFromString(const std::string& mode) {
   if (mode == "per_image") return CameraMode::kPerImage;
   if (mode == "per_folder") return CameraMode::kPerFolder;
   if (mode == "single") return CameraMode::kSingle;
-  throw std::invalid_argument("unknown camera mode '" + mode + "' (per_image, per_folder, single)");
+  if (mode == "grouped") return CameraMode::kGrouped;
+  throw std::invalid_argument("unknown camera mode '" + mode + "' (per_image, per_folder, single, grouped)");
+}
+
+std::string CameraModeName(CameraMode mode) {
+  switch (mode) {
+    case CameraMode::kPerFolder:
+      return "per_folder";
+    case CameraMode::kSingle:
+      return "single";
+    case CameraMode::kGrouped:
+      return "grouped";
+    case CameraMode::kPerImage:
+      break;
+  }
+  return "per_image";
 }
 
 void ImageImportOptions::Check() const {
@@ -148,6 +183,31 @@ void ImageImportOptions::Check() const {
                                 " parameters, --camera_params has " + std::to_string(camera_params.size()));
   }
 }
+
+namespace {
+
+// The images of one group share a camera.
+std::string CameraGroup(const ImageFileInfo& info, CameraMode mode) {
+  switch (mode) {
+    case CameraMode::kSingle:
+      return {};
+    case CameraMode::kPerFolder:
+      return fs::path(info.name).parent_path().generic_string();
+    case CameraMode::kGrouped: {
+      // The focal length in pixels is in the key as well as EXIF's string: two sizes of one
+      // camera's images have different pixel focal lengths.
+      std::ostringstream key;
+      key.precision(17);
+      key << info.width << 'x' << info.height << ' ' << info.exif_focal_px.value_or(0) << ' ' << info.exif_camera;
+      return key.str();
+    }
+    case CameraMode::kPerImage:
+      break;
+  }
+  return info.name;
+}
+
+}  // namespace
 
 ImageImportResult AddImagesToDatabase(ColmapDatabase* database, const std::string& image_path,
                                       const std::vector<std::string>& names, const ImageImportOptions& options,
@@ -175,12 +235,9 @@ ImageImportResult AddImagesToDatabase(ColmapDatabase* database, const std::strin
   }
   if (progress) progress(names.size(), names.size());
   SqliteTransaction txn(database->connection());
-  std::map<std::string, camera_t> shared_cameras;  // folder (or "") -> camera
+  std::map<std::string, camera_t> shared_cameras;  // CameraGroup -> camera
   for (const auto& info : infos) {
-    const std::string group = options.camera_mode == CameraMode::kSingle ? std::string()
-                              : options.camera_mode == CameraMode::kPerFolder
-                                  ? fs::path(info.name).parent_path().generic_string()
-                                  : info.name;
+    const std::string group = CameraGroup(info, options.camera_mode);
     auto it = shared_cameras.find(group);
     if (it == shared_cameras.end()) {
       const Camera camera = options.camera_params.empty()

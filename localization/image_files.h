@@ -18,6 +18,7 @@ struct ImageFileInfo {
   uint64_t width = 0;
   uint64_t height = 0;
   std::optional<double> exif_focal_px;
+  std::string exif_camera;  // EXIF's "make/model"; empty without either.
 };
 
 // Image names under `image_path` (recursive, COLMAP's usual extensions), sorted.
@@ -44,8 +45,14 @@ ImageHeader CheckImageFile(const std::string& path);
 // is missing or cannot be decoded.
 ImageFileInfo ReadImageFileInfo(const std::string& image_path, const std::string& name);
 
-enum class CameraMode { kPerImage, kPerFolder, kSingle };
+// kGrouped: images that the EXIF (or its absence) cannot tell apart share a camera: the same
+// size, make, model and focal length, or the same size and no EXIF camera. It is how
+// AliceVision and openMVG group intrinsics. A camera shared by the views that really share it
+// is estimated from all of them (with COLMAP's one camera per image, a focal length that
+// EXIF does not give is refined from each image's points alone).
+enum class CameraMode { kPerImage, kPerFolder, kSingle, kGrouped };
 CameraMode CameraModeFromString(const std::string& mode);
+std::string CameraModeName(CameraMode mode);  // CameraModeFromString's spelling.
 
 struct ImageImportOptions {
   std::string camera_model = "SIMPLE_RADIAL";  // COLMAP's default model.

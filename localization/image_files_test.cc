@@ -4,6 +4,8 @@
 
 #include <fstream>
 #include <iterator>
+#include <map>
+#include <set>
 
 #include <util/bitmap.h>
 
@@ -97,6 +99,67 @@ TEST(ImageFiles, AddsImagesWithCamerasByMode) {
   EXPECT_DOUBLE_EQ(camera.params[0], 1.2 * 64);
   // Running again adds nothing.
   EXPECT_EQ(AddImagesToDatabase(&db, s.images, ListImages(s.images), options).num_existing, 4u);
+}
+
+// A grey JPEG of the given size whose EXIF names a camera make and model (an APP1 segment
+// with a little-endian TIFF block holding IFD0's Make and Model tags).
+void WriteJpegWithExifCamera(const std::string& path, int width, int height, const std::string& make,
+                             const std::string& model) {
+  colmap::Bitmap bitmap;
+  bitmap.Allocate(width, height, /*as_rgb=*/false);
+  bitmap.Fill(colmap::BitmapColor<uint8_t>(120));
+  ASSERT_TRUE(bitmap.Write(path));
+  std::ifstream in(path, std::ios::binary);
+  std::string jpeg((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  std::string tiff = std::string("II*\0", 4) + std::string("\x08\0\0\0", 4);
+  auto u16 = [&](uint16_t v) { tiff += static_cast<char>(v & 0xff), tiff += static_cast<char>(v >> 8); };
+  auto u32 = [&](uint32_t v) {
+    for (int i = 0; i < 4; ++i) tiff += static_cast<char>((v >> (8 * i)) & 0xff);
+  };
+  const std::string make_z = make + std::string(1, '\0'), model_z = model + std::string(1, '\0');
+  const uint32_t data = 8 + 2 + 2 * 12 + 4;  // After the IFD and its next-IFD offset.
+  u16(2);
+  u16(0x010f), u16(2), u32(make_z.size()), u32(data);                  // Make, ASCII.
+  u16(0x0110), u16(2), u32(model_z.size()), u32(data + make_z.size());  // Model, ASCII.
+  u32(0);
+  tiff += make_z + model_z;
+  const std::string payload = std::string("Exif\0\0", 6) + tiff;
+  const size_t length = payload.size() + 2;
+  const std::string app1 = std::string("\xff\xe1", 2) + static_cast<char>(length >> 8) +
+                           static_cast<char>(length & 0xff) + payload;
+  jpeg.insert(2, app1);  // Right after the start-of-image marker.
+  std::ofstream(path, std::ios::binary) << jpeg;
+}
+
+// kGrouped: one camera per size and EXIF camera. The scene's PNGs have no EXIF: the 64x48
+// views share one camera wherever their folder; a view of another size gets its own.
+TEST(ImageFiles, GroupedCamerasShareBySizeAndExif) {
+  Scene s;
+  colmap::Bitmap bitmap;
+  bitmap.Allocate(80, 48, /*as_rgb=*/false);
+  bitmap.Fill(colmap::BitmapColor<uint8_t>(90));
+  ASSERT_TRUE(bitmap.Write(s.images + "/wide.png"));
+  // Two 64x48 cameras that EXIF tells apart (from the 64x48 views without EXIF too).
+  WriteJpegWithExifCamera(s.images + "/a1.jpg", 64, 48, "MakerA", "ModelOne");
+  WriteJpegWithExifCamera(s.images + "/a2.jpg", 64, 48, "MakerA", "ModelOne");
+  WriteJpegWithExifCamera(s.images + "/b1.jpg", 64, 48, "MakerB", "ModelTwo");
+  EXPECT_FALSE(ReadImageFileInfo(s.images, "a1.jpg").exif_camera.empty());
+  EXPECT_TRUE(ReadImageFileInfo(s.images, "view_00.png").exif_camera.empty());
+  ColmapDatabase db(s.dir.File("db.db"), ColmapDatabase::Mode::kCreateIfMissing);
+  ImageImportOptions options;
+  options.camera_mode = CameraModeFromString("grouped");
+  EXPECT_EQ(CameraModeName(options.camera_mode), "grouped");
+  EXPECT_EQ(AddImagesToDatabase(&db, s.images, ListImages(s.images), options).num_added, 8u);
+  std::map<camera_t, std::set<std::string>> views;
+  for (const auto& image : db.ReadImages()) views[image.camera_id].insert(image.name);
+  std::set<std::set<std::string>> groups;
+  for (const auto& [camera, names] : views) groups.insert(names);
+  EXPECT_EQ(groups, (std::set<std::set<std::string>>{{"sub/copy.png", "view_00.png", "view_01.png", "view_02.png"},
+                                                      {"wide.png"},
+                                                      {"a1.jpg", "a2.jpg"},
+                                                      {"b1.jpg"}}));
+  EXPECT_EQ(db.ReadCameras().size(), 4u);
 }
 
 TEST(ImageFiles, CorruptImagesStopOrAreSkipped) {

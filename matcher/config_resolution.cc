@@ -31,6 +31,12 @@ std::vector<double> ScaleSearchFromString(const std::string& text) {
   return factors;
 }
 
+RotationChoice RotationChoiceFromString(const std::string& name) {
+  if (name == "matches") return RotationChoice::kMostMatches;
+  if (name == "covisibility") return RotationChoice::kCovisibility;
+  throw std::invalid_argument("unknown rotation choice '" + name + "' (matches, covisibility)");
+}
+
 void MatcherOptions::Check() const {
   if (!config.empty()) MatcherConfigByName(config);
   if (resize_max < 0 || (resize_max > 0 && resize_max < 32)) throw std::invalid_argument("resize_max must be 0 or >= 32");

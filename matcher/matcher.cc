@@ -144,7 +144,28 @@ struct Matcher::Impl {
   ModelOutput CoarseOf(const FeatureView& a, const FeatureView& b);
   MatchResult Finish(const FeatureView& a, const FeatureView& b, ModelOutput out);
   MatchResult MatchViews(const FeatureView& a, const FeatureView& b) { return Finish(a, b, CoarseOf(a, b)); }
+  // The pair's co-visibility with the second image at one turn, and at its best searched turn.
+  CovisibilityResult CovisibilityAt(const TorchImageFeatures& a, const TorchImageFeatures& b, int turns);
+  CovisibilityResult BestCovisibility(const TorchImageFeatures& a, const TorchImageFeatures& b);
+  bool ChoosesByCovisibility() const {
+    return quarter_turns.size() > 1 && options.rotation_choice == RotationChoice::kCovisibility;
+  }
+  // The turns Match tries: all searched ones, or the best scored one (RotationChoice), which
+  // the caller may know already (`scored_rotation_deg` >= 0).
+  std::vector<int> TurnsToMatch(const TorchImageFeatures& a, const TorchImageFeatures& b, int scored_rotation_deg);
+  MatchResult Match(const TorchImageFeatures& a, const TorchImageFeatures& b, int scored_rotation_deg);
 };
+
+std::vector<int> Matcher::Impl::TurnsToMatch(const TorchImageFeatures& a, const TorchImageFeatures& b,
+                                             int scored_rotation_deg) {
+  if (!ChoosesByCovisibility()) return quarter_turns;
+  if (scored_rotation_deg < 0) return {BestCovisibility(a, b).rotation_deg / 90};
+  const int turns = QuarterTurnsOf(scored_rotation_deg);
+  if (std::find(quarter_turns.begin(), quarter_turns.end(), turns) == quarter_turns.end()) {
+    throw std::invalid_argument("Match: " + std::to_string(scored_rotation_deg) + " degrees is not a searched rotation");
+  }
+  return {turns};
+}
 
 Matcher::Matcher(const MatcherOptions& options) : impl_(std::make_unique<Impl>()) {
   options.Check();
@@ -336,10 +357,21 @@ MatchResult Matcher::Impl::Finish(const FeatureView& a, const FeatureView& b, Mo
 }
 
 MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& image1) const {
-  const auto& a = dynamic_cast<const TorchImageFeatures&>(image0);
-  const auto& b = dynamic_cast<const TorchImageFeatures&>(image1);
-  // Each searched turn of the second image; the one with the most matches wins (the first
-  // listed on a tie), and its keypoints and map are turned back into the original image.
+  return impl_->Match(dynamic_cast<const TorchImageFeatures&>(image0), dynamic_cast<const TorchImageFeatures&>(image1), -1);
+}
+
+MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& image1, int scored_rotation_deg) const {
+  if (scored_rotation_deg < 0) throw std::invalid_argument("Match: a scored rotation is at least 0 degrees");
+  return impl_->Match(dynamic_cast<const TorchImageFeatures&>(image0), dynamic_cast<const TorchImageFeatures&>(image1),
+                      scored_rotation_deg);
+}
+
+bool Matcher::ChoosesRotationByCovisibility() const { return impl_->ChoosesByCovisibility(); }
+
+MatchResult Matcher::Impl::Match(const TorchImageFeatures& a, const TorchImageFeatures& b, int scored_rotation_deg) {
+  // Each searched turn of the second image (or only the best scored one, RotationChoice); the
+  // one with the most matches wins (the first listed on a tie), and its keypoints and map are
+  // turned back into the original image.
   // Then, with a scale search, when the winner looks off scale: each turn again with the
   // first image downscaled, then the second, by each factor. These candidates are ranked by
   // their coarse matches against the winner's (the same counts unless min_fine_confidence
@@ -355,17 +387,18 @@ MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& ima
     r.relative_scale = downscale0 / downscale1;
     best = std::move(r);
   };
-  for (int turns : impl_->quarter_turns) {
+  const std::vector<int> searched = TurnsToMatch(a, b, scored_rotation_deg);
+  for (int turns : searched) {
     const FeatureView &v0 = a.View(0), &v1 = b.View(turns);
-    ModelOutput coarse = impl_->CoarseOf(v0, v1);
+    ModelOutput coarse = CoarseOf(v0, v1);
     const int64_t num_coarse = coarse.coarse.i_ids.size(0);
-    MatchResult r = impl_->Finish(v0, v1, std::move(coarse));
+    MatchResult r = Finish(v0, v1, std::move(coarse));
     if (best_coarse >= 0 && r.scores.size() <= best.scores.size()) continue;
     best_coarse = num_coarse;
     keep(std::move(r), turns, 1, 1);
   }
-  if (impl_->downscales.empty()) return best;
-  if (!impl_->options.scale_search_every_pair && !LooksOffScale(LocalScalesOf(best.keypoints0, best.keypoints1))) {
+  if (downscales.empty()) return best;
+  if (!options.scale_search_every_pair && !LooksOffScale(LocalScalesOf(best.keypoints0, best.keypoints1))) {
     return best;
   }
   struct Candidate {
@@ -375,11 +408,11 @@ MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& ima
     ModelOutput coarse;
   };
   std::optional<Candidate> winner;
-  for (int turns : impl_->quarter_turns) {
-    for (double f : impl_->downscales) {
+  for (int turns : searched) {
+    for (double f : downscales) {
       for (const auto& [downscale0, downscale1] : {std::pair<double, double>{f, 1}, {1, f}}) {
-        const FeatureView &v0 = impl_->ViewOf(a, 0, downscale0), &v1 = impl_->ViewOf(b, turns, downscale1);
-        ModelOutput coarse = impl_->CoarseOf(v0, v1);
+        const FeatureView &v0 = ViewOf(a, 0, downscale0), &v1 = ViewOf(b, turns, downscale1);
+        ModelOutput coarse = CoarseOf(v0, v1);
         if (coarse.coarse.i_ids.size(0) <= best_coarse) continue;
         best_coarse = coarse.coarse.i_ids.size(0);
         winner = Candidate{turns, downscale0, downscale1, &v0, &v1, std::move(coarse)};
@@ -387,40 +420,48 @@ MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& ima
     }
   }
   if (winner) {
-    keep(impl_->Finish(*winner->view0, *winner->view1, std::move(winner->coarse)), winner->turns, winner->downscale0,
+    keep(Finish(*winner->view0, *winner->view1, std::move(winner->coarse)), winner->turns, winner->downscale0,
          winner->downscale1);
   }
   best.scale_searched = true;
   return best;
 }
 
-CovisibilityResult Matcher::Covisibility(const ImageFeatures& image0, const ImageFeatures& image1) const {
-  const auto& a = dynamic_cast<const TorchImageFeatures&>(image0);
-  const auto& b = dynamic_cast<const TorchImageFeatures&>(image1);
+CovisibilityResult Matcher::Impl::CovisibilityAt(const TorchImageFeatures& a, const TorchImageFeatures& b, int turns) {
   torch::InferenceMode guard;
-  // As Match: each searched turn of the second image, the best (the first listed on a tie) wins.
+  const auto start = std::chrono::steady_clock::now();
+  const auto maps = model->CovisibilityMaps(a.View(0).features, b.View(turns).features);
+  CovisibilityResult r;
+  r.confidence0 = ToMap(maps.w0);
+  const ConfidenceMap turned = ToMap(maps.w1);  // The grid the mutual neighbours index.
+  const torch::Tensor mutual = maps.mutual[0].contiguous();
+  r.stats = CovisibilityStatsOf(r.confidence0, turned,
+                                std::vector<int64_t>(mutual.data_ptr<int64_t>(), mutual.data_ptr<int64_t>() + mutual.numel()));
+  r.confidence1 = RotateClockwise(turned, 4 - turns);
+  r.score = CovisibilityScore(r.stats);
+  r.rotation_deg = 90 * turns;
+  StageTimes call;
+  call.ms["covisibility"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  AddTimes(call);
+  return r;
+}
+
+CovisibilityResult Matcher::Impl::BestCovisibility(const TorchImageFeatures& a, const TorchImageFeatures& b) {
+  // Each searched turn of the second image, the best (the first listed on a tie) wins.
   CovisibilityResult best;
   bool have = false;
-  for (int turns : impl_->quarter_turns) {
-    const auto start = std::chrono::steady_clock::now();
-    const auto maps = impl_->model->CovisibilityMaps(a.View(0).features, b.View(turns).features);
-    CovisibilityResult r;
-    r.confidence0 = ToMap(maps.w0);
-    const ConfidenceMap turned = ToMap(maps.w1);  // The grid the mutual neighbours index.
-    const torch::Tensor mutual = maps.mutual[0].contiguous();
-    r.stats = CovisibilityStatsOf(r.confidence0, turned,
-                                  std::vector<int64_t>(mutual.data_ptr<int64_t>(), mutual.data_ptr<int64_t>() + mutual.numel()));
-    r.confidence1 = RotateClockwise(turned, 4 - turns);
-    r.score = CovisibilityScore(r.stats);
-    r.rotation_deg = 90 * turns;
-    StageTimes call;
-    call.ms["covisibility"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    impl_->AddTimes(call);
+  for (int turns : quarter_turns) {
+    CovisibilityResult r = CovisibilityAt(a, b, turns);
     if (have && r.score <= best.score) continue;
     best = std::move(r);
     have = true;
   }
   return best;
+}
+
+CovisibilityResult Matcher::Covisibility(const ImageFeatures& image0, const ImageFeatures& image1) const {
+  return impl_->BestCovisibility(dynamic_cast<const TorchImageFeatures&>(image0),
+                                 dynamic_cast<const TorchImageFeatures&>(image1));
 }
 
 MatchResult Matcher::Match(const GrayImage& image0, const GrayImage& image1) const {
@@ -441,6 +482,13 @@ const MatcherConfig& Matcher::config() const { return impl_->config; }
 
 Refinement Matcher::refinement() const { return impl_->patch_refinement ? Refinement::kPatch : Refinement::kNone; }
 
+std::string Matcher::RotationsText() const {
+  if (impl_->quarter_turns.size() < 2) return "";
+  std::string text = ", rotations";
+  for (size_t i = 0; i < impl_->quarter_turns.size(); ++i) text += (i ? "," : " ") + std::to_string(90 * impl_->quarter_turns[i]);
+  return text + (impl_->options.rotation_choice == RotationChoice::kCovisibility ? " (turn by co-visibility)" : "");
+}
+
 std::string Matcher::Describe() const {
   int64_t params = 0;
   for (const auto& p : impl_->model->parameters()) params += p.numel();
@@ -449,7 +497,7 @@ std::string Matcher::Describe() const {
          (impl_->config.fine.centred_subpixel_window ? ", centred sub-pixel window" : "") +
          (impl_->config.fine.quadratic_subpixel ? ", quadratic sub-pixel fit" : "") +
          (impl_->patch_refinement ? ", patch refinement" : "") +
-         (impl_->downscales.empty() ? "" : ", scale search " + FormatFactors(impl_->downscales)) + ")";
+         (impl_->downscales.empty() ? "" : ", scale search " + FormatFactors(impl_->downscales)) + RotationsText() + ")";
 }
 
 }  // namespace cgmatch

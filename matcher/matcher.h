@@ -67,6 +67,11 @@ class Matcher {
   std::shared_ptr<const ImageFeatures> Extract(const GrayImage& image) const;
   MatchResult Match(const ImageFeatures& image0, const ImageFeatures& image1) const;
   MatchResult Match(const GrayImage& image0, const GrayImage& image1) const;
+  // With RotationChoice::kCovisibility: the pair's Covisibility(...).rotation_deg, known from
+  // an earlier call, saves scoring the turns again (Match is then the same as without it).
+  // The other rotation choice ignores it.
+  MatchResult Match(const ImageFeatures& image0, const ImageFeatures& image1, int scored_rotation_deg) const;
+  bool ChoosesRotationByCovisibility() const;  // Several rotations, RotationChoice::kCovisibility.
   // W1, W2 of the pair from the cached backbone features and one correlation: no transformer,
   // no fine stage. The maps are those Match's attention uses.
   CovisibilityResult Covisibility(const ImageFeatures& image0, const ImageFeatures& image1) const;
@@ -86,6 +91,7 @@ class Matcher {
   Refinement refinement() const;
 
  private:
+  std::string RotationsText() const;  // Describe()'s rotations, when several are searched.
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -11,6 +11,14 @@
 
 namespace cgmatch {
 
+// How a pair searched at several rotations picks its turn (MatcherOptions::rotation_choice).
+enum class RotationChoice {
+  kMostMatches,   // Every turn matched; the one with the most matches wins.
+  kCovisibility,  // Every turn scored from the confidence maps (Matcher::Covisibility); only
+                  // the best scored turn is matched.
+};
+RotationChoice RotationChoiceFromString(const std::string& name);  // "matches", "covisibility".
+
 struct MatcherOptions {
   // See MatcherConfigNames(). Empty: the config named in the weights' metadata (weights
   // trained by cgmatch record it), else cgmatch_tiny.
@@ -25,6 +33,11 @@ struct MatcherOptions {
   // collections with upside-down or sideways views need {0, 180} or {0, 90, 180, 270}; each
   // extra angle costs one more backbone pass per image and one more match per pair.
   std::vector<int> rotations = {0};
+  // With several rotations: kCovisibility matches a pair once, at the turn its co-visibility
+  // score prefers, instead of once per turn (a score costs about a seventh of a match: 116
+  // against ~800 ms on the temple ring, docs/covisibility.md). A pair that no turn makes
+  // co-visible is matched at its best scored turn all the same.
+  RotationChoice rotation_choice = RotationChoice::kMostMatches;
   // Scale changes searched: for each factor f > 1 the pair is also matched with the first
   // image, then with the second, fed to the network at 1/f of its size, and the candidate
   // with the most matches wins (the pair as given on a tie). The coarse grid matches one cell

@@ -348,6 +348,38 @@ TEST(Matcher, RotationSearchKeepsTheAngleWithMostMatches) {
 }
 
 
+// RotationChoice::kCovisibility matches one turn, the one the co-visibility score prefers:
+// for a second image that is the first turned upside down, the half turn (the search's view
+// of it is the first image itself), with exactly the matches of searching that turn alone.
+TEST(Matcher, CovisibilityRotationChoiceMatchesTheBestScoredTurnAlone) {
+  const GrayImage a = RandomImage(160, 96, 9);
+  const GrayImage b = RotateClockwise(a, 2);
+  MatcherOptions options = RotationOptions({0, 180});
+  options.rotation_choice = RotationChoice::kCovisibility;
+  const Matcher choosing(options);
+  const CovisibilityResult scored = choosing.Covisibility(*choosing.Extract(a), *choosing.Extract(b));
+  EXPECT_EQ(scored.rotation_deg, 180);
+  const MatchResult r = choosing.Match(a, b);
+  EXPECT_EQ(r.rotation_deg, 180);
+  ExpectSameMatches(r, Matcher(RotationOptions({180})).Match(a, b));
+  // The scored turn given: the same match; a turn that is not searched is refused.
+  const auto fa = choosing.Extract(a), fb = choosing.Extract(b);
+  ExpectSameMatches(choosing.Match(*fa, *fb, scored.rotation_deg), r);
+  EXPECT_THROW(choosing.Match(*fa, *fb, 90), std::invalid_argument);
+  EXPECT_TRUE(choosing.ChoosesRotationByCovisibility());
+  EXPECT_GT(choosing.StageMilliseconds().count("covisibility"), 0u);
+  EXPECT_NE(choosing.Describe().find("rotations 0,180 (turn by co-visibility)"), std::string::npos);
+  // One angle: nothing to choose, no score computed.
+  MatcherOptions single = RotationOptions({0});
+  single.rotation_choice = RotationChoice::kCovisibility;
+  const Matcher one(single);
+  ExpectSameMatches(one.Match(a, b), Matcher(RotationOptions({0})).Match(a, b));
+  EXPECT_EQ(one.StageMilliseconds().count("covisibility"), 0u);
+  EXPECT_FALSE(one.ChoosesRotationByCovisibility());
+  EXPECT_EQ(RotationChoiceFromString("matches"), RotationChoice::kMostMatches);
+  EXPECT_THROW(RotationChoiceFromString("best"), std::invalid_argument);
+}
+
 // The photo's pixels in [x, x + w) x [y, y + h), each output pixel the mean of a
 // `bin` x `bin` block (bin 2: the region at half size, exactly).
 GrayImage BinnedCrop(const cv::Mat& photo, int x, int y, int w, int h, int bin) {

@@ -51,7 +51,8 @@ void NetworkMatchSource::EvictOverCap() {
 MatchResult NetworkMatchSource::Match(const ImagePair& pair) {
   const auto f0 = Features(pair.name0);
   const auto f1 = Features(pair.name1);
-  MatchResult result = matcher_.Match(*f0, *f1);
+  const auto scored = scored_rotations_.find({pair.name0, pair.name1});
+  MatchResult result = scored == scored_rotations_.end() ? matcher_.Match(*f0, *f1) : matcher_.Match(*f0, *f1, scored->second);
   Recount(pair.name0);
   Recount(pair.name1);
   EvictOverCap();
@@ -61,7 +62,9 @@ MatchResult NetworkMatchSource::Match(const ImagePair& pair) {
 CovisibilityResult NetworkMatchSource::Covisibility(const ImagePair& pair) {
   const auto f0 = Features(pair.name0);
   const auto f1 = Features(pair.name1);
-  return matcher_.Covisibility(*f0, *f1);
+  CovisibilityResult result = matcher_.Covisibility(*f0, *f1);
+  if (matcher_.ChoosesRotationByCovisibility()) scored_rotations_[{pair.name0, pair.name1}] = result.rotation_deg;
+  return result;
 }
 
 std::vector<RawMatch> NetworkMatchSource::Load(const ImagePair& pair) {

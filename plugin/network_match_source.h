@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "db_io/match_source.h"
 #include "matcher/matcher.h"
@@ -23,7 +24,9 @@ class NetworkMatchSource : public MatchSource {
   std::vector<RawMatch> Load(const ImagePair& pair) override;
   // The network's own output for the pair (COLMAP convention), with the same cache.
   MatchResult Match(const ImagePair& pair);
-  // The pair's co-visibility from the confidence maps alone, with the same cache.
+  // The pair's co-visibility from the confidence maps alone, with the same cache. When the
+  // matcher picks a pair's rotation by co-visibility, the scored turn is kept (an int per
+  // scored pair) and a later Match of the pair skips scoring it again (the same result).
   CovisibilityResult Covisibility(const ImagePair& pair);
   size_t num_extracted() const { return num_extracted_; }
   size_t cached_bytes() const { return cached_bytes_; }  // What the cap is held against.
@@ -47,6 +50,7 @@ class NetworkMatchSource : public MatchSource {
   size_t num_extracted_ = 0;
   std::list<std::string> lru_;  // Most recent first.
   std::map<std::string, Entry> cache_;
+  std::map<std::pair<std::string, std::string>, int> scored_rotations_;
 };
 
 }  // namespace cgmatch

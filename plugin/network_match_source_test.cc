@@ -54,6 +54,31 @@ TEST(NetworkMatchSource, CacheRunsEachBackboneOnceAndZeroCachesNothing) {
   EXPECT_THROW(cached.Load({"i0.png", "missing.png"}), PairSourceError);
 }
 
+// With the rotation chosen by co-visibility, a pair scored before it is matched is matched at
+// the scored turn without scoring it again, and gives the matches of an unscored source.
+TEST(NetworkMatchSource, MatchReusesTheScoredRotation) {
+  const Images images;
+  MatcherOptions options = RandomWeights();
+  options.rotations = {0, 180};
+  options.rotation_choice = RotationChoice::kCovisibility;
+  const Matcher scoring(options), plain(options);
+  NetworkMatchSource scored(scoring, images.dir.path().string(), kDefaultFeatureCacheBytes);
+  NetworkMatchSource unscored(plain, images.dir.path().string(), kDefaultFeatureCacheBytes);
+  const ImagePair pair{"i0.png", "i1.png"};
+  const int rotation = scored.Covisibility(pair).rotation_deg;
+  const double scoring_ms = scoring.StageMilliseconds().at("covisibility");
+  const MatchResult a = scored.Match(pair), b = unscored.Match(pair);
+  EXPECT_EQ(scoring.StageMilliseconds().at("covisibility"), scoring_ms);  // Not scored again.
+  EXPECT_GT(plain.StageMilliseconds().at("covisibility"), 0);             // Scored to choose.
+  EXPECT_EQ(a.rotation_deg, rotation);
+  EXPECT_EQ(b.rotation_deg, rotation);
+  ASSERT_EQ(a.scores.size(), b.scores.size());
+  for (size_t i = 0; i < a.scores.size(); ++i) {
+    EXPECT_EQ(a.keypoints1[i].x, b.keypoints1[i].x);
+    EXPECT_EQ(a.scores[i], b.scores[i]);
+  }
+}
+
 // A scale search adds an image's downscaled views when one of its pairs is searched: the cache
 // counts them then, and a cap that held the plain features evicts down to the last two images.
 TEST(NetworkMatchSource, CountsTheViewsAScaleSearchAdds) {

@@ -21,6 +21,12 @@ namespace fs = std::filesystem;
 
 const char* const kStages[] = {"database", "pairs", "match", "verify", "map"};
 
+std::string RotationsText(const MatcherOptions& m) {
+  std::string text;
+  for (int r : m.rotations) text += std::to_string(r) + ",";
+  return text + (m.rotation_choice == RotationChoice::kCovisibility ? "covisibility" : "matches");
+}
+
 // What a resumed run must share with the run it continues (the match job checks its own
 // pairs and options again; this covers the stages around it).
 std::string Fingerprint(const ReconstructOptions& o) {
@@ -29,7 +35,8 @@ std::string Fingerprint(const ReconstructOptions& o) {
     << " pairs=" << o.pairs << " keep_top_k=" << o.keep_top_k
     << (o.pairs == "retrieval" || o.pairs == "auto" ? " retrieval_num_matched=" + std::to_string(o.retrieval_num_matched) : std::string())
     << (o.pairs == "auto" ? " auto_retrieval_above=" + std::to_string(o.auto_retrieval_above) : std::string()) << " refine_keypoints=" << o.refine_keypoints << " camera_model=" << o.images.camera_model
-    << " camera_mode=" << static_cast<int>(o.images.camera_mode) << " camera_params=" << o.images.camera_params.size()
+    << " camera_mode=" << CameraModeName(o.images.camera_mode) << " camera_params=" << o.images.camera_params.size()
+    << " rotations=" << RotationsText(o.matcher)
     << " verify=" << o.verification.max_error << "," << o.verification.min_num_inliers
     << " map=" << o.mapper.min_num_matches << "," << o.mapper.min_model_size << "," << o.mapper.refine_intrinsics
     << "," << o.mapper.abs_pose_min_num_inliers;

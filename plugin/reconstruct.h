@@ -21,10 +21,25 @@ namespace cgmatch {
 
 // Where `--pairs auto` turns from the co-visibility pre-pass (n(n-1)/2 pairs scored, each
 // image's 5 best matched: about 3.1 n pairs) to retrieval (each image's 10 most similar: about
-// 7.3 n distinct pairs matched): the pre-pass costs more than retrieval's extra pairs once
-// n - 1 > 8.4 t_match / t_score, 59 images for the temple's measured costs and 92 for
-// fountain's; the smaller, rounded.
-constexpr int kAutoRetrievalAboveImages = 60;
+// 7.3 n distinct pairs matched). With reconstruct's two rotations a pair is scored at both
+// turns, and a pair retrieval finds is scored so before it is matched (the pre-pass's pairs
+// keep their scores): the pre-pass costs more once n - 1 > 4.2 t_match / t_score + 14.6,
+// 45 images for the temple's measured costs and 61 for fountain's; the smaller
+// (docs/retrieval.md, "reconstruct --pairs auto").
+constexpr int kAutoRetrievalAboveImages = 45;
+
+// reconstruct's own defaults where they differ from the separate commands'.
+inline ImageImportOptions ReconstructImageDefaults() {
+  ImageImportOptions options;
+  options.camera_mode = CameraMode::kGrouped;
+  return options;
+}
+inline MatcherOptions ReconstructMatcherDefaults() {
+  MatcherOptions options;
+  options.rotations = {0, 180};
+  options.rotation_choice = RotationChoice::kCovisibility;
+  return options;
+}
 
 struct ReconstructOptions {
   std::string image_path;   // The images (every image file below it).
@@ -43,12 +58,19 @@ struct ReconstructOptions {
   int retrieval_num_matched = 10;  // For "retrieval", and "auto" above auto_retrieval_above images.
   int auto_retrieval_above = kAutoRetrievalAboveImages;
   bool resume = false;        // Continue an interrupted run in output_path (same options).
-  // As `match --refine_keypoints` (its default evidence). Off, as in `match`: on the three
-  // Strecha scenes it lowers the reprojection error to a third but moves the camera errors
-  // both ways, by less than RANSAC's seed does (docs/measured_results.md).
-  bool refine_keypoints = false;
-  ImageImportOptions images;  // Cameras as COLMAP makes them (size and EXIF focal length).
-  MatcherOptions matcher;     // No weights: the shipped ones.
+  // As `match --refine_keypoints` (its default evidence). On, unlike `match`: with the
+  // grouped cameras it lowers the largest camera error on all four scenes measured (temple,
+  // fountain-P11, entry-P10, castle-P19) and the median on three, and it is what registers
+  // the temple's 16 views (docs/measured_results.md).
+  bool refine_keypoints = true;
+  // Cameras as COLMAP makes them (size and EXIF focal length), one per group of images
+  // that the size and EXIF cannot tell apart (CameraMode::kGrouped) instead of COLMAP's
+  // one per image: on the Strecha scenes and the temple (no EXIF focal length) it lowers
+  // the median and the largest camera error on every scene, docs/measured_results.md.
+  ImageImportOptions images = ReconstructImageDefaults();
+  // No weights: the shipped ones. Rotations 0 and 180, the turn chosen by co-visibility: an
+  // upside-down view (half of the temple ring) matches, at one match per pair.
+  MatcherOptions matcher = ReconstructMatcherDefaults();
   size_t cache_bytes = kDefaultFeatureCacheBytes;
   VerificationOptions verification;
   MapperOptions mapper;

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <string>
 
+#include <util/bitmap.h>
+
 #include "db_io/colmap_database.h"
 #include "db_io/pairs.h"
 #include "db_io/sqlite_handle.h"
@@ -24,21 +26,38 @@ using testing::ExpectOneLineError;
 using testing::RunCommand;
 using testing::TempDir;
 
-// Six neighbouring fountain-P11 views, copied into a folder of their own.
-std::string FountainViews(const TempDir& dir, const std::string& shared_dir) {
+// Six neighbouring fountain-P11 views, copied into a folder of their own; with
+// `upside_down`, the fourth turned by 180 degrees (a camera held upside down).
+std::string FountainViews(const TempDir& dir, const std::string& shared_dir, bool upside_down = false) {
   const std::string images = dir.File("images");
   fs::create_directories(images);
   for (int i = 0; i < 6; ++i) {
     const std::string name = "000" + std::to_string(i) + ".jpg";
-    fs::copy_file(shared_dir + "/images/" + name, images + "/" + name);
+    if (!upside_down || i != 3) {
+      fs::copy_file(shared_dir + "/images/" + name, images + "/" + name);
+      continue;
+    }
+    colmap::Bitmap view, turned;
+    EXPECT_TRUE(view.Read(shared_dir + "/images/" + name, /*as_rgb=*/true));
+    turned.Allocate(view.Width(), view.Height(), /*as_rgb=*/true);
+    for (int y = 0; y < view.Height(); ++y) {
+      for (int x = 0; x < view.Width(); ++x) {
+        colmap::BitmapColor<uint8_t> color;
+        view.GetPixel(x, y, &color);
+        turned.SetPixel(view.Width() - 1 - x, view.Height() - 1 - y, color);
+      }
+    }
+    EXPECT_TRUE(turned.Write(images + "/" + name));
   }
   return images;
 }
 
+// With every default: one view upside down registers too (the 180-degree turn is searched),
+// and the six views, of one size and without EXIF, share one camera.
 TEST(ReconstructCommand, AFolderBecomesAModelAndAKilledRunResumes) {
   CGMATCH_REQUIRE_SHARED("multiview/strecha_fountain-P11");
   TempDir dir;
-  const std::string images = FountainViews(dir, shared_dir), out = dir.File("out");
+  const std::string images = FountainViews(dir, shared_dir, /*upside_down=*/true), out = dir.File("out");
   const std::string args = "reconstruct --image_path " + images + " --output_path " + out;
   // Killed while matching (the 15 pairs are scored first, then the kept ones matched).
   auto r = RunCommand(CgmatchKilledAfter(18, args));
@@ -56,6 +75,7 @@ TEST(ReconstructCommand, AFolderBecomesAModelAndAKilledRunResumes) {
   {
     ColmapDatabase db(out + "/database.db", ColmapDatabase::Mode::kOpenExisting);
     EXPECT_EQ(db.ReadImages().size(), 6u);
+    EXPECT_EQ(db.ReadCameras().size(), 1u);
     EXPECT_GE(db.NumVerifiedPairs(), 5u);
     // Six images are within --auto_retrieval_above: every pair was scored by the pre-pass.
     EXPECT_EQ(db.CountRows("cgmatch_covisibility"), 15u);

@@ -12,8 +12,13 @@
 namespace cgmatch {
 
 struct ImageOptionFlags {
-  std::string camera_model = "SIMPLE_RADIAL";
-  std::string camera_mode = "per_image";
+  // The flags' defaults are the step's (COLMAP's unless the step says otherwise).
+  explicit ImageOptionFlags(const ImageImportOptions& defaults = {})
+      : camera_model(defaults.camera_model),
+        camera_mode(CameraModeName(defaults.camera_mode)),
+        skip_bad_images(defaults.skip_bad_images) {}
+  std::string camera_model;
+  std::string camera_mode;
   std::string camera_params;
   bool skip_bad_images = false;
 
@@ -45,7 +50,7 @@ inline ImageImportResult AddImagesWithProgress(ColmapDatabase* db, const std::st
 
 inline void AddImageOptionFlags(CLI::App* cmd, ImageOptionFlags* flags) {
   cmd->add_option("--camera_model", flags->camera_model, "COLMAP camera model of new cameras")->capture_default_str();
-  cmd->add_option("--camera_mode", flags->camera_mode, "per_image, per_folder or single")->capture_default_str();
+  cmd->add_option("--camera_mode", flags->camera_mode, "per_image, per_folder, single, or grouped (one camera per size and EXIF camera: make, model, focal length, or none)")->capture_default_str();
   cmd->add_option("--camera_params", flags->camera_params, "Given intrinsics for all images, e.g. \"f,cx,cy,k\"");
   cmd->add_flag("--skip_bad_images", flags->skip_bad_images, "Report missing/corrupt images and go on");
 }

@@ -43,9 +43,17 @@ inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
       ->check(CLI::IsMember({"none", "patch"}));
   cmd->add_option("--rotations", options->rotations,
                   "Clockwise rotations of the second image tried per pair (multiples of 90, e.g. 0,180 for "
-                  "upside-down views); the one with the most matches wins")
+                  "upside-down views); see --rotation_choice")
       ->delimiter(',')
-      ->capture_default_str();  cmd->add_option_function<std::vector<double>>(
+      ->capture_default_str();
+  cmd->add_option_function<std::string>(
+         "--rotation_choice",
+         [options](const std::string& name) { options->rotation_choice = RotationChoiceFromString(name); },
+         "With several --rotations: matches (every turn matched, the most matches win) or covisibility (every "
+         "turn scored from the confidence maps, only the best scored one matched: one match per pair)")
+      ->check(CLI::IsMember({"matches", "covisibility"}))
+      ->default_str(options->rotation_choice == RotationChoice::kCovisibility ? "covisibility" : "matches");
+  cmd->add_option_function<std::vector<double>>(
          "--scale_search", [options](const std::vector<double>& f) { options->scale_search = f; },
          "Downscale factors tried per pair (e.g. 1.4,2): each pair is also matched with the first, then the "
          "second image at 1/F of its size, and the candidate with the most matches wins; for scale changes past "

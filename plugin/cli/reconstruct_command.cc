@@ -14,7 +14,7 @@ namespace {
 
 struct ReconstructFlags {
   ReconstructOptions options;
-  ImageOptionFlags image;
+  ImageOptionFlags image{options.images};
   double cache_mb = kDefaultFeatureCacheBytes >> 20;
 };
 
@@ -79,7 +79,9 @@ void RegisterReconstructCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--resume", o.resume, "Continue an interrupted run in --output_path (same options)");
   cmd->add_flag("--refine_keypoints", o.refine_keypoints,
-                "Sub-pixel keypoints where their tracks' raw matches agree (as match --refine_keypoints)");
+                "Sub-pixel keypoints where their tracks' raw matches agree (as match --refine_keypoints; on by "
+                "default, --refine_keypoints=0: the quantized keypoints)")
+      ->capture_default_str();
   cmd->add_option("--cache_mb", flags->cache_mb, "Memory cap of the per-image feature cache (MiB)")->capture_default_str();
   cmd->add_option("--min_num_inliers", o.verification.min_num_inliers, "Verification: fewer inliers, unverified")
       ->capture_default_str();

@@ -252,7 +252,8 @@ py::dict RetrievePairs(const std::string& image_path, const std::vector<std::str
 py::dict ReconstructFolder(const std::string& image_path, const std::string& output_path, const std::string& pairs,
                            int keep_top_k, bool resume, const std::string& camera_model, const std::string& weights,
                            int min_num_inliers, bool refine_intrinsics, int num_threads, int retrieval_num_matched,
-                           int auto_retrieval_above, bool refine_keypoints) {
+                           int auto_retrieval_above, bool refine_keypoints, const std::string& camera_mode,
+                           const std::vector<int>& rotations, const std::string& rotation_choice) {
   ReconstructOptions options;  // The CLI's defaults unless given.
   options.image_path = image_path;
   options.output_path = output_path;
@@ -263,6 +264,9 @@ py::dict ReconstructFolder(const std::string& image_path, const std::string& out
   options.refine_keypoints = refine_keypoints;
   options.resume = resume;
   options.images.camera_model = camera_model;
+  options.images.camera_mode = CameraModeFromString(camera_mode);
+  options.matcher.rotations = rotations;
+  options.matcher.rotation_choice = RotationChoiceFromString(rotation_choice);
   options.matcher.weights = weights.empty() ? ShippedWeights() : weights;
   options.verification.min_num_inliers = min_num_inliers;
   options.mapper.refine_intrinsics = refine_intrinsics;
@@ -369,6 +373,10 @@ PYBIND11_MODULE(cgmatch, m) {
         py::arg("retrieval_num_matched") = ReconstructOptions{}.retrieval_num_matched,
         py::arg("auto_retrieval_above") = ReconstructOptions{}.auto_retrieval_above,
         py::arg("refine_keypoints") = ReconstructOptions{}.refine_keypoints,
+        py::arg("camera_mode") = CameraModeName(ReconstructOptions{}.images.camera_mode),
+        py::arg("rotations") = ReconstructOptions{}.matcher.rotations,
+        py::arg("rotation_choice") =
+            ReconstructOptions{}.matcher.rotation_choice == RotationChoice::kCovisibility ? "covisibility" : "matches",
         "SfM from a folder of images, as `cgmatch reconstruct` (the same defaults): database, pairs, match, verify, "
         "map into output_path; resume=True continues an interrupted run. Returns the models (largest first) and "
         "the stages' times.");

@@ -230,7 +230,8 @@ def test_reconstruct_gives_the_clis_database_and_model(tmp_path):
     def tables(db):
         with sqlite3.connect(db) as c:
             return (sorted(c.execute("SELECT image_id, rows, data FROM keypoints")),
-                    sorted(c.execute("SELECT pair_id, rows, data FROM matches")))
+                    sorted(c.execute("SELECT pair_id, rows, data FROM matches")),
+                    sorted(c.execute("SELECT camera_id, model, params FROM cameras")))
 
     assert tables(tmp_path / "py" / "database.db") == tables(tmp_path / "cli" / "database.db")
     with pytest.raises(ValueError, match="holds an earlier reconstruction"):

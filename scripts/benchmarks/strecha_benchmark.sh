@@ -4,8 +4,11 @@
 # (feature_extractor -> exhaustive_matcher -> mapper, CPU) on the same images; each model
 # against the ground truth after a similarity alignment (`cgmatch evaluate model`: registered,
 # points, reprojection error, camera centre and rotation errors, median and max), and the time.
+# COLMAP SIFT is also mapped with one camera for all images (its features and verified
+# matches, the images moved to the first camera: what --ImageReader.single_camera 1 gives when
+# no EXIF focal length is recorded), beside reconstruct's cameras grouped by size and EXIF.
 # Usage: scripts/benchmarks/strecha_benchmark.sh [OUT] [SCENE...]   (SIFT=0 skips COLMAP SIFT;
-#        REFINE=1 adds a `reconstruct --refine_keypoints` run)
+#        UNREFINED=1 adds a `reconstruct --refine_keypoints=0` run)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 OUT=${1:-out/strecha_benchmark}
@@ -37,11 +40,11 @@ for scene in "${SCENES[@]}"; do
   echo "time cgmatch reconstruct: $(( $(date +%s) - start )) s"
   grep -E "^(images|model|time)" "$work/cgmatch.log" || true
   [ -d "$work/cgmatch/sparse" ] && report "$scene cgmatch reconstruct" "$work/cgmatch/sparse" "$gt"
-  if [ "${REFINE:-0}" = 1 ]; then
-    $CGMATCH reconstruct --image_path "$images" --output_path "$work/cgmatch_refined" --refine_keypoints \
-      >"$work/cgmatch_refined.log" 2>&1 || tail -3 "$work/cgmatch_refined.log"
-    grep -E "^(model|time)" "$work/cgmatch_refined.log" || true
-    [ -d "$work/cgmatch_refined/sparse" ] && report "$scene reconstruct --refine_keypoints" "$work/cgmatch_refined/sparse" "$gt"
+  if [ "${UNREFINED:-0}" = 1 ]; then
+    $CGMATCH reconstruct --image_path "$images" --output_path "$work/cgmatch_unrefined" --refine_keypoints=0 \
+      >"$work/cgmatch_unrefined.log" 2>&1 || tail -3 "$work/cgmatch_unrefined.log"
+    grep -E "^(model|time)" "$work/cgmatch_unrefined.log" || true
+    [ -d "$work/cgmatch_unrefined/sparse" ] && report "$scene reconstruct --refine_keypoints=0" "$work/cgmatch_unrefined/sparse" "$gt"
   fi
   if [ "${SIFT:-1}" = 1 ]; then
     mkdir -p "$work/sift/sparse"
@@ -53,5 +56,16 @@ for scene in "${SCENES[@]}"; do
       >>"$work/sift.log" 2>&1 || tail -3 "$work/sift.log"
     echo "time COLMAP SIFT: $(( $(date +%s) - start )) s"
     report "$scene COLMAP SIFT" "$work/sift/sparse" "$gt"
+    mkdir -p "$work/sift_single_camera/sparse"
+    cp "$work/sift/database.db" "$work/sift_single_camera/database.db"
+    python3 -c 'import sqlite3, sys
+db = sqlite3.connect(sys.argv[1])
+db.execute("UPDATE images SET camera_id = (SELECT min(camera_id) FROM cameras)")
+db.execute("DELETE FROM cameras WHERE camera_id NOT IN (SELECT camera_id FROM images)")
+db.commit()' "$work/sift_single_camera/database.db"
+    colmap mapper --database_path "$work/sift_single_camera/database.db" --image_path "$images" \
+      --output_path "$work/sift_single_camera/sparse" >"$work/sift_single_camera.log" 2>&1 ||
+      tail -3 "$work/sift_single_camera.log"
+    report "$scene COLMAP SIFT, one camera" "$work/sift_single_camera/sparse" "$gt"
   fi
 done
