@@ -37,6 +37,10 @@ RotationChoice RotationChoiceFromString(const std::string& name) {
   throw std::invalid_argument("unknown rotation choice '" + name + "' (matches, covisibility)");
 }
 
+std::string RotationChoiceName(RotationChoice choice) {
+  return choice == RotationChoice::kCovisibility ? "covisibility" : "matches";
+}
+
 void MatcherOptions::Check() const {
   if (!config.empty()) MatcherConfigByName(config);
   if (resize_max < 0 || (resize_max > 0 && resize_max < 32)) throw std::invalid_argument("resize_max must be 0 or >= 32");

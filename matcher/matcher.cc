@@ -120,6 +120,14 @@ class GeneratorStateGuard {
   at::Tensor state_;
 };
 
+// Describe()'s rotations, when several are searched.
+std::string RotationsText(const std::vector<int>& quarter_turns, RotationChoice choice) {
+  if (quarter_turns.size() < 2) return "";
+  std::string text = ", rotations";
+  for (size_t i = 0; i < quarter_turns.size(); ++i) text += (i ? "," : " ") + std::to_string(90 * quarter_turns[i]);
+  return text + (choice == RotationChoice::kCovisibility ? " (turn by co-visibility)" : "");
+}
+
 }  // namespace
 
 struct Matcher::Impl {
@@ -151,18 +159,19 @@ struct Matcher::Impl {
     return quarter_turns.size() > 1 && options.rotation_choice == RotationChoice::kCovisibility;
   }
   // The turns Match tries: all searched ones, or the best scored one (RotationChoice), which
-  // the caller may know already (`scored_rotation_deg` >= 0).
-  std::vector<int> TurnsToMatch(const TorchImageFeatures& a, const TorchImageFeatures& b, int scored_rotation_deg);
-  MatchResult Match(const TorchImageFeatures& a, const TorchImageFeatures& b, int scored_rotation_deg);
+  // the caller may know already.
+  std::vector<int> TurnsToMatch(const TorchImageFeatures& a, const TorchImageFeatures& b,
+                                std::optional<int> scored_rotation_deg);
+  MatchResult Match(const TorchImageFeatures& a, const TorchImageFeatures& b, std::optional<int> scored_rotation_deg);
 };
 
 std::vector<int> Matcher::Impl::TurnsToMatch(const TorchImageFeatures& a, const TorchImageFeatures& b,
-                                             int scored_rotation_deg) {
+                                             std::optional<int> scored_rotation_deg) {
   if (!ChoosesByCovisibility()) return quarter_turns;
-  if (scored_rotation_deg < 0) return {BestCovisibility(a, b).rotation_deg / 90};
-  const int turns = QuarterTurnsOf(scored_rotation_deg);
+  if (!scored_rotation_deg) return {BestCovisibility(a, b).rotation_deg / 90};
+  const int turns = QuarterTurnsOf(*scored_rotation_deg);
   if (std::find(quarter_turns.begin(), quarter_turns.end(), turns) == quarter_turns.end()) {
-    throw std::invalid_argument("Match: " + std::to_string(scored_rotation_deg) + " degrees is not a searched rotation");
+    throw std::invalid_argument("Match: " + std::to_string(*scored_rotation_deg) + " degrees is not a searched rotation");
   }
   return {turns};
 }
@@ -357,18 +366,19 @@ MatchResult Matcher::Impl::Finish(const FeatureView& a, const FeatureView& b, Mo
 }
 
 MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& image1) const {
-  return impl_->Match(dynamic_cast<const TorchImageFeatures&>(image0), dynamic_cast<const TorchImageFeatures&>(image1), -1);
+  return impl_->Match(dynamic_cast<const TorchImageFeatures&>(image0), dynamic_cast<const TorchImageFeatures&>(image1),
+                      std::nullopt);
 }
 
 MatchResult Matcher::Match(const ImageFeatures& image0, const ImageFeatures& image1, int scored_rotation_deg) const {
-  if (scored_rotation_deg < 0) throw std::invalid_argument("Match: a scored rotation is at least 0 degrees");
   return impl_->Match(dynamic_cast<const TorchImageFeatures&>(image0), dynamic_cast<const TorchImageFeatures&>(image1),
                       scored_rotation_deg);
 }
 
 bool Matcher::ChoosesRotationByCovisibility() const { return impl_->ChoosesByCovisibility(); }
 
-MatchResult Matcher::Impl::Match(const TorchImageFeatures& a, const TorchImageFeatures& b, int scored_rotation_deg) {
+MatchResult Matcher::Impl::Match(const TorchImageFeatures& a, const TorchImageFeatures& b,
+                                 std::optional<int> scored_rotation_deg) {
   // Each searched turn of the second image (or only the best scored one, RotationChoice); the
   // one with the most matches wins (the first listed on a tie), and its keypoints and map are
   // turned back into the original image.
@@ -482,13 +492,6 @@ const MatcherConfig& Matcher::config() const { return impl_->config; }
 
 Refinement Matcher::refinement() const { return impl_->patch_refinement ? Refinement::kPatch : Refinement::kNone; }
 
-std::string Matcher::RotationsText() const {
-  if (impl_->quarter_turns.size() < 2) return "";
-  std::string text = ", rotations";
-  for (size_t i = 0; i < impl_->quarter_turns.size(); ++i) text += (i ? "," : " ") + std::to_string(90 * impl_->quarter_turns[i]);
-  return text + (impl_->options.rotation_choice == RotationChoice::kCovisibility ? " (turn by co-visibility)" : "");
-}
-
 std::string Matcher::Describe() const {
   int64_t params = 0;
   for (const auto& p : impl_->model->parameters()) params += p.numel();
@@ -497,7 +500,7 @@ std::string Matcher::Describe() const {
          (impl_->config.fine.centred_subpixel_window ? ", centred sub-pixel window" : "") +
          (impl_->config.fine.quadratic_subpixel ? ", quadratic sub-pixel fit" : "") +
          (impl_->patch_refinement ? ", patch refinement" : "") +
-         (impl_->downscales.empty() ? "" : ", scale search " + FormatFactors(impl_->downscales)) + RotationsText() + ")";
+         (impl_->downscales.empty() ? "" : ", scale search " + FormatFactors(impl_->downscales)) + RotationsText(impl_->quarter_turns, impl_->options.rotation_choice) + ")";
 }
 
 }  // namespace cgmatch

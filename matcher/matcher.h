@@ -91,7 +91,6 @@ class Matcher {
   Refinement refinement() const;
 
  private:
-  std::string RotationsText() const;  // Describe()'s rotations, when several are searched.
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

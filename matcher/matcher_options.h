@@ -18,6 +18,7 @@ enum class RotationChoice {
                   // the best scored turn is matched.
 };
 RotationChoice RotationChoiceFromString(const std::string& name);  // "matches", "covisibility".
+std::string RotationChoiceName(RotationChoice choice);             // RotationChoiceFromString's spelling.
 
 struct MatcherOptions {
   // See MatcherConfigNames(). Empty: the config named in the weights' metadata (weights

@@ -24,7 +24,7 @@ const char* const kStages[] = {"database", "pairs", "match", "verify", "map"};
 std::string RotationsText(const MatcherOptions& m) {
   std::string text;
   for (int r : m.rotations) text += std::to_string(r) + ",";
-  return text + (m.rotation_choice == RotationChoice::kCovisibility ? "covisibility" : "matches");
+  return text + RotationChoiceName(m.rotation_choice);
 }
 
 // What a resumed run must share with the run it continues (the match job checks its own

@@ -52,7 +52,7 @@ inline void AddMatcherFlags(CLI::App* cmd, MatcherOptions* options) {
          "With several --rotations: matches (every turn matched, the most matches win) or covisibility (every "
          "turn scored from the confidence maps, only the best scored one matched: one match per pair)")
       ->check(CLI::IsMember({"matches", "covisibility"}))
-      ->default_str(options->rotation_choice == RotationChoice::kCovisibility ? "covisibility" : "matches");
+      ->default_str(RotationChoiceName(options->rotation_choice));
   cmd->add_option_function<std::vector<double>>(
          "--scale_search", [options](const std::vector<double>& f) { options->scale_search = f; },
          "Downscale factors tried per pair (e.g. 1.4,2): each pair is also matched with the first, then the "

@@ -375,8 +375,7 @@ PYBIND11_MODULE(cgmatch, m) {
         py::arg("refine_keypoints") = ReconstructOptions{}.refine_keypoints,
         py::arg("camera_mode") = CameraModeName(ReconstructOptions{}.images.camera_mode),
         py::arg("rotations") = ReconstructOptions{}.matcher.rotations,
-        py::arg("rotation_choice") =
-            ReconstructOptions{}.matcher.rotation_choice == RotationChoice::kCovisibility ? "covisibility" : "matches",
+        py::arg("rotation_choice") = RotationChoiceName(ReconstructOptions{}.matcher.rotation_choice),
         "SfM from a folder of images, as `cgmatch reconstruct` (the same defaults): database, pairs, match, verify, "
         "map into output_path; resume=True continues an interrupted run. Returns the models (largest first) and "
         "the stages' times.");
